@@ -1,0 +1,93 @@
+"""Simulator configuration: SimDRLSR's C# defaults (from ``data/parameters.json``) plus our choices
+for the values the sources leave open (``simdrlsr-human-model.md`` §10), all overridable."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from functools import cache
+from typing import Any
+
+from sim_human.tables import data_dir
+
+
+@cache
+def simdrlsr_parameters() -> dict[str, Any]:
+    with open(data_dir() / "parameters.json") as handle:
+        return json.load(handle)
+
+
+def _p(section: str, key: str) -> Any:
+    return simdrlsr_parameters()[section][key]
+
+
+_HUMAN = "human_AvatarBehaviors_1b1af88"
+_FACE = "face_detection_EventDetector_1b1af88"
+_ROBOT = "robot_RobotInteraction_2917947b"
+_CAPTURE = "camera_capture_ConfigureSaveImage_RLAgent"
+
+
+@dataclass
+class SimConfig:
+    """Everything the simulated world needs. Defaults marked *(choice)* are ours, not SimDRLSR's."""
+
+    # --- from SimDRLSR's C# defaults (parameters.json) ---
+    close_distance_m: float = field(default_factory=lambda: _p(_HUMAN, "closeDistance_m"))
+    far_distance_m: float = field(default_factory=lambda: _p(_HUMAN, "farDistance_m"))
+    human_vision_angle_deg: float = field(default_factory=lambda: _p(_HUMAN, "visionAngle_deg"))
+    reaction_wait_s: float = field(default_factory=lambda: _p(_HUMAN, "waitTime_ms") / 1000)
+    tolerance_s: float = field(default_factory=lambda: _p(_HUMAN, "maxToleranceTime_ms") / 1000)
+    perceived_action_hold_s: float = field(default_factory=lambda: _p(_HUMAN, "maxActionTime_ms") / 1000)
+    reach_tolerance_m: float = field(default_factory=lambda: _p("human_movement_AgentMovement", "distanceToReach_m"))
+    face_max_distance_m: float = field(default_factory=lambda: _p(_FACE, "faceMaxDistance_m"))
+    facing_dot_threshold: float = field(default_factory=lambda: _p(_FACE, "facing_dot_threshold"))
+    head_ik_max_angle_deg: float = 90.0  # AgentHeadMovement: target within 90 deg of body forward
+    head_ik_max_distance_m: float = 10.0  # ... and closer than 10 m
+    robot_focus_yaw_deg: float = 22.0  # RobotInteraction: +-22 deg of the neutral head pose
+    search_offset_h_deg: float = field(default_factory=lambda: _p(_ROBOT, "horizontalSearchOffSet_deg"))
+    action_min_duration_s: float = field(default_factory=lambda: _p(_ROBOT, "actionDuration_s"))
+    wait_look_period_s: float = field(default_factory=lambda: _p(_ROBOT, "wait_random_look_period_s"))
+    frames_per_state: int = field(default_factory=lambda: _p(_CAPTURE, "numberOfPictures"))
+    frame_interval_s: float = field(default_factory=lambda: _p(_CAPTURE, "timeBetweenCaptures_s"))
+    camera_width: int = field(default_factory=lambda: _p(_CAPTURE, "width"))
+    camera_height: int = field(default_factory=lambda: _p(_CAPTURE, "height"))
+
+    # --- our choices for SimDRLSR's unknowns ---
+    camera_hfov_deg: float = 56.3  # (choice) Pepper's top camera
+    walk_speed_mps: float = 1.2  # (choice) 1.0-1.4 m/s
+    offer_window_s: tuple[float, float] = (0.5, 3.0)  # (choice) "Try Handshake" after the HS action starts
+    handshake_close_s: float = 1.0  # (choice) closing motion after a touch; the action ends after it
+    neck_time_constant_s: float = 0.5  # (choice) head lerp; Unity's 0.1*dt per frame is frame-rate bound
+    camera_height_m: float = 1.15  # (choice) Pepper's top camera
+    tick_s: float = 0.1  # (choice) simulated-time resolution of the world update
+    alternate_neutral_hsclose: bool = False  # use the ad04963 Neutral HSClose row (10/0/0/0/90)
+    emotion_override: str | None = None  # fix the group ('neutral'|'positive'|'negative') for every episode
+
+    # --- the agent-facing episode ---
+    max_steps: int = 25  # SocialDQN's t_steps: truncation (not termination) after this many steps
+    frame_size: int = 198  # the Q-network's input size (bilinear resize, aspect ratio ignored)
+    num_emotion_classes: int = 4  # 2, 4 or 8 (see sim_human.emotions)
+
+    def __post_init__(self) -> None:
+        if self.num_emotion_classes not in (2, 4, 8):
+            raise ValueError(f"num_emotion_classes must be 2, 4 or 8, not {self.num_emotion_classes}")
+        if self.emotion_override not in (None, "neutral", "positive", "negative"):
+            raise ValueError(f"emotion_override must be neutral, positive or negative, not {self.emotion_override!r}")
+        if not 0 < self.tick_s <= 0.5:
+            raise ValueError("tick_s must be in (0, 0.5] s")
+        self.offer_window_s = tuple(float(v) for v in self.offer_window_s)  # type: ignore[assignment]
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any] | None) -> SimConfig:
+        """Build from a config section, refusing unknown keys so typos fail loudly."""
+        values = dict(values or {})
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown simulator option(s): {', '.join(unknown)}")
+        return cls(**values)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["offer_window_s"] = list(self.offer_window_s)
+        return out

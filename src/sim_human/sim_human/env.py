@@ -1,0 +1,142 @@
+"""SocialEnv: the SimDRLSR interaction loop as a gymnasium environment, in simulated time.
+
+One step = the robot action (>= 3 s, a touched handshake runs on through its closing motion), its
+reward from the events of that window, then 8 frames captured 1 s apart while the robot idles.
+An episode ends on a successful handshake (terminated) or after ``max_steps`` steps (truncated).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sim_human.camera import Camera, to_network_frame
+from sim_human.config import SimConfig
+from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot
+from sim_human.human import SimHuman
+from sim_human.reward import RewardTable, action_reward, timeout_penalty
+from sim_human.robot import ACTIONS, SimRobot
+from sim_human.tables import EMOTION_GROUPS, ReactionTables
+from sim_human.world import SPAWN_POINTS, bearing_to, distance, wrap_angle
+
+
+class SocialEnv(gym.Env):
+    """Observation: ``{"frames": uint8 (8, 198, 198), "emotion": float32 one-hot}``; 4 discrete actions."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, config: SimConfig | None = None, rewards: RewardTable | None = None) -> None:
+        self.config = config or SimConfig()
+        self.rewards = rewards or RewardTable()
+        self.tables = ReactionTables.load(self.config.alternate_neutral_hsclose)
+        self.rng = random.Random()
+        self.robot = SimRobot(self.config, self.rng)
+        self.human = SimHuman(self.config, self.tables, self.rng)
+        self.camera = Camera(self.config)
+        size, frames = self.config.frame_size, self.config.frames_per_state
+        self.observation_space = spaces.Dict(
+            {
+                "frames": spaces.Box(0, 255, (frames, size, size), np.uint8),
+                "emotion": spaces.Box(0.0, 1.0, (self.config.num_emotion_classes,), np.float32),
+            }
+        )
+        self.action_space = spaces.Discrete(len(ACTIONS))
+        self.now = 0.0
+        self.steps = 0
+        self.raw_frames = np.zeros((frames, self.config.camera_height, self.config.camera_width), np.uint8)
+        self.frame_labels: list[str] = []
+        self._ticks_per_frame = max(1, round(self.config.frame_interval_s / self.config.tick_s))
+
+    # --- gymnasium API ---
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.rng.seed(seed)
+        group = self.config.emotion_override or self.rng.choice(EMOTION_GROUPS)
+        spawn = self.rng.choice(SPAWN_POINTS)
+        toward = bearing_to(spawn, self.robot.xy)
+        heading = toward + self.rng.choice((0.0, math.pi, math.pi / 2, -math.pi / 2)) + self.rng.uniform(-0.4, 0.4)
+        self.robot.reset()
+        self.human.reset(spawn, wrap_angle(heading), group)
+        self.now = 0.0
+        self.steps = 0
+        obs = self._capture()
+        return obs, self._info(action=None, hand_touch=False, eye_gaze=False, reward=0.0, penalty=0.0)
+
+    def step(self, action: int):
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be an integer in [0, {len(ACTIONS)}), not {action!r}")
+        name = ACTIONS[int(action)]
+        self.robot.start_action(name, self.now)
+        self.human.hand_touch = False
+        eye_gaze = False
+        while self.now + 1e-9 < self.robot.action_end:
+            self._tick()
+            eye_gaze = eye_gaze or (self.human.engaged and self.robot.focused)
+        hand_touch = self.human.hand_touch
+        self.robot.finish_action(self.now)
+        self.steps += 1
+        reward = action_reward(self.rewards, name, hand_touch, eye_gaze)
+        terminated = name == "handshake" and hand_touch
+        truncated = not terminated and self.steps >= self.config.max_steps
+        penalty = timeout_penalty(self.rewards, truncated, terminated)
+        obs = self._capture()
+        info = self._info(name, hand_touch, eye_gaze, reward, penalty)
+        return obs, reward + penalty, terminated, truncated, info
+
+    # --- simulation ---
+    def _tick(self) -> None:
+        dt = self.config.tick_s
+        self.now += dt
+        self.robot.tick(self.now, dt, self.human.xy)
+        self.human.tick(self.now, dt, self.robot)
+
+    def _capture(self) -> dict[str, np.ndarray]:
+        """8 frames ``frame_interval_s`` apart, each with its face label; the robot idles meanwhile."""
+        size = self.config.frame_size
+        frames = np.empty((self.config.frames_per_state, size, size), np.uint8)
+        self.frame_labels = []
+        for index in range(self.config.frames_per_state):
+            for _ in range(self._ticks_per_frame):
+                self._tick()
+            raw = self.render_frame()
+            self.raw_frames[index] = raw
+            frames[index] = to_network_frame(raw, size)
+            self.frame_labels.append(self.face_label())
+        emotion = one_hot(majority_class(self.frame_labels, self.config.num_emotion_classes),
+                          self.config.num_emotion_classes)
+        return {"frames": frames, "emotion": emotion}
+
+    def render_frame(self) -> np.ndarray:
+        human = self.human
+        return self.camera.render(self.robot.head_yaw, self.robot.xy, self.robot.yaw, human.xy, human.yaw,
+                                  human.head_forward(self.robot))
+
+    def face_label(self) -> str:
+        """§6: the group's Ekman label if the face is turned to the robot, in view and under 12 m."""
+        human, robot = self.human, self.robot
+        visible = (
+            human.faces(robot)
+            and self.camera.in_view(robot.head_yaw, robot.xy, robot.yaw, human.xy)
+            and distance(human.xy, robot.xy) < self.config.face_max_distance_m
+        )
+        return GROUP_TO_EKMAN[human.group] if visible else NO_FACE
+
+    def _info(self, action, hand_touch, eye_gaze, reward, penalty) -> dict[str, Any]:
+        return {
+            "action": action,
+            "hand_touch": hand_touch,
+            "eye_gaze": eye_gaze,
+            "action_reward": reward,
+            "timeout_penalty": penalty,
+            "emotion_group": self.human.group,
+            "human_distance": distance(self.human.xy, self.robot.xy),
+            "frame_labels": list(self.frame_labels),
+            "step": self.steps,
+            "sim_time": self.now,
+        }

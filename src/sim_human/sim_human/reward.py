@@ -1,0 +1,50 @@
+"""The one reward function, used by the in-process environment, the recorder and offline training.
+
+SimDRLSR computes the reward from the events of the action window with a table the agent sends
+(``reward <name>:<v>``); the values default to the SocialDQN paper's Table 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+
+@dataclass(frozen=True)
+class RewardTable:
+    hs_success: float = 1.0  # handshake, hand touched
+    hs_fail: float = -0.2  # handshake, no touch
+    eg_success: float = 0.0  # wave with mutual attention (0 on purpose: paper §4.5)
+    eg_fail: float = -0.1  # wave without it
+    neutral: float = 0.0  # wait and look
+    ep_fail: float = -1.0  # episode timed out without a successful handshake
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any] | None) -> RewardTable:
+        values = dict(values or {})
+        unknown = sorted(set(values) - {f.name for f in fields(cls)})
+        if unknown:
+            raise ValueError(f"unknown reward entry(ies): {', '.join(unknown)}")
+        return cls(**{k: float(v) for k, v in values.items()})
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def action_reward(table: RewardTable, action: str, hand_touch: bool, eye_gaze: bool) -> float:
+    """Reward of one action from the events of its window (touch and gaze, never the reward sign)."""
+    if action == "handshake":
+        return table.hs_success if hand_touch else table.hs_fail
+    if action == "wave":
+        return table.eg_success if eye_gaze else table.eg_fail
+    if action in ("wait", "look"):
+        return table.neutral
+    raise ValueError(f"unknown action {action!r}")
+
+
+def timeout_penalty(table: RewardTable, truncated: bool, handshake_success: bool) -> float:
+    """``ep_fail`` on a time-out without success, added to (not replacing) the last step's reward.
+
+    The reference overwrote the last reward with ep_fail even after a successful handshake (flaw 3).
+    """
+    return table.ep_fail if truncated and not handshake_success else 0.0

@@ -1,0 +1,93 @@
+"""The simulated robot body (SimDRLSR ``RobotInteraction.cs``): head yaw, focus and action timing."""
+
+from __future__ import annotations
+
+import math
+import random
+
+from sim_human.config import SimConfig
+from sim_human.world import ROBOT_XY, ROBOT_YAW, bearing_to, wrap_angle
+
+ACTIONS = ("wait", "look", "wave", "handshake")
+
+
+class SimRobot:
+    """Executes one action at a time; ``action is None`` is SimDRLSR's DoNothing (between actions)."""
+
+    def __init__(self, config: SimConfig, rng: random.Random) -> None:
+        self.config = config
+        self.rng = rng
+        self.xy = ROBOT_XY
+        self.yaw = ROBOT_YAW
+        self.focus_limit = math.radians(config.robot_focus_yaw_deg)
+        self.search_half_angle = math.radians(config.camera_hfov_deg + config.search_offset_h_deg) / 2
+        self.reset()
+
+    def reset(self) -> None:
+        self.head_yaw = 0.0  # relative to the body, radians
+        self.head_target = 0.0
+        self.focused = False
+        self.action: str | None = None
+        self.action_start = 0.0
+        self.action_end = 0.0
+        self.last_action: str | None = None
+        self.last_action_end = -math.inf
+        self.step = 0
+        self._next_wait_look = 0.0
+
+    # --- actions ---
+    def start_action(self, action: str, now: float) -> None:
+        if action not in ACTIONS:
+            raise ValueError(f"unknown robot action {action!r}")
+        self.step += 1
+        self.action = action
+        self.action_start = now
+        self.action_end = now + self.config.action_min_duration_s
+        self.focused = False  # focus is cleared at each new robot action
+        self._next_wait_look = now
+
+    def extend_action_until(self, end: float) -> None:
+        """Keep the action running (the handshake's closing motion after a touch)."""
+        self.action_end = max(self.action_end, end)
+
+    def finish_action(self, now: float) -> None:
+        self.last_action = self.action
+        self.last_action_end = now
+        self.action = None
+
+    def offer_window_open(self, now: float) -> bool:
+        """The "Try Handshake" animator state: the hand is offered."""
+        if self.action != "handshake":
+            return False
+        start, end = self.config.offer_window_s
+        return start <= now - self.action_start < end
+
+    def perceived_action(self, now: float) -> str:
+        """The action as a human perceives it (``simdrlsr-human-model.md`` §3)."""
+        if self.action is not None:
+            if self.action == "handshake" and not self.offer_window_open(now):
+                return "look"  # "Try Handshake" not (yet or any more) showing
+            return self.action
+        if self.last_action is not None and now - self.last_action_end < self.config.perceived_action_hold_s:
+            return "look" if self.last_action == "handshake" else self.last_action
+        return "wait"
+
+    # --- per-tick update ---
+    def can_see(self, head_xy: tuple[float, float]) -> bool:
+        """Look's visibility test: within +-22 deg of the neutral pose and the search cone of the head."""
+        bearing = wrap_angle(bearing_to(self.xy, head_xy) - self.yaw)
+        return abs(bearing) <= self.focus_limit and abs(bearing - self.head_yaw) <= self.search_half_angle
+
+    def tick(self, now: float, dt: float, human_xy: tuple[float, float]) -> None:
+        if self.action == "wait":
+            if now >= self._next_wait_look:
+                # every 5 s an integer neck yaw in [-22, 22) degrees
+                self.head_target = math.radians(self.rng.randrange(-22, 22))
+                self._next_wait_look = now + self.config.wait_look_period_s
+        elif self.action is not None:  # look, wave and handshake all track the nearest visible person
+            self.focused = self.can_see(human_xy)
+        if self.focused:  # tracking continues through the capture, where the focus is kept
+            bearing = wrap_angle(bearing_to(self.xy, human_xy) - self.yaw)
+            self.head_target = max(-self.focus_limit, min(self.focus_limit, bearing))
+        alpha = 1.0 - math.exp(-dt / self.config.neck_time_constant_s)
+        self.head_yaw += (self.head_target - self.head_yaw) * alpha

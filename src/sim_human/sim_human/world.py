@@ -1,0 +1,81 @@
+"""The room: robot pose, named waypoints, the human's scripted route and spawn points.
+
+SimDRLSR's ``Library.unity`` geometry is not published, so this is the recommended stand-in of
+``simdrlsr-human-model.md`` §10: a 20 x 12 m hall, the robot at one end facing in (+x), waypoints
+1-15 m away, a ``bernadette.txt``-like loop that passes the ``Robot`` marker 1 m in front of it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+ROBOT_XY = (0.0, 0.0)
+ROBOT_YAW = 0.0  # the robot faces +x, into the hall
+HALL_X = (-1.0, 19.0)
+HALL_Y = (-6.0, 6.0)
+
+WAYPOINTS: dict[str, tuple[float, float]] = {
+    "Robot": (1.0, 0.0),  # the marker the Move reaction walks to
+    "LibraryHall": (9.0, 0.5),
+    "Counter1": (4.0, -4.5),
+    "Counter2": (6.5, 4.0),
+    "Shelf1": (11.0, -2.5),
+    "Shelf2": (13.5, 3.0),
+    "Window": (3.0, 4.5),
+    "Exit1": (15.0, -5.0),
+    "Exit2": (15.0, 5.0),
+}
+
+
+@dataclass(frozen=True)
+class TaskCommand:
+    """One line of a CmdBehaviors script: walk to a waypoint, or wait in place."""
+
+    kind: str  # "walk" | "wait"
+    waypoint: str = ""
+    seconds: float = 0.0
+
+
+# LibraryHall -> Counter2 -> Exit1 -> ... -> Robot -> Counter2 -> Exit2, as in bernadette.txt.
+DEFAULT_ROUTE: tuple[TaskCommand, ...] = (
+    TaskCommand("walk", "LibraryHall"),
+    TaskCommand("walk", "Counter2"),
+    TaskCommand("wait", seconds=2.0),
+    TaskCommand("walk", "Exit1"),
+    TaskCommand("walk", "Shelf1"),
+    TaskCommand("wait", seconds=3.0),
+    TaskCommand("walk", "Robot"),
+    TaskCommand("wait", seconds=2.0),
+    TaskCommand("walk", "Window"),
+    TaskCommand("walk", "Counter2"),
+    TaskCommand("walk", "Exit2"),
+    TaskCommand("walk", "Shelf2"),
+    TaskCommand("walk", "Counter1"),
+    TaskCommand("wait", seconds=2.0),
+)
+
+# Eight spawn points: close (<= 2 m), middle (2-6 m) and far (> 6 m) from the robot.
+SPAWN_POINTS: tuple[tuple[float, float], ...] = (
+    (1.6, 0.7),
+    (1.5, -1.0),
+    (3.5, 1.5),
+    (4.5, -2.0),
+    (5.5, 0.5),
+    (8.0, 1.0),
+    (11.0, -3.0),
+    (14.0, 2.0),
+)
+
+
+def bearing_to(origin: tuple[float, float], target: tuple[float, float]) -> float:
+    return math.atan2(target[1] - origin[1], target[0] - origin[0])
+
+
+def wrap_angle(angle: float) -> float:
+    """Wrap to (-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def distance(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
