@@ -1,0 +1,23 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "socialdqn_agent"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["presets/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "matplotlib", "lz4", "sim_human"],
+    zip_safe=False,
+    description="SocialDQN: Q-network, replay, DQN learner, training/evaluation CLI and (later) the agent node.",
+    license="GPL-3.0-only",
+    python_requires=">=3.10",
+    entry_points={"console_scripts": ["socialdqn = socialdqn_agent.cli:main"]},
+)

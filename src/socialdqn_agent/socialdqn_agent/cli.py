@@ -1,0 +1,120 @@
+"""The ``socialdqn`` command: train, evaluate and report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from socialdqn_agent.checkpoint import CheckpointError, load_network, resolve_checkpoint
+from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
+
+
+def _train(args: argparse.Namespace) -> int:
+    from socialdqn_agent.runs import new_run_dir
+    from socialdqn_agent.train import resume_run, start_run
+
+    if args.resume:
+        run_dir = Path(args.resume).resolve()
+        trainer = resume_run(run_dir)
+        print(f"resuming {run_dir} at episode {trainer.episode}")
+    else:
+        config = build_config(args.preset, args.set, episodes=args.episodes, seed=args.seed,
+                              social=False if args.no_social else None, device=args.device)
+        run_dir = new_run_dir(args.runs_dir)
+        trainer = start_run(config, run_dir)
+        network = trainer.learner.online
+        print(f"run folder: {run_dir}")
+        print(f"network: {type(network).__name__}, {network.parameter_count():,} parameters "
+              f"({config.env.num_emotion_classes} emotion classes), device {trainer.learner.device}")
+    checkpoint = trainer.train(progress=not args.no_progress)
+    print(f"checkpoint: {checkpoint}")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    import torch
+
+    from socialdqn_agent.checkpoint import load_checkpoint
+    from socialdqn_agent.evaluate import greedy_policy, random_policy, run_protocol
+    from socialdqn_agent.runs import read_metrics, write_metrics
+
+    checkpoint = resolve_checkpoint(args.run)
+    run_dir = checkpoint.parent
+    config = TrainConfig.from_dict(load_checkpoint(checkpoint)["config"])
+    runs = args.runs or config.evaluation.runs
+    steps = args.steps or config.evaluation.steps
+    device = "cuda" if torch.cuda.is_available() else "cpu"
+    metrics = read_metrics(run_dir)
+    for policy in args.policy or ["greedy", "random"]:
+        if policy == "greedy":
+            network, _ = load_network(checkpoint, device, expect_emotions=config.env.num_emotion_classes)
+            act = greedy_policy(network, device)
+        else:
+            import numpy as np
+
+            act = random_policy(np.random.default_rng(args.seed))
+        result = run_protocol(policy, act, config.env, config.rewards, runs, steps, seed=args.seed,
+                              progress=not args.no_progress)
+        metrics[policy] = result
+        print(f"{policy:>6}: {result['mean_return']:+.2f} +- {result['std_return']:.2f} "
+              f"(with time-outs {result['mean_return_with_timeout']:+.2f}); handshakes "
+              f"{result['handshake_success']} ok / {result['handshake_fail']} failed; waves "
+              f"{result['wave_success']} ok / {result['wave_fail']} failed")
+    write_metrics(run_dir, metrics)
+    print(f"metrics: {run_dir / 'metrics.json'}")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from socialdqn_agent.report import make_report
+
+    for path in make_report(Path(args.run)):
+        print(path)
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    main = argparse.ArgumentParser(prog="socialdqn", description=__doc__)
+    sub = main.add_subparsers(dest="command", required=True)
+
+    train = sub.add_parser("train", help="train against the in-process simulated human")
+    train.add_argument("--preset", default="paper", help=f"one of {', '.join(preset_names())}, or a YAML path")
+    train.add_argument("--episodes", type=int)
+    train.add_argument("--seed", type=int)
+    train.add_argument("--no-social", action="store_true", help="image-only network (the paper's ablation)")
+    train.add_argument("--device", help="auto | cpu | cuda[:N]")
+    train.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                       help="override a preset value, e.g. --set learner.lr=1e-4 (repeatable)")
+    train.add_argument("--runs-dir", default="runs")
+    train.add_argument("--resume", metavar="RUN", help="continue a killed run from its last checkpoint")
+    train.add_argument("--no-progress", action="store_true")
+    train.set_defaults(func=_train)
+
+    evaluate = sub.add_parser("evaluate", help="the paper's protocol: greedy and/or random policy")
+    evaluate.add_argument("run", help="run folder (e.g. runs/latest) or checkpoint file")
+    evaluate.add_argument("--policy", action="append", choices=["greedy", "random"],
+                          help="policy to evaluate (repeatable; default both)")
+    evaluate.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
+    evaluate.add_argument("--steps", type=int, help="consecutive steps per run (paper: 500)")
+    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--no-progress", action="store_true")
+    evaluate.set_defaults(func=_evaluate)
+
+    report = sub.add_parser("report", help="PNG plots of the paper's figures for a run")
+    report.add_argument("run")
+    report.set_defaults(func=_report)
+    return main
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, CheckpointError, FileNotFoundError) as error:
+        print(f"socialdqn {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

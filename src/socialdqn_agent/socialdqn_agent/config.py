@@ -1,0 +1,194 @@
+"""Training configuration: one YAML file per preset (``presets/*.yaml``), overridable from the CLI.
+
+The YAML is the single source of truth for a preset; this module only loads, overrides and
+validates it into typed sections so a typo or a bad value fails before any training starts.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from sim_human.config import SimConfig
+from sim_human.reward import RewardTable
+
+from socialdqn_agent.learner import LearnerConfig
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot be used, with the reason."""
+
+
+PRESETS_DIR = Path(str(resources.files("socialdqn_agent") / "presets"))
+_TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
+             "exploration", "checkpoint_every", "evaluation", "git_commit"}
+
+
+def preset_names() -> list[str]:
+    return sorted(path.stem for path in PRESETS_DIR.glob("*.yaml"))
+
+
+def load_preset(name_or_path: str) -> dict[str, Any]:
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = PRESETS_DIR / f"{name_or_path}.yaml"
+        if not path.exists():
+            raise ConfigError(f"unknown preset {name_or_path!r}; choose one of {', '.join(preset_names())}")
+    with open(path) as handle:
+        data = yaml.safe_load(handle)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: a preset must be a mapping")
+    return data
+
+
+def apply_override(config: dict[str, Any], assignment: str) -> None:
+    """Apply ``a.b.c=value`` (the value parsed as YAML) in place."""
+    key, sep, raw = assignment.partition("=")
+    if not sep or not key:
+        raise ConfigError(f"override {assignment!r} must look like section.key=value")
+    parts = key.strip().split(".")
+    node = config
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"override {assignment!r}: {part} is not a section")
+    node[parts[-1]] = yaml.safe_load(raw)
+
+
+@dataclass
+class ReplaySection:
+    capacity: int = 50000
+    min_size: int = 300
+    storage: str = "lz4"
+
+
+@dataclass
+class UpdatesSection:
+    every: str = "episode"  # episode | step
+    interval: int = 1
+    count: int = 1
+
+
+@dataclass
+class ExplorationSection:
+    kind: str = "exponential_per_episode"  # or linear_per_step
+    start: float = 1.0
+    end: float = 0.05
+    decay: float = 0.999
+
+    def epsilon(self, episode: int, global_step: int) -> float:
+        if self.kind == "exponential_per_episode":
+            return max(self.end, self.start * self.decay**episode)
+        fraction = min(1.0, global_step / self.decay)
+        return self.start + fraction * (self.end - self.start)
+
+
+@dataclass
+class EvaluationSection:
+    runs: int = 5
+    steps: int = 500
+
+
+def _section(cls, values: Any, name: str):
+    if values is None:
+        return cls()
+    if not isinstance(values, dict):
+        raise ConfigError(f"section {name!r} must be a mapping")
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ConfigError(f"unknown key(s) in {name}: {', '.join(unknown)}")
+    try:
+        return cls(**values)
+    except (TypeError, ValueError) as error:
+        raise ConfigError(f"{name}: {error}") from error
+
+
+@dataclass
+class TrainConfig:
+    raw: dict[str, Any]
+    preset: str
+    seed: int
+    episodes: int
+    social: bool
+    device: str
+    env: SimConfig
+    rewards: RewardTable
+    learner: LearnerConfig
+    replay: ReplaySection
+    updates: UpdatesSection
+    exploration: ExplorationSection
+    checkpoint_every: int
+    evaluation: EvaluationSection
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        data = copy.deepcopy(data)
+        unknown = sorted(set(data) - _TOP_KEYS)
+        if unknown:
+            raise ConfigError(f"unknown top-level key(s): {', '.join(unknown)}")
+        try:
+            env = SimConfig.from_dict(data.get("env"))
+            rewards = RewardTable.from_dict(data.get("rewards"))
+        except (TypeError, ValueError) as error:
+            raise ConfigError(str(error)) from error
+        config = cls(
+            raw=data,
+            preset=str(data.get("preset", "custom")),
+            seed=int(data.get("seed", 0)),
+            episodes=int(data.get("episodes", 1000)),
+            social=bool(data.get("social", True)),
+            device=str(data.get("device", "auto")),
+            env=env,
+            rewards=rewards,
+            learner=_section(LearnerConfig, data.get("learner"), "learner"),
+            replay=_section(ReplaySection, data.get("replay"), "replay"),
+            updates=_section(UpdatesSection, data.get("updates"), "updates"),
+            exploration=_section(ExplorationSection, data.get("exploration"), "exploration"),
+            checkpoint_every=int(data.get("checkpoint_every", 250)),
+            evaluation=_section(EvaluationSection, data.get("evaluation"), "evaluation"),
+        )
+        config.validate()
+        return config
+
+    def validate(self) -> None:
+        if self.episodes < 1:
+            raise ConfigError("episodes must be >= 1")
+        if self.updates.every not in ("episode", "step") or self.updates.interval < 1 or self.updates.count < 0:
+            raise ConfigError("updates: every must be episode|step, interval >= 1, count >= 0")
+        if self.exploration.kind not in ("exponential_per_episode", "linear_per_step"):
+            raise ConfigError("exploration.kind must be exponential_per_episode or linear_per_step")
+        if not 0 <= self.exploration.end <= self.exploration.start <= 1:
+            raise ConfigError("exploration: need 0 <= end <= start <= 1")
+        if self.replay.storage not in ("lz4", "ram", "memmap"):
+            raise ConfigError("replay.storage must be lz4, ram or memmap")
+        if self.replay.min_size < self.learner.batch_size:
+            raise ConfigError("replay.min_size must be at least learner.batch_size")
+        if self.device not in ("auto", "cpu", "cuda") and not self.device.startswith("cuda:"):
+            raise ConfigError("device must be auto, cpu or cuda[:N]")
+
+    def torch_device(self) -> str:
+        if self.device != "auto":
+            return self.device
+        import torch
+
+        return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def build_config(preset: str = "paper", overrides: list[str] | None = None, **explicit: Any) -> TrainConfig:
+    """A preset, then ``section.key=value`` overrides, then explicit CLI flags (None = not given)."""
+    data = load_preset(preset)
+    for assignment in overrides or []:
+        apply_override(data, assignment)
+    for key, value in explicit.items():
+        if value is not None:
+            data[key] = value
+    return TrainConfig.from_dict(data)
+
+
+def dump_yaml(data: dict[str, Any]) -> str:
+    return yaml.safe_dump(data, sort_keys=False)

@@ -1,0 +1,46 @@
+# The `make run` budget: about 10 minutes of training on 2 CPU cores. Same network, rewards and
+# simulator as `paper`; more gradient steps per environment step, a faster epsilon schedule,
+# Double DQN, Huber loss and hard target updates so it learns in ~1,000 episodes.
+preset: fast
+seed: 0
+episodes: 1000
+social: true
+device: auto
+env:
+  max_steps: 25
+  num_emotion_classes: 4
+rewards:
+  hs_success: 1.0
+  hs_fail: -0.2
+  eg_success: 0.0
+  eg_fail: -0.1
+  neutral: 0.0
+  ep_fail: -1.0
+learner:
+  optimizer: adam
+  lr: 2.5e-4
+  gamma: 0.99
+  batch_size: 32
+  loss: huber
+  double_dqn: true
+  grad_clip: 10.0
+  target_update: hard
+  tau: 1.0
+  target_update_every: 250
+replay:
+  capacity: 20000
+  min_size: 500
+  storage: lz4
+updates:
+  every: step
+  interval: 4
+  count: 1
+exploration:
+  kind: linear_per_step
+  start: 1.0
+  end: 0.05
+  decay: 10000
+checkpoint_every: 100
+evaluation:
+  runs: 5
+  steps: 500

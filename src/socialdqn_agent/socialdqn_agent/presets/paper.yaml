@@ -1,0 +1,45 @@
+# The reference run of the SocialDQN paper (results/20220209_201938/hyperparams.py, run 20220214_052339),
+# with the fixes of socialdqn-reference.md §5: target copied at start, BatchNorm synced, truncation bootstraps.
+preset: paper
+seed: 0
+episodes: 15000
+social: true          # false = the "without social signals" ablation (image-only network)
+device: auto          # auto | cpu | cuda
+env:                  # sim_human.config.SimConfig fields
+  max_steps: 25
+  num_emotion_classes: 4
+rewards:              # paper Table 1
+  hs_success: 1.0
+  hs_fail: -0.2
+  eg_success: 0.0
+  eg_fail: -0.1
+  neutral: 0.0
+  ep_fail: -1.0
+learner:
+  optimizer: adam
+  lr: 2.5e-4
+  gamma: 0.99
+  batch_size: 64
+  loss: mse
+  double_dqn: false
+  grad_clip: null
+  target_update: soft
+  tau: 1.0e-3
+  target_update_every: 1
+replay:
+  capacity: 50000
+  min_size: 300       # replay_initial: learning starts once the buffer holds more
+  storage: lz4        # lz4 | ram | memmap
+updates:
+  every: episode      # episode | step
+  interval: 1         # episodes (or steps) between learning phases
+  count: 1            # gradient steps per learning phase
+exploration:
+  kind: exponential_per_episode   # or linear_per_step
+  start: 1.0
+  end: 0.05
+  decay: 0.999        # per episode (exponential) / number of steps to reach `end` (linear)
+checkpoint_every: 250 # episodes
+evaluation:
+  runs: 5
+  steps: 500

@@ -1,0 +1,132 @@
+"""PNG plots of the paper's figures from a run folder's training log and metrics.
+
+Fig. 7A: return moving average +- std over training. Fig. 7B: the same per emotion group.
+Fig. 8: action proportions per emotion group over training. Fig. 9: greedy vs random.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from sim_human.robot import ACTIONS  # noqa: E402
+from sim_human.tables import EMOTION_GROUPS  # noqa: E402
+
+from socialdqn_agent.runs import LOG_NAME, PLOTS_DIR, read_metrics  # noqa: E402
+
+WINDOW = 100
+GROUP_COLOURS = {"neutral": "tab:gray", "positive": "tab:green", "negative": "tab:red"}
+
+
+def read_log(run_dir: Path) -> list[dict[str, str]]:
+    with open(run_dir / LOG_NAME, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def moving_stats(values: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """Trailing moving mean and std (shorter windows at the start)."""
+    means, stds = np.empty(len(values)), np.empty(len(values))
+    cumsum = np.concatenate(([0.0], np.cumsum(values)))
+    cumsq = np.concatenate(([0.0], np.cumsum(values**2)))
+    for i in range(len(values)):
+        lo = max(0, i + 1 - window)
+        n = i + 1 - lo
+        mean = (cumsum[i + 1] - cumsum[lo]) / n
+        means[i] = mean
+        stds[i] = np.sqrt(max(0.0, (cumsq[i + 1] - cumsq[lo]) / n - mean**2))
+    return means, stds
+
+
+def _band(ax, x, values, window, colour, label) -> None:
+    mean, std = moving_stats(values, window)
+    ax.plot(x, mean, color=colour, label=label, lw=1.2)
+    ax.fill_between(x, mean - std, mean + std, color=colour, alpha=0.2)
+
+
+def plot_returns(rows, out: Path, window: int = WINDOW) -> Path:
+    returns = np.array([float(r["return"]) for r in rows])
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    _band(ax, np.arange(1, len(returns) + 1), returns, window, "tab:blue", f"{window}-episode moving average")
+    ax.set(xlabel="episode", ylabel="episode return", title="Fig. 7A: return during training")
+    ax.legend(loc="lower right")
+    ax.grid(alpha=0.3)
+    return _save(fig, out / "fig7a_return.png")
+
+
+def plot_returns_per_group(rows, out: Path, window: int = WINDOW) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for group in EMOTION_GROUPS:
+        chosen = [r for r in rows if r["emotion_group"] == group]
+        if chosen:
+            values = np.array([float(r["return"]) for r in chosen])
+            x = np.array([int(r["episode"]) for r in chosen])
+            _band(ax, x, values, window, GROUP_COLOURS[group], group)
+    ax.set(xlabel="episode", ylabel="episode return", title="Fig. 7B: return per emotion group")
+    ax.legend(loc="lower right")
+    ax.grid(alpha=0.3)
+    return _save(fig, out / "fig7b_return_per_group.png")
+
+
+def plot_action_proportions(rows, out: Path, window: int = WINDOW) -> Path:
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), sharey=True)
+    for ax, group in zip(axes, EMOTION_GROUPS):
+        chosen = [r for r in rows if r["emotion_group"] == group]
+        if chosen:
+            counts = np.array([[int(r[f"n_{a}"]) for a in ACTIONS] for r in chosen], float)
+            x = np.array([int(r["episode"]) for r in chosen])
+            kernel = np.ones(min(window, len(chosen)))
+            sums = np.stack([np.convolve(counts[:, k], kernel)[: len(chosen)] for k in range(len(ACTIONS))], 1)
+            shares = sums / np.maximum(sums.sum(1, keepdims=True), 1)
+            ax.stackplot(x, shares.T, labels=ACTIONS, alpha=0.85)
+        ax.set(title=f"{group} humans", xlabel="episode", ylim=(0, 1))
+    axes[0].set_ylabel("share of actions")
+    axes[-1].legend(loc="upper right", fontsize=8)
+    fig.suptitle("Fig. 8: action proportions per emotion group during training")
+    return _save(fig, out / "fig8_actions_per_group.png")
+
+
+def plot_evaluation(metrics: dict, out: Path) -> Path | None:
+    policies = [p for p in ("greedy", "random") if p in metrics]
+    if not policies:
+        return None
+    fig, (ax_r, ax_c) = plt.subplots(1, 2, figsize=(10, 3.6))
+    means = [metrics[p]["mean_return"] for p in policies]
+    stds = [metrics[p]["std_return"] for p in policies]
+    ax_r.bar(policies, means, yerr=stds, capsize=6, color=["tab:blue", "tab:orange"][: len(policies)])
+    ax_r.axhline(0, color="black", lw=0.8)
+    ax_r.set(ylabel="cumulative reward per run", title=f"Fig. 9A: {metrics[policies[0]]['runs']} runs x "
+             f"{metrics[policies[0]]['steps_per_run']} steps")
+    keys = ["handshake_success", "handshake_fail", "wave_success", "wave_fail"]
+    x = np.arange(len(keys))
+    width = 0.8 / len(policies)
+    for i, p in enumerate(policies):
+        ax_c.bar(x + i * width, [metrics[p][k] for k in keys], width, label=p)
+    ax_c.set_xticks(x + width * (len(policies) - 1) / 2, [k.replace("_", "\n") for k in keys])
+    ax_c.set(ylabel="count (all runs)", title="Fig. 9B: successes and failures")
+    ax_c.legend()
+    return _save(fig, out / "fig9_greedy_vs_random.png")
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def make_report(run_dir: Path) -> list[Path]:
+    out = run_dir / PLOTS_DIR
+    out.mkdir(exist_ok=True)
+    rows = read_log(run_dir)
+    paths = []
+    if rows:
+        paths += [plot_returns(rows, out), plot_returns_per_group(rows, out), plot_action_proportions(rows, out)]
+    evaluation = plot_evaluation(read_metrics(run_dir), out)
+    if evaluation:
+        paths.append(evaluation)
+    return paths

@@ -1,0 +1,63 @@
+"""Run folders: ``runs/<timestamp>/`` with the config written at start, and a ``runs/latest`` link."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+CONFIG_NAME = "config.yaml"
+LOG_NAME = "train_log.csv"
+METRICS_NAME = "metrics.json"
+REPLAY_NAME = "replay.pkl"
+PLOTS_DIR = "plots"
+
+
+def git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                             cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() or None
+
+
+def new_run_dir(root: str | Path = "runs") -> Path:
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path, suffix = root / stamp, 1
+    while path.exists():
+        suffix += 1
+        path = root / f"{stamp}-{suffix}"
+    path.mkdir()
+    link_latest(path)
+    return path
+
+
+def link_latest(run_dir: Path) -> None:
+    """Point ``<root>/latest`` at the run, replacing the link atomically."""
+    link = run_dir.parent / "latest"
+    tmp = run_dir.parent / f".latest.{os.getpid()}"
+    if tmp.is_symlink() or tmp.exists():
+        tmp.unlink()
+    tmp.symlink_to(run_dir.name)
+    os.replace(tmp, link)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def read_metrics(run_dir: Path) -> dict[str, Any]:
+    path = run_dir / METRICS_NAME
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def write_metrics(run_dir: Path, metrics: dict[str, Any]) -> None:
+    atomic_write_text(run_dir / METRICS_NAME, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
