@@ -4,9 +4,11 @@ for the values the sources leave open (``simdrlsr-human-model.md`` §10), all ov
 from __future__ import annotations
 
 import json
+import types
+import typing
 from dataclasses import asdict, dataclass, field, fields
 from functools import cache
-from typing import Any
+from typing import Any, TypeVar
 
 from sim_human.tables import data_dir
 
@@ -25,6 +27,48 @@ _HUMAN = "human_AvatarBehaviors_1b1af88"
 _FACE = "face_detection_EventDetector_1b1af88"
 _ROBOT = "robot_RobotInteraction_2917947b"
 _CAPTURE = "camera_capture_ConfigureSaveImage_RLAgent"
+
+
+T = TypeVar("T")
+
+
+def _coerce(value: Any, hint: Any, name: str) -> Any:
+    """Convert a YAML/CLI value to the annotated type (YAML reads ``1e-4`` as a string)."""
+    options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else ()
+    if options:
+        if value is None and type(None) in options:
+            return None
+        hint = next(option for option in options if option is not type(None))
+    try:
+        if hint is bool:
+            if isinstance(value, bool):
+                return value
+            raise TypeError
+        if hint in (int, float):
+            if isinstance(value, bool):
+                raise TypeError
+            converted = hint(float(value)) if hint is int else float(value)
+            if hint is int and float(value) != converted:
+                raise TypeError
+            return converted
+        if hint is str:
+            if not isinstance(value, str):
+                raise TypeError
+            return value
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {getattr(hint, '__name__', hint)}, not {value!r}") from None
+    return value
+
+
+def dataclass_from_dict(cls: type[T], values: dict[str, Any] | None, section: str) -> T:
+    """Build a config dataclass from a mapping: unknown keys and badly typed values fail loudly."""
+    values = dict(values or {})
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"unknown {section} option(s): {', '.join(unknown)}")
+    hints = typing.get_type_hints(cls)
+    return cls(**{key: _coerce(value, hints[key], f"{section}.{key}") for key, value in values.items()})
 
 
 @dataclass
@@ -61,7 +105,7 @@ class SimConfig:
     camera_height_m: float = 1.15  # (choice) Pepper's top camera
     tick_s: float = 0.1  # (choice) simulated-time resolution of the world update
     alternate_neutral_hsclose: bool = False  # use the ad04963 Neutral HSClose row (10/0/0/0/90)
-    emotion_override: str | None = None  # fix the group ('neutral'|'positive'|'negative') for every episode
+    emotion_override: str | None = None  # fix the group for every episode (group or Ekman name)
 
     # --- the agent-facing episode ---
     max_steps: int = 25  # SocialDQN's t_steps: truncation (not termination) after this many steps
@@ -71,21 +115,17 @@ class SimConfig:
     def __post_init__(self) -> None:
         if self.num_emotion_classes not in (2, 4, 8):
             raise ValueError(f"num_emotion_classes must be 2, 4 or 8, not {self.num_emotion_classes}")
-        if self.emotion_override not in (None, "neutral", "positive", "negative"):
-            raise ValueError(f"emotion_override must be neutral, positive or negative, not {self.emotion_override!r}")
+        if self.emotion_override is not None:
+            from sim_human.emotions import override_group
+
+            override_group(self.emotion_override)  # validates
         if not 0 < self.tick_s <= 0.5:
             raise ValueError("tick_s must be in (0, 0.5] s")
         self.offer_window_s = tuple(float(v) for v in self.offer_window_s)  # type: ignore[assignment]
 
     @classmethod
     def from_dict(cls, values: dict[str, Any] | None) -> SimConfig:
-        """Build from a config section, refusing unknown keys so typos fail loudly."""
-        values = dict(values or {})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown simulator option(s): {', '.join(unknown)}")
-        return cls(**values)
+        return dataclass_from_dict(cls, values, "simulator")
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)

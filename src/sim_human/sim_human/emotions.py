@@ -41,6 +41,22 @@ _GROUPING = {
 
 # What the simulated face shows for each SimDRLSR emotion group (HumanAgentsManagement.cs).
 GROUP_TO_EKMAN = {"neutral": "neutral", "positive": "enjoyment", "negative": "sadness"}
+EKMAN_NAMES = ("neutral", "anger", "contempt", "disgust", "enjoyment", "fear", "sadness", "surprise")
+
+
+def override_group(name: str) -> str:
+    """SimDRLSR's ``setEmotionToHumans``: a group name or a lowercase Ekman name -> the group.
+
+    As in the simulator, Ekman names outside its three groups (anger, fear, ...) fall back to
+    neutral. Names that are neither raise, so a typo cannot silently become neutral.
+    """
+    key = name.strip().lower()
+    if key in GROUP_TO_EKMAN:
+        return key
+    if key in EKMAN_NAMES:
+        return {"enjoyment": "positive", "sadness": "negative"}.get(key, "neutral")
+    raise ValueError(f"emotion_override must be a group {tuple(GROUP_TO_EKMAN)} or an Ekman name {EKMAN_NAMES}, "
+                     f"not {name!r}")
 
 
 def group_label(label: str, num_classes: int = 4) -> str | None:

@@ -17,7 +17,7 @@ from gymnasium import spaces
 
 from sim_human.camera import Camera, to_network_frame
 from sim_human.config import SimConfig
-from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot
+from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot, override_group
 from sim_human.human import SimHuman
 from sim_human.reward import RewardTable, action_reward, timeout_penalty
 from sim_human.robot import ACTIONS, SimRobot
@@ -57,7 +57,8 @@ class SocialEnv(gym.Env):
         super().reset(seed=seed)
         if seed is not None:
             self.rng.seed(seed)
-        group = self.config.emotion_override or self.rng.choice(EMOTION_GROUPS)
+        override = self.config.emotion_override
+        group = override_group(override) if override else self.rng.choice(EMOTION_GROUPS)
         spawn = self.rng.choice(SPAWN_POINTS)
         toward = bearing_to(spawn, self.robot.xy)
         heading = toward + self.rng.choice((0.0, math.pi, math.pi / 2, -math.pi / 2)) + self.rng.uniform(-0.4, 0.4)

@@ -6,8 +6,10 @@ SimDRLSR computes the reward from the events of the action window with a table t
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any
+
+from sim_human.config import dataclass_from_dict
 
 
 @dataclass(frozen=True)
@@ -21,11 +23,7 @@ class RewardTable:
 
     @classmethod
     def from_dict(cls, values: dict[str, Any] | None) -> RewardTable:
-        values = dict(values or {})
-        unknown = sorted(set(values) - {f.name for f in fields(cls)})
-        if unknown:
-            raise ValueError(f"unknown reward entry(ies): {', '.join(unknown)}")
-        return cls(**{k: float(v) for k, v in values.items()})
+        return dataclass_from_dict(cls, values, "reward")
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -95,7 +95,8 @@ class ReactionTables:
     def draw(self, group: str, mode: str, action: str, band: str, rng: random.Random) -> str:
         """One draw of the simulator's sampler: the first cumulative threshold >= u."""
         u = rng.random()
-        for decision, threshold in zip(DECISIONS, cumulative_thresholds(self.row(group, mode, action, band))):
+        thresholds = cumulative_thresholds(self.row(group, mode, action, band))
+        for decision, threshold in zip(DECISIONS, thresholds, strict=True):
             if threshold >= u:
                 return decision
         return DECISIONS[-1]

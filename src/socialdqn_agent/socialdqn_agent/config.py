@@ -7,13 +7,13 @@ validates it into typed sections so a typo or a bad value fails before any train
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
-from sim_human.config import SimConfig
+from sim_human.config import SimConfig, dataclass_from_dict
 from sim_human.reward import RewardTable
 
 from socialdqn_agent.learner import LearnerConfig
@@ -94,18 +94,12 @@ class EvaluationSection:
 
 
 def _section(cls, values: Any, name: str):
-    if values is None:
-        return cls()
-    if not isinstance(values, dict):
+    if values is not None and not isinstance(values, dict):
         raise ConfigError(f"section {name!r} must be a mapping")
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ConfigError(f"unknown key(s) in {name}: {', '.join(unknown)}")
     try:
-        return cls(**values)
+        return dataclass_from_dict(cls, values, name)
     except (TypeError, ValueError) as error:
-        raise ConfigError(f"{name}: {error}") from error
+        raise ConfigError(str(error)) from error
 
 
 @dataclass

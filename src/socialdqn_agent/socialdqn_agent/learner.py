@@ -133,9 +133,9 @@ class DQNLearner:
     def update_target(self) -> None:
         """Soft (Polyak) or hard update of the weights; BatchNorm running statistics are copied."""
         tau = self.config.tau if self.config.target_update == "soft" else 1.0
-        for target_p, online_p in zip(self.target.parameters(), self.online.parameters()):
+        for target_p, online_p in zip(self.target.parameters(), self.online.parameters(), strict=True):
             target_p.lerp_(online_p, tau)
-        for target_b, online_b in zip(self.target.buffers(), self.online.buffers()):
+        for target_b, online_b in zip(self.target.buffers(), self.online.buffers(), strict=True):
             target_b.copy_(online_b)
 
     # --- persistence ---

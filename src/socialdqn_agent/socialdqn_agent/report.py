@@ -74,7 +74,7 @@ def plot_returns_per_group(rows, out: Path, window: int = WINDOW) -> Path:
 
 def plot_action_proportions(rows, out: Path, window: int = WINDOW) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4), sharey=True)
-    for ax, group in zip(axes, EMOTION_GROUPS):
+    for ax, group in zip(axes, EMOTION_GROUPS, strict=True):
         chosen = [r for r in rows if r["emotion_group"] == group]
         if chosen:
             counts = np.array([[int(r[f"n_{a}"]) for a in ACTIONS] for r in chosen], float)
@@ -85,7 +85,8 @@ def plot_action_proportions(rows, out: Path, window: int = WINDOW) -> Path:
             ax.stackplot(x, shares.T, labels=ACTIONS, alpha=0.85)
         ax.set(title=f"{group} humans", xlabel="episode", ylim=(0, 1))
     axes[0].set_ylabel("share of actions")
-    axes[-1].legend(loc="upper right", fontsize=8)
+    if rows:
+        axes[-1].legend(*axes[0].get_legend_handles_labels(), loc="upper right", fontsize=8)
     fig.suptitle("Fig. 8: action proportions per emotion group during training")
     return _save(fig, out / "fig8_actions_per_group.png")
 

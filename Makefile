@@ -1,0 +1,46 @@
+# Two commands do all the set-up: `make run` and `make test` (see README.md).
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+PACKAGES := src/sim_human src/socialdqn_agent src/hri_perception src/pepper_bridge
+STAMP := $(VENV)/.installed
+PRESET ?= fast
+
+# Every ROS process started from here stays on this machine, in its own domain.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= 42
+
+.PHONY: install run test lint bench paper clean
+
+install: $(STAMP)
+
+$(STAMP): requirements.txt $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { \
+	  echo "error: could not create $(VENV); on Debian/Ubuntu: apt-get install python3-venv" >&2; exit 1; }
+	$(BIN)/python -m pip install --disable-pip-version-check -q --upgrade pip
+	$(BIN)/python -m pip install --disable-pip-version-check -r requirements.txt
+	$(BIN)/python -m pip install --disable-pip-version-check --no-deps $(foreach p,$(PACKAGES),-e $(p))
+	@touch $@
+
+run: $(STAMP)
+	$(BIN)/socialdqn train --preset $(PRESET)
+	$(BIN)/socialdqn evaluate runs/latest
+	$(BIN)/socialdqn report runs/latest
+
+paper: PRESET = paper
+paper: run
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+bench: $(STAMP)
+	$(BIN)/python bench/sim_speed.py
+	$(BIN)/python bench/replay_memory.py
+	$(BIN)/python bench/learner_speed.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

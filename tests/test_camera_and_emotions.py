@@ -1,0 +1,180 @@
+"""The robot camera's frames (geometry, faces, head yaw) and the emotion labels, groupings and one-hot."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from sim_human.camera import Camera, to_network_frame
+from sim_human.config import SimConfig
+from sim_human.emotions import CLASS_NAMES, NO_FACE, group_label, majority_class, one_hot, override_group
+
+ROBOT = (0.0, 0.0)
+FACING = math.pi  # a person on the +x axis facing the robot at the origin
+BEHIND = (-5.0, 0.0)  # behind the camera: not drawn
+
+
+@pytest.fixture(scope="module")
+def camera() -> Camera:
+    return Camera(SimConfig())
+
+
+def render(camera: Camera, human_xy: tuple[float, float], human_yaw: float = FACING,
+           head_yaw: float | None = None, robot_head_yaw: float = 0.0) -> np.ndarray:
+    head = human_yaw if head_yaw is None else head_yaw
+    return camera.render(robot_head_yaw, ROBOT, 0.0, human_xy, human_yaw, head)
+
+
+def person_mask(camera: Camera, frame: np.ndarray, robot_head_yaw: float = 0.0) -> np.ndarray:
+    """Pixels that differ from the empty room seen with the same head yaw."""
+    mask = frame != render(camera, BEHIND, robot_head_yaw=robot_head_yaw)
+    assert mask.any()
+    return mask
+
+
+def rows_and_cols(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+
+
+# --- camera ------------------------------------------------------------------------------------
+
+
+def test_frames_are_240x320_uint8_and_deterministic(camera: Camera) -> None:
+    frame = render(camera, (3.0, 0.5), 2.0, 2.5)
+    assert frame.shape == (240, 320) and frame.dtype == np.uint8
+    assert np.array_equal(frame, render(camera, (3.0, 0.5), 2.0, 2.5))
+    assert np.array_equal(frame, render(Camera(SimConfig()), (3.0, 0.5), 2.0, 2.5))
+
+
+def test_horizontal_position_follows_the_bearing(camera: Camera) -> None:
+    centre = camera.width / 2
+    positions = {}
+    for name, xy in {"left": (4.0, 1.0), "ahead": (4.0, 0.0), "right": (4.0, -1.0)}.items():
+        _, cols = rows_and_cols(person_mask(camera, render(camera, xy)))
+        positions[name] = cols.mean()
+    assert positions["left"] < centre - 30 and positions["right"] > centre + 30
+    assert abs(positions["ahead"] - centre) < 5
+
+
+def test_apparent_height_shrinks_with_distance(camera: Camera) -> None:
+    heights = []
+    for d in (3.0, 4.5, 6.0, 9.0):
+        rows, _ = rows_and_cols(person_mask(camera, render(camera, (d, 0.0))))
+        heights.append(rows.max() - rows.min())
+    assert heights == sorted(heights, reverse=True) and heights[0] > 1.8 * heights[2]
+
+
+def head_pixels(camera: Camera, frame: np.ndarray) -> np.ndarray:
+    """Person pixels in the top 10 % of the person's rows (the head)."""
+    mask = person_mask(camera, frame)
+    rows, _ = rows_and_cols(mask)
+    top = rows.min() + max(2, int(0.1 * (rows.max() - rows.min())))
+    return frame[: top + 1][mask[: top + 1]]
+
+
+def test_a_face_turned_to_the_camera_is_bright_and_the_back_of_the_head_is_not(camera: Camera) -> None:
+    facing = head_pixels(camera, render(camera, (3.0, 0.0), FACING))
+    back = head_pixels(camera, render(camera, (3.0, 0.0), 0.0))
+    assert (facing >= 170).mean() > 0.3
+    assert (back >= 170).sum() == 0 and back.max() < 100
+    # The head alone turned away hides the face too.
+    turned = head_pixels(camera, render(camera, (3.0, 0.0), FACING, head_yaw=0.0))
+    assert (turned >= 170).sum() == 0
+
+
+def exact_shifts(a: np.ndarray, b: np.ndarray, limit: int) -> list[int]:
+    """Every signed horizontal shift s in [-limit, limit] with a[:, x] == b[:, x - s] wherever both exist."""
+    width = a.shape[1]
+    return [s for s in range(-limit, limit + 1)
+            if np.array_equal(a[:, max(s, 0):width + min(s, 0)], b[:, max(-s, 0):width - max(s, 0)])]
+
+
+@pytest.mark.parametrize("yaw_deg", [-15.0, 8.0, 20.0])
+def test_robot_head_yaw_shifts_the_background(camera: Camera, yaw_deg: float) -> None:
+    yaw = math.radians(yaw_deg)
+    straight = render(camera, BEHIND)
+    turned = render(camera, BEHIND, robot_head_yaw=yaw)
+    assert not np.array_equal(straight, turned)
+    # Turning left (positive yaw) moves the room to the right in the image, by focal * yaw pixels.
+    shifts = exact_shifts(turned, straight, limit=150)
+    assert len(shifts) == 1 and abs(shifts[0] - camera.focal * yaw) <= 1.0
+
+
+def test_to_network_frame_is_198x198(camera: Camera) -> None:
+    frame = render(camera, (4.0, 0.0))
+    small = to_network_frame(frame)
+    assert small.shape == (198, 198) and small.dtype == np.uint8
+    assert to_network_frame(frame, 84).shape == (84, 84)
+    assert np.array_equal(small, to_network_frame(frame))
+
+
+# --- emotions ----------------------------------------------------------------------------------
+
+
+def test_majority_class_takes_the_most_frequent_label() -> None:
+    labels = ["neutral", "enjoyment", "enjoyment", "no_face", "enjoyment", "sadness", "neutral", "no_face"]
+    assert majority_class(labels, 4) == CLASS_NAMES[4].index("positive")
+    assert majority_class([NO_FACE] * 5 + ["sadness"] * 3, 4) == 0
+
+
+def test_majority_tie_goes_to_the_first_seen_class() -> None:
+    assert majority_class(["sadness", "neutral", "neutral", "sadness"], 4) == CLASS_NAMES[4].index("negative")
+    assert majority_class(["neutral", "sadness", "sadness", "neutral"], 4) == CLASS_NAMES[4].index("neutral")
+    assert majority_class([NO_FACE, "anger", "anger", NO_FACE], 4) == 0
+
+
+def test_unknown_labels_are_dropped_and_nothing_is_no_face() -> None:
+    assert majority_class(["banana", "banana", "banana", "sadness"], 4) == CLASS_NAMES[4].index("negative")
+    assert majority_class([], 4) == 0
+    assert majority_class(["banana", ""], 8) == 0
+    assert group_label("banana") is None
+    assert group_label("  Enjoyment ") == "positive"  # case and whitespace are ignored
+
+
+@pytest.mark.parametrize(
+    "label, two, four, eight",
+    [
+        (NO_FACE, NO_FACE, NO_FACE, NO_FACE),
+        ("neutral", "face", "neutral", "neutral"),
+        ("enjoyment", "face", "positive", "happiness"),
+        ("surprise", "face", "positive", "surprise"),
+        ("anger", "face", "negative", "anger"),
+        ("disgust", "face", "negative", "disgust"),
+        ("fear", "face", "negative", "fear"),
+        ("sadness", "face", "negative", "sadness"),
+    ],
+)
+def test_groupings_for_2_4_and_8_classes(label: str, two: str, four: str, eight: str) -> None:
+    assert (group_label(label, 2), group_label(label, 4), group_label(label, 8)) == (two, four, eight)
+    for n, name in ((2, two), (4, four), (8, eight)):
+        assert majority_class([label], n) == CLASS_NAMES[n].index(name)
+
+
+def test_class_names_start_with_no_face() -> None:
+    assert CLASS_NAMES[2] == (NO_FACE, "face")
+    assert CLASS_NAMES[4] == (NO_FACE, "neutral", "positive", "negative")
+    assert len(CLASS_NAMES[8]) == 8 and CLASS_NAMES[8][0] == NO_FACE
+
+
+@pytest.mark.parametrize("n", [2, 4, 8])
+def test_one_hot(n: int) -> None:
+    for index in range(n):
+        vector = one_hot(index, n)
+        assert vector.dtype == np.float32 and vector.shape == (n,)
+        assert vector[index] == 1.0 and vector.sum() == 1.0
+
+
+@pytest.mark.parametrize(
+    "name, group",
+    [("positive", "positive"), ("enjoyment", "positive"), ("sadness", "negative"), ("anger", "neutral"),
+     ("fear", "neutral"), ("surprise", "neutral"), ("Neutral", "neutral")],
+)
+def test_emotion_override_maps_ekman_names_like_the_simulator(name: str, group: str) -> None:
+    """SimDRLSR's override: Ekman names outside enjoyment/sadness fall back to the neutral group."""
+    assert override_group(name) == group
+
+
+def test_unknown_emotion_override_is_refused() -> None:
+    with pytest.raises(ValueError, match="emotion_override"):
+        SimConfig(emotion_override="happyish")

@@ -1,0 +1,61 @@
+"""Presets load from YAML, match the paper's hyper-parameters, and reject bad values with a reason."""
+
+from __future__ import annotations
+
+import pytest
+from socialdqn_agent.config import ConfigError, build_config, preset_names
+
+
+def test_both_presets_exist_and_validate() -> None:
+    assert {"paper", "fast"} <= set(preset_names())
+    for name in preset_names():
+        build_config(name)
+
+
+def test_paper_preset_is_the_reference_run() -> None:
+    config = build_config("paper")
+    learner = config.learner
+    assert (learner.optimizer, learner.lr, learner.gamma, learner.batch_size, learner.loss) == (
+        "adam", 2.5e-4, 0.99, 64, "mse")
+    assert (learner.target_update, learner.tau, learner.double_dqn, learner.grad_clip) == ("soft", 1e-3, False, None)
+    assert (config.replay.capacity, config.replay.min_size) == (50_000, 300)
+    assert (config.episodes, config.env.max_steps) == (15_000, 25)
+    assert (config.updates.every, config.updates.count) == ("episode", 1)
+    rewards = config.rewards
+    assert (rewards.hs_success, rewards.hs_fail, rewards.eg_success, rewards.eg_fail, rewards.ep_fail) == (
+        1.0, -0.2, 0.0, -0.1, -1.0)
+    eps = config.exploration
+    assert eps.epsilon(0, 0) == 1.0
+    assert eps.epsilon(2994, 0) > 0.05 and eps.epsilon(2995, 0) == pytest.approx(0.05, abs=1e-4)
+
+
+def test_overrides_and_explicit_flags() -> None:
+    config = build_config("paper", ["learner.lr=1e-4", "env.num_emotion_classes=8", "replay.storage=ram"],
+                          episodes=10, social=False)
+    assert config.learner.lr == 1e-4 and config.env.num_emotion_classes == 8
+    assert config.replay.storage == "ram" and config.episodes == 10 and config.social is False
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("learner.lrr=1", "unknown learner option"),
+        ("env.walk_speed=2", "unknown simulator option"),
+        ("rewards.bonus=1", "unknown reward option"),
+        ("learner.loss=l1", "loss"),
+        ("env.num_emotion_classes=3", "num_emotion_classes"),
+        ("replay.min_size=1", "min_size"),
+        ("nonsense", "section.key=value"),
+        ("learner.batch_size=1.5", "batch_size must be int"),
+        ("learner.double_dqn=maybe", "double_dqn must be bool"),
+        ("extra=1", "unknown top-level"),
+    ],
+)
+def test_bad_values_fail_with_a_reason(override: str, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        build_config("paper", [override])
+
+
+def test_unknown_preset() -> None:
+    with pytest.raises(ConfigError, match="unknown preset"):
+        build_config("nope")
