@@ -1,0 +1,54 @@
+"""Replay memory at the paper's 50,000 transitions of 8x198x198 frames: resident memory and sampling rate."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import psutil
+from _common import machine
+from sim_human.env import SocialEnv
+from socialdqn_agent.replay import ReplayBuffer
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--transitions", type=int, default=50_000)
+    parser.add_argument("--storage", default="lz4")
+    parser.add_argument("--memmap-path", default="/tmp/socialdqn-bench-replay.u8")
+    args = parser.parse_args()
+    process = psutil.Process()
+    env = SocialEnv()
+    rng = np.random.default_rng(0)
+    baseline = process.memory_info().rss
+    buffer = ReplayBuffer(args.transitions, storage=args.storage, memmap_path=args.memmap_path, seed=0)
+    obs, _ = env.reset(seed=0)
+    buffer.start_episode(obs["frames"], obs["emotion"])
+    start = time.perf_counter()
+    for _ in range(args.transitions):
+        action = int(rng.integers(4))
+        obs, reward, terminated, truncated, _ = env.step(action)
+        buffer.add(action, reward, obs["frames"], obs["emotion"], terminated, truncated)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            buffer.start_episode(obs["frames"], obs["emotion"])
+    fill_s = time.perf_counter() - start
+    resident = process.memory_info().rss - baseline
+    start = time.perf_counter()
+    batches = 200
+    for _ in range(batches):
+        buffer.sample(64)
+    per_batch = (time.perf_counter() - start) / batches
+    naive_float = args.transitions * 2 * 8 * 198 * 198 * 4
+    print(f"machine: {machine()}")
+    print(f"storage {args.storage}: {len(buffer):,} transitions, {buffer.state_serial + 1:,} states stored")
+    print(f"resident memory added: {resident / 2**30:.2f} GiB (frame store {buffer.frame_bytes() / 2**30:.2f} GiB; "
+          f"uint8 without compression {buffer.state_serial * 8 * 198 * 198 / 2**30:.1f} GiB; "
+          f"reference float32 s+s' {naive_float / 2**30:.0f} GiB)")
+    print(f"sampling: {1 / per_batch:,.0f} batches/s of 64 ({per_batch * 1e3:.1f} ms per batch, s and s')")
+    print(f"fill rate incl. simulation: {args.transitions / fill_s:,.0f} transitions/s")
+
+
+if __name__ == "__main__":
+    main()
