@@ -179,3 +179,9 @@ def test_reward_is_the_action_reward_plus_the_timeout_penalty() -> None:
             assert reward == pytest.approx(base + penalty)
             seen[(info["action"], info["hand_touch"] or info["eye_gaze"], truncated)] += 1
     assert seen[("handshake", True, False)] >= 1 and seen[("wave", True, False)] >= 1
+
+
+def test_passes_gymnasiums_env_checker() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(SocialEnv(), skip_render_check=True)
