@@ -8,6 +8,10 @@ import statistics
 import time
 from collections.abc import Callable
 
+import numpy as np
+from sim_human.env import SocialEnv
+from socialdqn_agent.replay import ReplayBuffer
+
 
 def machine() -> str:
     cpu = "unknown CPU"
@@ -28,3 +32,18 @@ def median_time(fn: Callable[[], object], repeats: int, warmup: int = 2) -> floa
         fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def fill_replay(buffer: ReplayBuffer, transitions: int, seed: int = 0) -> None:
+    """Fill a replay buffer with simulator experience under a random policy."""
+    env = SocialEnv()
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    buffer.start_episode(obs["frames"], obs["emotion"])
+    for _ in range(transitions):
+        action = int(rng.integers(4))
+        obs, reward, terminated, truncated, _ = env.step(action)
+        buffer.add(action, reward, obs["frames"], obs["emotion"], terminated, truncated)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            buffer.start_episode(obs["frames"], obs["emotion"])

@@ -4,28 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
 import torch
-from _common import machine, median_time
-from sim_human.env import SocialEnv
+from _common import fill_replay, machine, median_time
 from socialdqn_agent.learner import DQNLearner, LearnerConfig
 from socialdqn_agent.replay import ReplayBuffer
-
-
-def filled_buffer(transitions: int) -> ReplayBuffer:
-    env = SocialEnv()
-    rng = np.random.default_rng(0)
-    buffer = ReplayBuffer(transitions, seed=0)
-    obs, _ = env.reset(seed=0)
-    buffer.start_episode(obs["frames"], obs["emotion"])
-    for _ in range(transitions):
-        action = int(rng.integers(4))
-        obs, reward, terminated, truncated, _ = env.step(action)
-        buffer.add(action, reward, obs["frames"], obs["emotion"], terminated, truncated)
-        if terminated or truncated:
-            obs, _ = env.reset()
-            buffer.start_episode(obs["frames"], obs["emotion"])
-    return buffer
 
 
 def main() -> None:
@@ -35,7 +17,8 @@ def main() -> None:
     parser.add_argument("--transitions", type=int, default=3000)
     args = parser.parse_args()
     torch.manual_seed(0)
-    buffer = filled_buffer(args.transitions)
+    buffer = ReplayBuffer(args.transitions, seed=0)
+    fill_replay(buffer, args.transitions)
     learner = DQNLearner(LearnerConfig(batch_size=args.batch), device="cpu")
     batch = buffer.sample(args.batch)
     frames = torch.from_numpy(batch.frames).contiguous(memory_format=torch.channels_last)

@@ -5,10 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
 import psutil
-from _common import machine
-from sim_human.env import SocialEnv
+from _common import fill_replay, machine
 from socialdqn_agent.replay import ReplayBuffer
 
 
@@ -19,20 +17,10 @@ def main() -> None:
     parser.add_argument("--memmap-path", default="/tmp/socialdqn-bench-replay.u8")
     args = parser.parse_args()
     process = psutil.Process()
-    env = SocialEnv()
-    rng = np.random.default_rng(0)
     baseline = process.memory_info().rss
     buffer = ReplayBuffer(args.transitions, storage=args.storage, memmap_path=args.memmap_path, seed=0)
-    obs, _ = env.reset(seed=0)
-    buffer.start_episode(obs["frames"], obs["emotion"])
     start = time.perf_counter()
-    for _ in range(args.transitions):
-        action = int(rng.integers(4))
-        obs, reward, terminated, truncated, _ = env.step(action)
-        buffer.add(action, reward, obs["frames"], obs["emotion"], terminated, truncated)
-        if terminated or truncated:
-            obs, _ = env.reset()
-            buffer.start_episode(obs["frames"], obs["emotion"])
+    fill_replay(buffer, args.transitions)
     fill_s = time.perf_counter() - start
     resident = process.memory_info().rss - baseline
     start = time.perf_counter()

@@ -18,6 +18,8 @@ from sim_human.reward import RewardTable
 from sim_human.robot import ACTIONS
 from tqdm import tqdm
 
+from socialdqn_agent.metrics import new_event_counts, record_events
+
 POLICIES = ("greedy", "random")
 EVAL_SEED_OFFSET = 10_000  # evaluation seeds never coincide with the training seed
 
@@ -40,7 +42,8 @@ def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTa
                  steps: int = 500, seed: int = 0, progress: bool = True) -> dict[str, Any]:
     env = SocialEnv(env_config, rewards)
     returns, returns_with_timeout = [], []
-    counts = {"handshake_success": 0, "handshake_fail": 0, "wave_success": 0, "wave_fail": 0, "episodes": 0}
+    counts = new_event_counts()
+    episodes = 0
     actions = dict.fromkeys(ACTIONS, 0)
     bar = tqdm(total=runs * steps, disable=not progress, desc=f"evaluate[{policy_name}]", unit="step")
     for run in range(runs):
@@ -51,14 +54,10 @@ def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTa
             obs, reward, terminated, truncated, info = env.step(action)
             total += info["action_reward"]
             total_with_timeout += reward
-            name = ACTIONS[action]
-            actions[name] += 1
-            if name == "handshake":
-                counts["handshake_success" if info["hand_touch"] else "handshake_fail"] += 1
-            elif name == "wave":
-                counts["wave_success" if info["eye_gaze"] else "wave_fail"] += 1
+            actions[ACTIONS[action]] += 1
+            record_events(counts, ACTIONS[action], info)
             if terminated or truncated:
-                counts["episodes"] += 1
+                episodes += 1
                 obs, _ = env.reset()
             bar.update(1)
         returns.append(total)
@@ -74,5 +73,6 @@ def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTa
         "mean_return_with_timeout": float(np.mean(returns_with_timeout)),
         "std_return_with_timeout": float(np.std(returns_with_timeout, ddof=1)) if runs > 1 else 0.0,
         **counts,
+        "episodes": episodes,
         "actions": actions,
     }

@@ -22,11 +22,12 @@ from tqdm import tqdm
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint, network_meta, save_checkpoint
 from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import DQNLearner
+from socialdqn_agent.metrics import EVENT_KEYS, new_event_counts, record_events
 from socialdqn_agent.replay import ReplayBuffer
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_NAME, atomic_write_text, git_commit, link_latest
 
 LOG_FIELDS = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss",
-              *[f"n_{a}" for a in ACTIONS], "hs_success", "hs_fail", "wave_success", "wave_fail",
+              *[f"n_{a}" for a in ACTIONS], *EVENT_KEYS,
               "terminated", "wall_s"]
 
 
@@ -108,7 +109,7 @@ class Trainer:
             self._env_seeded = True
         self.replay.start_episode(obs["frames"], obs["emotion"])
         counts = dict.fromkeys(ACTIONS, 0)
-        events = {"hs_success": 0, "hs_fail": 0, "wave_success": 0, "wave_fail": 0}
+        events = new_event_counts()
         losses: list[float] = []
         total, steps, terminated = 0.0, 0, False
         while True:
@@ -120,12 +121,8 @@ class Trainer:
             total += reward
             steps += 1
             self.global_step += 1
-            name = ACTIONS[action]
-            counts[name] += 1
-            if name == "handshake":
-                events["hs_success" if info["hand_touch"] else "hs_fail"] += 1
-            elif name == "wave":
-                events["wave_success" if info["eye_gaze"] else "wave_fail"] += 1
+            counts[ACTIONS[action]] += 1
+            record_events(events, ACTIONS[action], info)
             if cfg.updates.every == "step" and self.global_step % cfg.updates.interval == 0:
                 self._learn(cfg.updates.count, losses)
             if terminated or truncated:
