@@ -62,6 +62,9 @@ def _evaluate(args: argparse.Namespace) -> int:
               f"{result['handshake_success']} ok / {result['handshake_fail']} failed; waves "
               f"{result['wave_success']} ok / {result['wave_fail']} failed")
     write_metrics(run_dir, metrics)
+    if "greedy" in metrics and "random" in metrics:
+        gap = metrics["greedy"]["mean_return"] - metrics["random"]["mean_return"]
+        print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} random by {gap:+.2f} per run")
     print(f"metrics: {run_dir / 'metrics.json'}")
     return 0
 
