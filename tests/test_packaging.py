@@ -1,0 +1,49 @@
+"""Each src/<pkg> is an ament_python package that colcon builds as on a robot laptop."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("sim_human", "socialdqn_agent", "hri_perception", "pepper_bridge")
+
+
+@pytest.mark.parametrize("name", PACKAGES)
+def test_package_metadata(name: str) -> None:
+    folder = ROOT / "src" / name
+    manifest = ET.parse(folder / "package.xml").getroot()
+    assert manifest.get("format") == "3"
+    assert manifest.findtext("name") == name
+    assert manifest.find("export/build_type").text == "ament_python"
+    assert (folder / "resource" / name).is_file() and (folder / name / "__init__.py").is_file()
+    setup = (folder / "setup.py").read_text()
+    assert "rclpy" not in setup and "ros-jazzy" not in setup  # metadata never forces the pip ROS wheels
+    assert f"$base/lib/{name}" in (folder / "setup.cfg").read_text()
+
+
+@pytest.mark.skipif(shutil.which("colcon", path=str(Path(sys.executable).parent)) is None,
+                    reason="colcon is not installed in this environment")
+def test_colcon_builds_the_workspace(tmp_path: Path) -> None:
+    colcon = shutil.which("colcon", path=str(Path(sys.executable).parent))
+    result = subprocess.run(
+        [colcon, "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(ROOT / "src"),
+         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+        env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    install = tmp_path / "install"
+    for name in PACKAGES:
+        assert (install / name / "share" / "ament_index" / "resource_index" / "packages" / name).is_file()
+        assert (install / name / "share" / name / "package.xml").is_file()
+    assert (install / "socialdqn_agent" / "lib" / "socialdqn_agent" / "socialdqn").is_file()
+    tables = list((install / "sim_human").rglob("engaged_hri_probabilities.csv"))
+    presets = list((install / "socialdqn_agent").rglob("presets/paper.yaml"))
+    assert len(tables) == 3 and presets
