@@ -1,9 +1,9 @@
-# The `make run` budget: about 10 minutes of training on 2 CPU cores. Same network, rewards and
-# simulator as `paper`; more gradient steps per environment step, a faster epsilon schedule,
-# Double DQN, Huber loss and hard target updates so it learns in ~1,000 episodes.
+# The `make run` budget: about 8 minutes of training on 2 CPU cores. Same network, rewards and
+# simulator as `paper`; more gradient steps per environment step (one per 4 steps), a faster
+# epsilon schedule, Double DQN, Huber loss and hard target updates so it learns in 500 episodes.
 preset: fast
 seed: 0
-episodes: 1000
+episodes: 500
 social: true
 device: auto
 env:
@@ -39,7 +39,7 @@ exploration:
   kind: linear_per_step
   start: 1.0
   end: 0.05
-  decay: 10000
+  decay: 7000
 checkpoint_every: 100
 evaluation:
   runs: 5
