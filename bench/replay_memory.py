@@ -28,12 +28,13 @@ def main() -> None:
     for _ in range(batches):
         buffer.sample(64)
     per_batch = (time.perf_counter() - start) / batches
-    naive_float = args.transitions * 2 * 8 * 198 * 198 * 4
+    states = buffer.state_serial + 1
+    reference_float = states * 8 * 198 * 198 * 4  # float32 tensors, s' object shared with the next s
     print(f"machine: {machine()}")
-    print(f"storage {args.storage}: {len(buffer):,} transitions, {buffer.state_serial + 1:,} states stored")
+    print(f"storage {args.storage}: {len(buffer):,} transitions, {states:,} states stored")
     print(f"resident memory added: {resident / 2**30:.2f} GiB (frame store {buffer.frame_bytes() / 2**30:.2f} GiB; "
-          f"uint8 without compression {buffer.state_serial * 8 * 198 * 198 / 2**30:.1f} GiB; "
-          f"reference float32 s+s' {naive_float / 2**30:.0f} GiB)")
+          f"uint8 without compression {states * 8 * 198 * 198 / 2**30:.1f} GiB; "
+          f"reference float32 {reference_float / 2**30:.0f} GiB)")
     print(f"sampling: {1 / per_batch:,.0f} batches/s of 64 ({per_batch * 1e3:.1f} ms per batch, s and s')")
     print(f"fill rate incl. simulation: {args.transitions / fill_s:,.0f} transitions/s")
 
