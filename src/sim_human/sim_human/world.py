@@ -11,9 +11,7 @@ import math
 from dataclasses import dataclass
 
 ROBOT_XY = (0.0, 0.0)
-ROBOT_YAW = 0.0  # the robot faces +x, into the hall
-HALL_X = (-1.0, 19.0)
-HALL_Y = (-6.0, 6.0)
+ROBOT_YAW = 0.0  # the robot faces +x, into the hall (x from -1 to 19 m, y from -6 to 6 m)
 
 WAYPOINTS: dict[str, tuple[float, float]] = {
     "Robot": (1.0, 0.0),  # the marker the Move reaction walks to

@@ -6,12 +6,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from socialdqn_agent.checkpoint import CheckpointError, load_network, resolve_checkpoint
+import numpy as np
+import torch
+
+from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, load_network, resolve_checkpoint
 from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
+from socialdqn_agent.evaluate import POLICIES, greedy_policy, random_policy, run_protocol
+from socialdqn_agent.runs import new_run_dir, read_metrics, write_metrics
 
 
 def _train(args: argparse.Namespace) -> int:
-    from socialdqn_agent.runs import new_run_dir
     from socialdqn_agent.train import resume_run, start_run
 
     if args.resume:
@@ -33,12 +37,6 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    import torch
-
-    from socialdqn_agent.checkpoint import load_checkpoint
-    from socialdqn_agent.evaluate import greedy_policy, random_policy, run_protocol
-    from socialdqn_agent.runs import read_metrics, write_metrics
-
     checkpoint = resolve_checkpoint(args.run)
     run_dir = checkpoint.parent
     config = TrainConfig.from_dict(load_checkpoint(checkpoint)["config"])
@@ -46,13 +44,11 @@ def _evaluate(args: argparse.Namespace) -> int:
     steps = args.steps or config.evaluation.steps
     device = "cuda" if torch.cuda.is_available() else "cpu"
     metrics = read_metrics(run_dir)
-    for policy in args.policy or ["greedy", "random"]:
+    for policy in args.policy or POLICIES:
         if policy == "greedy":
             network, _ = load_network(checkpoint, device, expect_emotions=config.env.num_emotion_classes)
             act = greedy_policy(network, device)
         else:
-            import numpy as np
-
             act = random_policy(np.random.default_rng(args.seed))
         result = run_protocol(policy, act, config.env, config.rewards, runs, steps, seed=args.seed,
                               progress=not args.no_progress)
@@ -96,7 +92,7 @@ def parser() -> argparse.ArgumentParser:
 
     evaluate = sub.add_parser("evaluate", help="the paper's protocol: greedy and/or random policy")
     evaluate.add_argument("run", help="run folder (e.g. runs/latest) or checkpoint file")
-    evaluate.add_argument("--policy", action="append", choices=["greedy", "random"],
+    evaluate.add_argument("--policy", action="append", choices=POLICIES,
                           help="policy to evaluate (repeatable; default both)")
     evaluate.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
     evaluate.add_argument("--steps", type=int, help="consecutive steps per run (paper: 500)")
