@@ -10,6 +10,7 @@ from dataclasses import asdict, dataclass, field, fields
 from functools import cache
 from typing import Any, TypeVar
 
+from sim_human.emotions import override_group
 from sim_human.tables import data_dir
 
 
@@ -116,9 +117,7 @@ class SimConfig:
         if self.num_emotion_classes not in (2, 4, 8):
             raise ValueError(f"num_emotion_classes must be 2, 4 or 8, not {self.num_emotion_classes}")
         if self.emotion_override is not None:
-            from sim_human.emotions import override_group
-
-            override_group(self.emotion_override)  # validates
+            override_group(self.emotion_override)  # validates, with the accepted names in the error
         if not 0 < self.tick_s <= 0.5:
             raise ValueError("tick_s must be in (0, 0.5] s")
         self.offer_window_s = tuple(float(v) for v in self.offer_window_s)  # type: ignore[assignment]
