@@ -1,4 +1,4 @@
-# The `make run` budget: about 8 minutes of training on 2 CPU cores. Same network, rewards and
+# The `make run` budget: about 6 minutes of training on 2 CPU cores. Same network, rewards and
 # simulator as `paper`; more gradient steps per environment step (one per 4 steps), a faster
 # epsilon schedule, Double DQN, Huber loss and hard target updates so it learns in 500 episodes.
 preset: fast
