@@ -42,6 +42,7 @@ def test_training_writes_log_and_checkpoint(tmp_path: Path) -> None:
     assert int(log[-1]["updates"]) > 0
     data = load_checkpoint(tmp_path / CHECKPOINT_NAME)
     assert data["train_state"]["episode"] == 4 and data["network"]["social"] is True
+    assert [p.name for p in tmp_path.glob("replay-*.pkl")] == [data["train_state"]["replay_file"]]
     assert not list(tmp_path.glob(".*.tmp"))
 
 

@@ -24,7 +24,7 @@ from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.metrics import EVENT_KEYS, new_event_counts, record_events
 from socialdqn_agent.replay import ReplayBuffer
-from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_NAME, atomic_write_text, git_commit, link_latest
+from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_PATTERN, atomic_write_text, git_commit, link_latest
 
 LOG_FIELDS = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss",
               *[f"n_{a}" for a in ACTIONS], *EVENT_KEYS,
@@ -53,11 +53,21 @@ class Trainer:
         self.episode = 0
         self.global_step = 0
         self.wall_offset = 0.0
+        self._t0 = time.perf_counter()
         self._env_seeded = False
+
+    def _elapsed(self) -> float:
+        """Training wall time, including the time before a resume."""
+        return self.wall_offset + time.perf_counter() - self._t0
 
     # --- persistence ---
     def save(self) -> None:
-        self.replay.save(self.run_dir / REPLAY_NAME)
+        """Replay first, under this checkpoint's own name; then the checkpoint; then older replays go.
+
+        A run killed between the two writes still has its previous checkpoint and matching replay.
+        """
+        replay_name = REPLAY_PATTERN.format(episode=self.episode)
+        self.replay.save(self.run_dir / replay_name)
         save_checkpoint(
             self.run_dir / CHECKPOINT_NAME,
             model_state=self.learner.online.state_dict(),
@@ -66,7 +76,8 @@ class Trainer:
             train_state={
                 "episode": self.episode,
                 "global_step": self.global_step,
-                "wall_s": self.wall_offset + time.perf_counter() - self._t0,
+                "wall_s": self._elapsed(),
+                "replay_file": replay_name,
                 "env_rng": self.env.rng.getstate(),
                 "actor_rng": self.rng.bit_generator.state,
                 "torch_rng": torch.get_rng_state(),
@@ -75,6 +86,9 @@ class Trainer:
             },
             config=self.config.raw,
         )
+        for old in self.run_dir.glob(REPLAY_PATTERN.split("{")[0] + "*.pkl"):
+            if old.name != replay_name:
+                old.unlink()
 
     def restore(self) -> None:
         data = load_checkpoint(self.run_dir / CHECKPOINT_NAME, str(self.learner.device))
@@ -87,7 +101,7 @@ class Trainer:
         torch.set_rng_state(state["torch_rng"])
         random.setstate(state["python_rng"])
         np.random.set_state(state["numpy_rng"])
-        self.replay.load(self.run_dir / REPLAY_NAME)
+        self.replay.load(self.run_dir / state["replay_file"])
         self._env_seeded = True
         _truncate_log(self.run_dir / LOG_NAME, self.episode)
 
@@ -101,7 +115,6 @@ class Trainer:
 
     def run_episode(self) -> dict:
         cfg = self.config
-        epsilon = cfg.exploration.epsilon(self.episode, self.global_step)
         if self._env_seeded:
             obs, info = self.env.reset()
         else:
@@ -113,8 +126,7 @@ class Trainer:
         losses: list[float] = []
         total, steps, terminated = 0.0, 0, False
         while True:
-            if cfg.exploration.kind == "linear_per_step":
-                epsilon = cfg.exploration.epsilon(self.episode, self.global_step)
+            epsilon = cfg.exploration.epsilon(self.episode, self.global_step)
             action, _ = self.learner.act(obs["frames"], obs["emotion"], epsilon, self.rng)
             obs, reward, terminated, truncated, info = self.env.step(action)
             self.replay.add(action, reward, obs["frames"], obs["emotion"], terminated, truncated)
@@ -136,7 +148,7 @@ class Trainer:
             "global_step": self.global_step, "updates": self.learner.learn_calls,
             "loss": round(float(np.mean(losses)), 6) if losses else "",
             **{f"n_{a}": counts[a] for a in ACTIONS}, **events, "terminated": int(terminated),
-            "wall_s": round(self.wall_offset + time.perf_counter() - self._t0, 2),
+            "wall_s": round(self._elapsed(), 2),
         }
 
     def train(self, progress: bool = True) -> Path:
