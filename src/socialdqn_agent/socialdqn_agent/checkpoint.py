@@ -62,8 +62,12 @@ def load_checkpoint(path: str | Path, device: str = "cpu") -> dict[str, Any]:
 
 
 def load_network(path: str | Path, device: str = "cpu", expect_emotions: int | None = None):
-    """The online network of a checkpoint, in eval mode, checked against the expected input."""
-    data = load_checkpoint(path, device)
+    """The online network of a checkpoint file, in eval mode, checked against the expected input."""
+    return network_from_checkpoint(load_checkpoint(path, device), device, expect_emotions)
+
+
+def network_from_checkpoint(data: dict[str, Any], device: str = "cpu", expect_emotions: int | None = None):
+    """The online network of already loaded checkpoint data (see :func:`load_network`)."""
     meta = data["network"]
     if (meta.get("frames"), meta.get("frame_size")) != (FRAMES, FRAME_SIZE):
         raise CheckpointError(f"checkpoint expects {meta.get('frames')}x{meta.get('frame_size')} input, "

@@ -7,11 +7,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, load_network, resolve_checkpoint
+from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, resolve_checkpoint
 from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
 from socialdqn_agent.evaluate import POLICIES, greedy_policy, random_policy, run_protocol
+from socialdqn_agent.learner import default_device
 from socialdqn_agent.runs import new_run_dir, read_metrics, write_metrics
 
 
@@ -39,14 +39,15 @@ def _train(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     checkpoint = resolve_checkpoint(args.run)
     run_dir = checkpoint.parent
-    config = TrainConfig.from_dict(load_checkpoint(checkpoint)["config"])
+    device = str(default_device())
+    data = load_checkpoint(checkpoint, device)
+    config = TrainConfig.from_dict(data["config"])
     runs = args.runs or config.evaluation.runs
     steps = args.steps or config.evaluation.steps
-    device = "cuda" if torch.cuda.is_available() else "cpu"
     metrics = read_metrics(run_dir)
     for policy in args.policy or POLICIES:
         if policy == "greedy":
-            network, _ = load_network(checkpoint, device, expect_emotions=config.env.num_emotion_classes)
+            network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
             act = greedy_policy(network, device)
         else:
             act = random_policy(np.random.default_rng(args.seed))

@@ -16,7 +16,7 @@ import yaml
 from sim_human.config import SimConfig, dataclass_from_dict
 from sim_human.reward import RewardTable
 
-from socialdqn_agent.learner import LearnerConfig
+from socialdqn_agent.learner import LearnerConfig, default_device
 
 
 class ConfigError(ValueError):
@@ -166,11 +166,7 @@ class TrainConfig:
             raise ConfigError("device must be auto, cpu or cuda[:N]")
 
     def torch_device(self) -> str:
-        if self.device != "auto":
-            return self.device
-        import torch
-
-        return "cuda" if torch.cuda.is_available() else "cpu"
+        return str(default_device()) if self.device == "auto" else self.device
 
 
 def build_config(preset: str = "paper", overrides: list[str] | None = None, **explicit: Any) -> TrainConfig:
