@@ -13,10 +13,10 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "opencv-python-headless"],
+    install_requires=["setuptools", "numpy", "opencv-python-headless", "sim_human", "socialdqn_msgs"],
     zip_safe=False,
     description="Face, emotion and gaze signals for SocialDQN (ROS4HRI topics).",
     license="GPL-3.0-only",
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["hri_perception = hri_perception.node:main"]},
 )

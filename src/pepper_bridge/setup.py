@@ -13,10 +13,10 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools"],
+    install_requires=["setuptools", "socialdqn_msgs"],
     zip_safe=False,
     description="Maps SocialDQN actions to NAOqi or to the simulated human.",
     license="GPL-3.0-only",
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["pepper_bridge = pepper_bridge.node:main"]},
 )

@@ -14,10 +14,10 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "opencv-python-headless", "gymnasium"],
+    install_requires=["setuptools", "numpy", "opencv-python-headless", "gymnasium", "socialdqn_msgs"],
     zip_safe=False,
     description="SimDRLSR's simulated human for SocialDQN",
     license="GPL-3.0-only",
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["sim_human = sim_human.node:main"]},
 )

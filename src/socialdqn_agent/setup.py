@@ -14,10 +14,15 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "matplotlib", "lz4", "sim_human"],
+    install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "matplotlib", "lz4", "rosbags", "mcap",
+                      "sim_human", "hri_perception", "socialdqn_msgs"],
     zip_safe=False,
-    description="SocialDQN: Q-network, replay, DQN learner, training/evaluation CLI and (later) the agent node.",
+    description="SocialDQN: Q-network, replay, DQN learner, training/evaluation CLI and the agent and recorder nodes.",
     license="GPL-3.0-only",
     python_requires=">=3.10",
-    entry_points={"console_scripts": ["socialdqn = socialdqn_agent.cli:main"]},
+    entry_points={"console_scripts": [
+        "socialdqn = socialdqn_agent.cli:main",
+        "socialdqn_agent = socialdqn_agent.agent_node:main",
+        "socialdqn_recorder = socialdqn_agent.recorder_node:main",
+    ]},
 )

@@ -19,7 +19,7 @@ from sim_human.camera import Camera, to_network_frame
 from sim_human.config import SimConfig
 from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot, override_group
 from sim_human.human import SimHuman
-from sim_human.reward import RewardTable, action_reward, timeout_penalty
+from sim_human.reward import RewardTable, step_outcome
 from sim_human.robot import ACTIONS, SimRobot
 from sim_human.tables import EMOTION_GROUPS, ReactionTables
 from sim_human.world import SPAWN_POINTS, bearing_to, distance, wrap_angle
@@ -51,10 +51,32 @@ class SocialEnv(gym.Env):
         self.raw_frames = np.zeros((frames, self.config.camera_height, self.config.camera_width), np.uint8)
         self.frame_labels: list[str] = []
         self._ticks_per_frame = max(1, round(self.config.frame_interval_s / self.config.tick_s))
+        self._eye_gaze = False
 
     # --- gymnasium API ---
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self.reset_world(seed)
+        obs = self._capture()
+        return obs, self._info(action=None, hand_touch=False, eye_gaze=False, reward=0.0, penalty=0.0)
+
+    def step(self, action: int):
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be an integer in [0, {len(ACTIONS)}), not {action!r}")
+        name = ACTIONS[int(action)]
+        self.start_action(name)
+        while not self.action_done():
+            self.tick()
+        hand_touch, eye_gaze = self.finish_action()
+        self.steps += 1
+        outcome = step_outcome(self.rewards, name, hand_touch, eye_gaze, self.steps, self.config.max_steps)
+        obs = self._capture()
+        info = self._info(name, hand_touch, eye_gaze, outcome.action_reward, outcome.timeout_penalty)
+        return obs, outcome.reward, outcome.terminated, outcome.truncated, info
+
+    # --- the world, one tick at a time (also driven live by the sim_human node) ---
+    def reset_world(self, seed: int | None = None) -> None:
+        """A new human (random group unless overridden) at a random spawn point; the robot at rest."""
         if seed is not None:
             self.rng.seed(seed)
         override = self.config.emotion_override
@@ -66,29 +88,31 @@ class SocialEnv(gym.Env):
         self.human.reset(spawn, wrap_angle(heading), group)
         self.now = 0.0
         self.steps = 0
-        obs = self._capture()
-        return obs, self._info(action=None, hand_touch=False, eye_gaze=False, reward=0.0, penalty=0.0)
 
-    def step(self, action: int):
-        if not self.action_space.contains(action):
-            raise ValueError(f"action must be an integer in [0, {len(ACTIONS)}), not {action!r}")
-        name = ACTIONS[int(action)]
+    def start_action(self, name: str) -> None:
         self.robot.start_action(name, self.now)
         self.human.hand_touch = False
-        eye_gaze = False
-        while self.now + 1e-9 < self.robot.action_end:
-            self._tick()
-            eye_gaze = eye_gaze or (self.human.engaged and self.robot.focused)
-        hand_touch = self.human.hand_touch
+        self._eye_gaze = False
+
+    def tick(self) -> None:
+        """One tick; during an action, mutual attention (engaged human, focused robot) is remembered."""
+        self._tick()
+        if self.robot.action is not None:
+            self._eye_gaze = self._eye_gaze or self.mutual_gaze()
+
+    def action_done(self) -> bool:
+        return self.now + 1e-9 >= self.robot.action_end
+
+    def finish_action(self) -> tuple[bool, bool]:
+        """End the running action; returns the events of its window: (hand touch, eye gaze)."""
         self.robot.finish_action(self.now)
-        self.steps += 1
-        reward = action_reward(self.rewards, name, hand_touch, eye_gaze)
-        terminated = name == "handshake" and hand_touch
-        truncated = not terminated and self.steps >= self.config.max_steps
-        penalty = timeout_penalty(self.rewards, truncated, terminated)
-        obs = self._capture()
-        info = self._info(name, hand_touch, eye_gaze, reward, penalty)
-        return obs, reward + penalty, terminated, truncated, info
+        return self.human.hand_touch, self._eye_gaze
+
+    def human_distance(self) -> float:
+        return distance(self.human.xy, self.robot.xy)
+
+    def mutual_gaze(self) -> bool:
+        return self.human.engaged and self.robot.focused
 
     # --- simulation ---
     def _tick(self) -> None:
@@ -136,7 +160,7 @@ class SocialEnv(gym.Env):
             "action_reward": reward,
             "timeout_penalty": penalty,
             "emotion_group": self.human.group,
-            "human_distance": distance(self.human.xy, self.robot.xy),
+            "human_distance": self.human_distance(),
             "frame_labels": list(self.frame_labels),
             "step": self.steps,
             "sim_time": self.now,

@@ -40,6 +40,33 @@ def action_reward(table: RewardTable, action: str, hand_touch: bool, eye_gaze: b
     raise ValueError(f"unknown action {action!r}")
 
 
+@dataclass(frozen=True)
+class StepOutcome:
+    """What one finished action means for learning: its reward and whether the episode ends."""
+
+    action_reward: float
+    timeout_penalty: float
+    terminated: bool
+    truncated: bool
+
+    @property
+    def reward(self) -> float:
+        """The reward the learner stores: the action's own plus any time-out penalty."""
+        return self.action_reward + self.timeout_penalty
+
+
+def step_outcome(table: RewardTable, action: str, hand_touch: bool, eye_gaze: bool, step: int,
+                 max_steps: int) -> StepOutcome:
+    """Step ``step`` (1-based) of an episode: terminated on a touched handshake, truncated at ``max_steps``.
+
+    The in-process environment, the agent node and the offline dataset check all call this one function.
+    """
+    reward = action_reward(table, action, hand_touch, eye_gaze)
+    terminated = action == "handshake" and hand_touch
+    truncated = not terminated and step >= max_steps
+    return StepOutcome(reward, timeout_penalty(table, truncated, terminated), terminated, truncated)
+
+
 def timeout_penalty(table: RewardTable, truncated: bool, handshake_success: bool) -> float:
     """``ep_fail`` on a time-out without success, added to (not replacing) the last step's reward.
 

@@ -1,4 +1,4 @@
-"""The ``socialdqn`` command: train, evaluate and report."""
+"""The ``socialdqn`` command: train (in-process or offline from bags), evaluate, report, inspect bags."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from socialdqn_agent.bag import BagError
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, resolve_checkpoint
 from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
 from socialdqn_agent.evaluate import POLICIES, greedy_policy, random_policy, run_protocol
@@ -66,6 +67,38 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_offline(args: argparse.Namespace) -> int:
+    from socialdqn_agent.offline import train_offline
+
+    config = build_config(args.preset, args.set, seed=args.seed, social=False if args.no_social else None,
+                          device=args.device)
+    if args.updates is not None:
+        config.raw.setdefault("offline", {})["updates"] = args.updates
+        config = TrainConfig.from_dict(config.raw)
+    run_dir = new_run_dir(args.runs_dir)
+    print(f"run folder: {run_dir}")
+    checkpoint = train_offline(config, [Path(b) for b in args.bags], run_dir, progress=not args.no_progress)
+    print(f"checkpoint: {checkpoint}")
+    return 0
+
+
+def _bag_info(args: argparse.Namespace) -> int:
+    from socialdqn_agent.bag import bag_summary
+
+    print(bag_summary(Path(args.bag)))
+    return 0
+
+
+def _bag_recover(args: argparse.Namespace) -> int:
+    from socialdqn_agent.bag import recover_bag
+
+    output, counts = recover_bag(Path(args.bag), Path(args.output) if args.output else None)
+    print(f"recovered {sum(counts.values())} messages on {len(counts)} topics into {output}")
+    for topic, count in sorted(counts.items()):
+        print(f"  {topic}: {count}")
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     from socialdqn_agent.report import make_report
 
@@ -101,6 +134,27 @@ def parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--no-progress", action="store_true")
     evaluate.set_defaults(func=_evaluate)
 
+    offline = sub.add_parser("train-offline", help="train on transitions recorded by the node graph")
+    offline.add_argument("--bags", nargs="+", required=True, help="bag folders (with metadata.yaml)")
+    offline.add_argument("--preset", default="fast", help=f"one of {', '.join(preset_names())}, or a YAML path")
+    offline.add_argument("--updates", type=int, help="gradient updates (default: the preset's offline.updates)")
+    offline.add_argument("--seed", type=int)
+    offline.add_argument("--no-social", action="store_true")
+    offline.add_argument("--device", help="auto | cpu | cuda[:N]")
+    offline.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    offline.add_argument("--runs-dir", default="runs")
+    offline.add_argument("--no-progress", action="store_true")
+    offline.set_defaults(func=_train_offline)
+
+    info = sub.add_parser("bag-info", help="topics, message counts and transitions of a bag")
+    info.add_argument("bag")
+    info.set_defaults(func=_bag_info)
+
+    recover = sub.add_parser("bag-recover", help="rewrite a bag whose recorder was killed as a complete bag")
+    recover.add_argument("bag")
+    recover.add_argument("--output", help="new bag folder (default: <bag>-recovered)")
+    recover.set_defaults(func=_bag_recover)
+
     report = sub.add_parser("report", help="PNG plots of the paper's figures for a run")
     report.add_argument("run")
     report.set_defaults(func=_report)
@@ -111,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, CheckpointError, FileNotFoundError) as error:
+    except (ConfigError, CheckpointError, BagError, FileNotFoundError) as error:
         print(f"socialdqn {args.command}: error: {error}", file=sys.stderr)
         return 2
 

@@ -13,9 +13,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from sim_human.config import SimConfig, dataclass_from_dict
 from sim_human.reward import RewardTable
 
+from sim_human.config import SimConfig, dataclass_from_dict
 from socialdqn_agent.learner import LearnerConfig, default_device
 
 
@@ -25,7 +25,7 @@ class ConfigError(ValueError):
 
 PRESETS_DIR = Path(str(resources.files("socialdqn_agent") / "presets"))
 _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
-             "exploration", "checkpoint_every", "evaluation", "git_commit"}
+             "exploration", "checkpoint_every", "evaluation", "offline", "bags", "git_commit"}
 
 
 def preset_names() -> list[str]:
@@ -88,6 +88,15 @@ class ExplorationSection:
 
 
 @dataclass
+class OfflineSection:
+    """``socialdqn train-offline``: gradient updates on a fixed dataset of recorded transitions."""
+
+    updates: int = 5000
+    log_every: int = 100
+    checkpoint_every: int = 1000
+
+
+@dataclass
 class EvaluationSection:
     runs: int = 5
     steps: int = 500
@@ -118,6 +127,7 @@ class TrainConfig:
     exploration: ExplorationSection
     checkpoint_every: int
     evaluation: EvaluationSection
+    offline: OfflineSection
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
@@ -145,6 +155,7 @@ class TrainConfig:
             exploration=_section(ExplorationSection, data.get("exploration"), "exploration"),
             checkpoint_every=int(data.get("checkpoint_every", 250)),
             evaluation=_section(EvaluationSection, data.get("evaluation"), "evaluation"),
+            offline=_section(OfflineSection, data.get("offline"), "offline"),
         )
         config.validate()
         return config
@@ -162,6 +173,8 @@ class TrainConfig:
             raise ConfigError("replay.storage must be lz4, ram or memmap")
         if self.replay.min_size < self.learner.batch_size:
             raise ConfigError("replay.min_size must be at least learner.batch_size")
+        if min(self.offline.updates, self.offline.log_every, self.offline.checkpoint_every) < 1:
+            raise ConfigError("offline: updates, log_every and checkpoint_every must be >= 1")
         if self.device not in ("auto", "cpu", "cuda") and not self.device.startswith("cuda:"):
             raise ConfigError("device must be auto, cpu or cuda[:N]")
 

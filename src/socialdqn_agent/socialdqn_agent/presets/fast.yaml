@@ -44,3 +44,7 @@ checkpoint_every: 100
 evaluation:
   runs: 5
   steps: 500
+offline:                 # socialdqn train-offline: updates on the recorded transitions
+  updates: 4000
+  log_every: 100
+  checkpoint_every: 1000

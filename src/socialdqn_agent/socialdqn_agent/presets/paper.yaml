@@ -43,3 +43,7 @@ checkpoint_every: 250 # episodes
 evaluation:
   runs: 5
   steps: 500
+offline:                 # socialdqn train-offline: updates on the recorded transitions
+  updates: 10000
+  log_every: 100
+  checkpoint_every: 1000

@@ -1,0 +1,37 @@
+"""The ``sim`` backend: commands go to the sim_human node, its statuses come back to the bridge."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from socialdqn_msgs.records import ActionStatus, RecordError, RobotCommand
+from std_msgs.msg import String
+
+from socialdqn_msgs import topics
+
+
+class SimBackend:
+    name = "sim"
+
+    def __init__(self, node: Node, report: Callable[[ActionStatus], None]) -> None:
+        self.node = node
+        self.report = report
+        reliable = QoSProfile(depth=100)
+        self.command_pub = node.create_publisher(String, topics.SIM_COMMAND, reliable)
+        node.create_subscription(String, topics.SIM_STATUS, self.on_status, reliable)
+
+    def execute(self, command: RobotCommand) -> None:
+        self.command_pub.publish(String(data=command.to_json()))
+
+    def on_status(self, msg: String) -> None:
+        try:
+            status = ActionStatus.from_json(msg.data)
+        except RecordError as error:
+            self.node.get_logger().error(f"ignoring simulator status: {error}")
+            return
+        self.report(status)
+
+    def close(self) -> None:
+        pass

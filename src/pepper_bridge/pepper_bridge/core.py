@@ -1,0 +1,81 @@
+"""The bridge's bookkeeping, independent of ROS and of the backend: one command at a time.
+
+Actions arriving while one runs are rejected (the agent waits for ``finished``); an episode
+request (reset) preempts. Every command gets an id unique across bridge restarts, and only
+statuses for ids this bridge issued are relayed, so a restarted bridge ignores stale ones.
+"""
+
+from __future__ import annotations
+
+import uuid
+from collections.abc import Callable
+from typing import Protocol
+
+from socialdqn_msgs.records import ROBOT_COMMANDS, ActionStatus, EpisodeRequest, RobotCommand
+
+
+class Backend(Protocol):
+    """Runs commands on a body and reports their lifecycle through the ``report`` callback it was given."""
+
+    name: str
+
+    def execute(self, command: RobotCommand) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class BridgeCore:
+    def __init__(self, publish: Callable[[ActionStatus], None], now_ns: Callable[[], int],
+                 action_timeout_s: float = 20.0) -> None:
+        self.publish = publish
+        self.now_ns = now_ns
+        self.action_timeout_ns = int(action_timeout_s * 1e9)
+        self.backend: Backend | None = None
+        self.token = uuid.uuid4().hex[:6]
+        self.counter = 0
+        self.current: RobotCommand | None = None
+        self.current_since = 0
+        self.issued: set[str] = set()
+
+    def _new(self, command: str, request: str = "") -> RobotCommand:
+        self.counter += 1
+        return RobotCommand(id=f"{self.token}-{self.counter}", command=command, request=request)
+
+    def on_action(self, name: str, wall_ns: int) -> str | None:
+        """Returns an error message for the log, or None."""
+        if name not in ROBOT_COMMANDS[:4]:
+            return f"unknown action {name!r}; expected one of {ROBOT_COMMANDS[:4]}"
+        command = self._new(name)
+        if self.current is not None:
+            self.publish(ActionStatus(id=command.id, command=name, state="rejected", stamp_ns=self.now_ns(),
+                                      detail=f"busy with {self.current.command}", backend=self.backend.name))
+            return None
+        self._run(command, wall_ns)
+        return None
+
+    def on_episode(self, request: EpisodeRequest, wall_ns: int) -> None:
+        self._run(self._new("reset", request.request), wall_ns)
+
+    def _run(self, command: RobotCommand, wall_ns: int) -> None:
+        self.current, self.current_since = command, wall_ns
+        self.issued.add(command.id)
+        self.backend.execute(command)
+
+    def on_backend_status(self, status: ActionStatus) -> None:
+        if status.id not in self.issued:
+            return
+        if status.state in ("finished", "rejected", "aborted"):
+            self.issued.discard(status.id)
+            if self.current is not None and self.current.id == status.id:
+                self.current = None
+        self.publish(status)
+
+    def check_timeout(self, wall_ns: int) -> str | None:
+        """Give up on a command the backend never finished (e.g. the simulator was restarted)."""
+        if self.current is None or wall_ns - self.current_since < self.action_timeout_ns:
+            return None
+        command, self.current = self.current, None
+        self.issued.discard(command.id)
+        self.publish(ActionStatus(id=command.id, command=command.command, state="aborted", stamp_ns=self.now_ns(),
+                                  detail="backend timed out", request=command.request, backend=self.backend.name))
+        return f"{command.command} ({command.id}) timed out after {self.action_timeout_ns / 1e9:g} s; aborted"

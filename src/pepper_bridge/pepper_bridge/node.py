@@ -1,0 +1,69 @@
+"""pepper_bridge node: ``/socialdqn/action`` and episode requests in, the action lifecycle out."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from socialdqn_msgs.records import ActionStatus, EpisodeRequest, RecordError
+from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
+from std_msgs.msg import String
+
+from pepper_bridge.core import BridgeCore
+from socialdqn_msgs import topics
+
+BACKENDS = ("sim",)
+
+
+class BridgeNode(Node):
+    def __init__(self) -> None:
+        super().__init__("pepper_bridge")
+        backend = declare(self, "backend", "sim", f"robot backend: one of {BACKENDS}")
+        timeout = declare(self, "action_timeout_s", 20.0, "wall seconds before an unfinished command is aborted")
+        reliable = QoSProfile(depth=100)
+        self.status_pub = self.create_publisher(String, topics.ACTION_STATUS, reliable)
+        self.core = BridgeCore(self.publish_status, lambda: self.get_clock().now().nanoseconds, timeout)
+        if backend == "sim":
+            from pepper_bridge.backends.sim import SimBackend
+
+            self.core.backend = SimBackend(self, self.core.on_backend_status)
+        else:
+            raise StartupError(f"pepper_bridge: backend {backend!r} is not available; choose one of {BACKENDS}")
+        self.create_subscription(String, topics.ACTION, self.on_action, reliable)
+        self.create_subscription(String, topics.EPISODE, self.on_episode, reliable)
+        steady_timer(self, 0.5, self.on_watchdog)
+        self.get_logger().info(f"bridge ready, backend {backend}")
+
+    def publish_status(self, status: ActionStatus) -> None:
+        self.status_pub.publish(String(data=status.to_json()))
+
+    def on_action(self, msg: String) -> None:
+        error = self.core.on_action(msg.data, time.monotonic_ns())
+        if error:
+            self.get_logger().error(f"ignoring action: {error}")
+
+    def on_episode(self, msg: String) -> None:
+        try:
+            request = EpisodeRequest.from_json(msg.data)
+        except RecordError as error:
+            self.get_logger().error(f"ignoring episode request: {error}")
+            return
+        self.core.on_episode(request, time.monotonic_ns())
+
+    def on_watchdog(self) -> None:
+        warning = self.core.check_timeout(time.monotonic_ns())
+        if warning:
+            self.get_logger().warning(warning)
+
+    def close(self) -> None:
+        self.core.backend.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(BridgeNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

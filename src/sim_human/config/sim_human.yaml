@@ -1,0 +1,10 @@
+# sim_human node parameters: ros2 run sim_human sim_human --ros-args --params-file <this file>
+sim_human:
+  ros__parameters:
+    rate: 1.0                  # simulated seconds per wall second; e.g. 20.0 to collect data fast
+    camera_rate_hz: 10.0       # naoqi_driver2 publishes the top camera at 10 fps
+    encoding: mono8            # or rgb8, as the real naoqi_driver2 publishes
+    camera_reliability: reliable
+    seed: 0
+    emotion_override: ""       # "", neutral, positive or negative
+    alternate_neutral_hsclose: false

@@ -1,0 +1,115 @@
+"""sim_human node: the simulated human and robot body, live on ROS 2 in (accelerated) simulated time.
+
+Publishes ``/clock``, the robot camera, the ground truth of every frame and the hand-touch event;
+executes the commands the pepper_bridge sim backend sends and reports their lifecycle.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image
+from socialdqn_msgs.records import ActionStatus, RecordError, RobotCommand, split_ns
+from socialdqn_msgs.runtime import StartupError, declare, run_node
+from std_msgs.msg import Bool, String
+
+from sim_human.config import SimConfig
+from sim_human.live import LiveSim
+from sim_human.tables import EMOTION_GROUPS
+from socialdqn_msgs import topics
+
+ENCODINGS = ("mono8", "rgb8")
+MAX_TICKS_PER_CALLBACK = 50
+
+
+class SimHumanNode(Node):
+    def __init__(self) -> None:
+        super().__init__("sim_human")
+        self.rate = declare(self, "rate", 1.0, "simulated seconds per wall second (1 = real time)")
+        camera_rate = declare(self, "camera_rate_hz", 10.0, "camera frames per simulated second")
+        self.encoding = declare(self, "encoding", "mono8", "camera encoding: mono8 or rgb8 (naoqi_driver2)")
+        camera_qos = declare(self, "camera_reliability", "reliable", "camera QoS: reliable or best_effort")
+        seed = declare(self, "seed", 0, "random seed of the simulated humans")
+        override = declare(self, "emotion_override", "", f"force every human's group: {EMOTION_GROUPS} or ''")
+        alternate = declare(self, "alternate_neutral_hsclose", False, "use the alternate Neutral HSClose row")
+        if self.rate <= 0:
+            raise StartupError(f"sim_human: rate must be > 0, not {self.rate}")
+        if self.encoding not in ENCODINGS:
+            raise StartupError(f"sim_human: encoding must be one of {ENCODINGS}, not {self.encoding!r}")
+        if camera_qos not in ("reliable", "best_effort"):
+            raise StartupError(f"sim_human: camera_reliability must be reliable or best_effort, not {camera_qos!r}")
+        try:
+            config = SimConfig.from_dict({"emotion_override": override or None,
+                                          "alternate_neutral_hsclose": alternate})
+            self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
+        except (TypeError, ValueError) as error:
+            raise StartupError(f"sim_human: {error}") from error
+        image_qos = QoSProfile(depth=10) if camera_qos == "reliable" else qos_profile_sensor_data
+        if camera_qos == "reliable":
+            image_qos.reliability = ReliabilityPolicy.RELIABLE
+        reliable = QoSProfile(depth=100)
+        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, 10)
+        self.image_pub = self.create_publisher(Image, topics.CAMERA, image_qos)
+        self.truth_pub = self.create_publisher(String, topics.SIM_GROUND_TRUTH, reliable)
+        self.status_pub = self.create_publisher(String, topics.SIM_STATUS, reliable)
+        self.touch_pub = self.create_publisher(Bool, topics.HAND_TOUCH, reliable)
+        self.create_subscription(String, topics.SIM_COMMAND, self.on_command, reliable)
+        self.tick_s = config.tick_s
+        self._wall0 = time.perf_counter()
+        self._ticks_done = 0
+        self.create_timer(max(self.tick_s / self.rate, 0.002), self.on_timer)
+        self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {self.encoding}")
+
+    def on_command(self, msg: String) -> None:
+        try:
+            command = RobotCommand.from_json(msg.data)
+        except RecordError as error:
+            self.get_logger().error(f"ignoring robot command: {error}")
+            return
+        self._publish_statuses(self.sim.handle(command))
+
+    def on_timer(self) -> None:
+        due = int((time.perf_counter() - self._wall0) * self.rate / self.tick_s) - self._ticks_done
+        if due > MAX_TICKS_PER_CALLBACK:  # fell behind: slow the simulated clock rather than burst
+            self._ticks_done += due - MAX_TICKS_PER_CALLBACK
+            due = MAX_TICKS_PER_CALLBACK
+        for _ in range(due):
+            self._ticks_done += 1
+            out = self.sim.tick()
+            sec, nanosec = split_ns(out.stamp_ns)
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = sec, nanosec
+            self.clock_pub.publish(clock)
+            if out.frame is not None:
+                image = Image()
+                image.header.stamp = clock.clock
+                image.header.frame_id = "CameraTop_optical_frame"
+                gray = out.frame
+                image.height, image.width = gray.shape
+                image.encoding = self.encoding
+                if self.encoding == "mono8":
+                    image.step, image.data = image.width, gray.tobytes()
+                else:
+                    image.step = image.width * 3
+                    image.data = gray.repeat(3).tobytes()
+                self.truth_pub.publish(String(data=out.truth.to_json()))
+                self.image_pub.publish(image)
+            if out.hand_touch is not None:
+                self.touch_pub.publish(Bool(data=out.hand_touch))
+            self._publish_statuses(out.statuses)
+
+    def _publish_statuses(self, statuses: list[ActionStatus]) -> None:
+        for status in statuses:
+            self.status_pub.publish(String(data=status.to_json()))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(SimHumanNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,230 @@
+"""The agent node's interaction loop, without ROS: the gym loop of ``train.py`` driven by messages.
+
+An episode starts with a reset request. After the reset (or an action) finishes, the next state
+is 8 camera frames taken ``frame_interval_s`` apart by their header stamps, each with the face
+label perception gave it. The Q-network then chooses an action; once that action finishes and
+the next state is complete, the step is reported with its reward from the shared
+:func:`sim_human.reward.step_outcome`. Watchdogs on the wall clock cover everything that can go
+quiet: no answer to a reset or an action, or input that stops (then the agent waits, warns and
+starts over rather than acting on old frames).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from hri_perception.expressions import UnknownExpression, label_for
+from sim_human.camera import to_network_frame
+from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
+from sim_human.reward import RewardTable, step_outcome
+from sim_human.robot import ACTIONS
+from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, StateRecord, StepRecord
+
+from socialdqn_agent.policy import SAFE_ACTION, Decision, Policy
+
+RESETTING, COLLECTING, ACTING = "resetting", "collecting", "acting"
+MAX_LABELS = 512
+
+
+@dataclass
+class LoopConfig:
+    frame_interval_s: float = 1.0  # SimDRLSR: 1 s of simulated time between the 8 frames
+    frames_per_state: int = 8
+    frame_size: int = 198
+    max_steps: int = 25
+    num_emotion_classes: int = 4
+    stale_timeout_s: float = 3.0  # wall seconds without usable input while collecting
+    action_timeout_s: float = 20.0  # wall seconds without an action finishing
+    reset_timeout_s: float = 5.0  # wall seconds without an answer to a reset (then it is sent again)
+    tolerance_s: float = 0.05  # half a simulator tick: a frame this early still counts
+
+    def __post_init__(self) -> None:
+        if min(self.frame_interval_s, self.stale_timeout_s, self.action_timeout_s, self.reset_timeout_s) <= 0:
+            raise ValueError("frame_interval_s and the stale, action and reset timeouts must be > 0")
+        if self.max_steps < 1 or self.num_emotion_classes not in CLASS_NAMES:
+            raise ValueError(f"max_steps must be >= 1 and num_emotion_classes one of {tuple(CLASS_NAMES)}")
+
+
+@dataclass
+class Pending:
+    """An action in flight, with the state it was chosen on (None for a stale-input wait)."""
+
+    name: str
+    decision: Decision
+    state: StateRecord | None = None
+    action_id: str = ""
+    started_ns: int = 0
+    finished: ActionStatus | None = None
+
+
+@dataclass
+class Callbacks:
+    publish_action: Callable[[str, Decision], None]
+    publish_episode: Callable[[EpisodeRequest], None]
+    publish_step: Callable[[StepRecord], None]
+    log: Callable[[str, str], None]  # (level, message)
+
+
+@dataclass
+class _Collection:
+    next_target_ns: int
+    stamps: list[int] = field(default_factory=list)
+    frames: list[np.ndarray] = field(default_factory=list)
+
+
+class AgentLoop:
+    def __init__(self, config: LoopConfig, policy: Policy, rewards: RewardTable, callbacks: Callbacks,
+                 token: str) -> None:
+        self.config = config
+        self.policy = policy
+        self.rewards = rewards
+        self.out = callbacks
+        self.token = token
+        self.classes = CLASS_NAMES[config.num_emotion_classes]
+        self.interval_ns = round(config.frame_interval_s * 1e9)
+        self.tolerance_ns = round(config.tolerance_s * 1e9)
+        self.labels: OrderedDict[int, str] = OrderedDict()
+        self.episode = 0
+        self.step = 0
+        self.phase = RESETTING
+        self.phase_since = 0.0
+        self.request = ""
+        self.pending: Pending | None = None
+        self.collection: _Collection | None = None
+        self.last_progress = 0.0
+        self.state_complete_at: float | None = None  # wall time the last state became complete
+        self.steps_reported = 0
+
+    # --- episode control ---
+    def start(self, wall: float) -> None:
+        self.request_reset("start", wall)
+
+    def request_reset(self, reason: str, wall: float) -> None:
+        self.episode += 1
+        self.step = 0
+        self.pending = None
+        self.collection = None
+        self.phase, self.phase_since = RESETTING, wall
+        self.request = f"{self.token}:{self.episode}"
+        self.out.publish_episode(EpisodeRequest(request=self.request, episode=self.episode, reason=reason))
+
+    # --- inputs ---
+    def on_status(self, status: ActionStatus, wall: float) -> None:
+        if self.phase == RESETTING:
+            if status.command == "reset" and status.request == self.request and status.state == "finished":
+                self._begin_collecting(status.stamp_ns, wall)
+            return
+        pending = self.pending
+        if self.phase != ACTING or pending is None or status.command != pending.name:
+            return
+        if not pending.action_id:
+            if status.state == "started":
+                pending.action_id, pending.started_ns = status.id, status.stamp_ns
+            elif status.state == "rejected":
+                self.out.log("warn", f"{pending.name} rejected by the bridge ({status.detail}); new episode")
+                self.request_reset("action rejected", wall)
+            return
+        if status.id != pending.action_id:
+            return
+        if status.state == "finished":
+            if pending.state is None:  # the stale-input wait is over: start afresh
+                self.request_reset("stale input", wall)
+                return
+            pending.finished = status
+            self._begin_collecting(status.stamp_ns, wall)
+        elif status.state in ("aborted", "rejected"):
+            self.out.log("warn", f"{pending.name} {status.state} ({status.detail}); new episode")
+            self.request_reset(f"action {status.state}", wall)
+
+    def wants_frame(self, stamp_ns: int) -> bool:
+        c = self.collection
+        return (self.phase == COLLECTING and c is not None and len(c.stamps) < self.config.frames_per_state
+                and stamp_ns + self.tolerance_ns >= c.next_target_ns)
+
+    def add_frame(self, stamp_ns: int, gray: np.ndarray, wall: float) -> None:
+        """A camera frame the loop wants (see :meth:`wants_frame`), as (H, W) uint8 grey."""
+        c = self.collection
+        c.stamps.append(stamp_ns)
+        c.frames.append(to_network_frame(gray, self.config.frame_size))
+        late = stamp_ns > c.next_target_ns + self.interval_ns // 2
+        c.next_target_ns = (stamp_ns if late else c.next_target_ns) + self.interval_ns  # re-anchor after a gap
+        self.last_progress = wall
+        self._try_complete(wall)
+
+    def on_signals(self, signals: FrameSignals, wall: float) -> str | None:
+        """Store the frame's face label; returns an error message when the expression is unknown."""
+        error = None
+        try:
+            label = label_for(signals.expression)
+        except UnknownExpression as exc:
+            label, error = "", str(exc)  # majority_class drops labels it does not know
+        self.labels[signals.stamp_ns] = label
+        while len(self.labels) > MAX_LABELS:
+            self.labels.popitem(last=False)
+        if self.phase == COLLECTING and self.collection and signals.stamp_ns in self.collection.stamps:
+            self.last_progress = wall
+            self._try_complete(wall)
+        return error
+
+    def watchdog(self, wall: float) -> None:
+        waited = wall - self.phase_since
+        if self.phase == RESETTING and waited > self.config.reset_timeout_s:
+            self.out.log("warn", f"no answer to the reset after {waited:.1f} s (bridge or simulator down?); retrying")
+            self.request_reset("reset timed out", wall)
+        elif self.phase == ACTING and waited > self.config.action_timeout_s:
+            self.out.log("warn", f"{self.pending.name} unfinished after {waited:.1f} s; new episode")
+            self.request_reset("action timed out", wall)
+        elif self.phase == COLLECTING and wall - self.last_progress > self.config.stale_timeout_s:
+            self.out.log("warn", f"stale input: no usable camera frame or face signal for "
+                                 f"{wall - self.last_progress:.1f} s; publishing wait, then a new episode")
+            decision = Decision(SAFE_ACTION, [], 0.0, False, fallback="stale input")
+            self._publish(Pending(ACTIONS[SAFE_ACTION], decision), wall)
+
+    # --- internals ---
+    def _begin_collecting(self, after_ns: int, wall: float) -> None:
+        self.phase, self.phase_since, self.last_progress = COLLECTING, wall, wall
+        self.collection = _Collection(after_ns + self.interval_ns)
+
+    def _try_complete(self, wall: float) -> None:
+        c = self.collection
+        if len(c.stamps) < self.config.frames_per_state or any(s not in self.labels for s in c.stamps):
+            return
+        self.state_complete_at = wall
+        labels = [self.labels[s] for s in c.stamps]
+        emotion_index = majority_class(labels, self.config.num_emotion_classes)
+        state = StateRecord(stamps_ns=list(c.stamps), labels=labels, emotion=emotion_index)
+        frames = np.stack(c.frames)
+        self.collection = None
+        pending = self.pending
+        if pending is not None and pending.finished is not None and self._report(pending, state):
+            self.request_reset("episode end", wall)
+            return
+        decision = self.policy.decide(frames, one_hot(emotion_index, self.config.num_emotion_classes))
+        if decision.fallback:
+            self.out.log("error", f"{decision.fallback} from the network; acting {ACTIONS[decision.action]}")
+        self.step += 1
+        self._publish(Pending(ACTIONS[decision.action], decision, state), wall)
+
+    def _publish(self, pending: Pending, wall: float) -> None:
+        self.pending = pending
+        self.phase, self.phase_since = ACTING, wall
+        self.out.publish_action(pending.name, pending.decision)
+
+    def _report(self, pending: Pending, next_state: StateRecord) -> bool:
+        """Publish the finished step; True when it ended the episode."""
+        status = pending.finished
+        outcome = step_outcome(self.rewards, pending.name, status.hand_touch, status.eye_gaze, self.step,
+                               self.config.max_steps)
+        decision = pending.decision
+        self.out.publish_step(StepRecord(
+            episode=self.episode, step=self.step, emotion_classes=list(self.classes), state=pending.state,
+            action=pending.name, q_values=decision.q_values, epsilon=decision.epsilon, explored=decision.explored,
+            fallback=decision.fallback, action_id=pending.action_id, started_ns=pending.started_ns,
+            finished_ns=status.stamp_ns, hand_touch=status.hand_touch, eye_gaze=status.eye_gaze,
+            action_reward=outcome.action_reward, timeout_penalty=outcome.timeout_penalty, reward=outcome.reward,
+            terminated=outcome.terminated, truncated=outcome.truncated, next_state=next_state))
+        self.steps_reported += 1
+        return outcome.terminated or outcome.truncated

@@ -1,0 +1,163 @@
+"""socialdqn_agent node: camera frames and face signals in, one social action per step out.
+
+A thin shell around :class:`socialdqn_agent.agent_loop.AgentLoop`: it loads the checkpoint,
+converts messages, and publishes what the loop decides. Runs with ``use_sim_time`` in simulation;
+its watchdogs use the wall clock so they fire even when the simulator stops.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import uuid
+
+import torch
+from hri_perception.images import ImageError, image_to_gray
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, RecordError, StepRecord
+from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer, time_ns
+from std_msgs.msg import Float32MultiArray, String
+
+from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
+from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint
+from socialdqn_agent.config import ConfigError, TrainConfig, build_config
+from socialdqn_agent.learner import default_device
+from socialdqn_agent.network import build_network
+from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
+from socialdqn_msgs import topics
+
+
+def load_policy_and_config(checkpoint: str, preset: str, schedule: EpsilonSchedule, seed: int, device: str
+                           ) -> tuple[Policy, TrainConfig, str]:
+    """The acting network and the config it was trained with; without a checkpoint an untrained net."""
+    if checkpoint:
+        data = load_checkpoint(checkpoint, device)
+        config = TrainConfig.from_dict(data["config"])
+        network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
+        source = f"checkpoint {checkpoint}"
+    else:
+        config = build_config(preset, seed=seed)
+        torch.manual_seed(seed)
+        network = build_network(config.social, config.env.num_emotion_classes)
+        source = f"an UNTRAINED network (no checkpoint; preset {preset})"
+    return Policy(network, schedule, seed, device), config, source
+
+
+class AgentNode(Node):
+    def __init__(self) -> None:
+        super().__init__("socialdqn_agent")
+        checkpoint = declare(self, "checkpoint", "", "checkpoint file or run folder ('' = untrained network)")
+        preset = declare(self, "preset", "fast", "config preset used when no checkpoint is given")
+        epsilon = declare(self, "epsilon", 0.0, "exploration rate at the start (0 = greedy)")
+        epsilon_end = declare(self, "epsilon_end", -1.0, "exploration rate at the end (-1 = same as epsilon)")
+        decay = declare(self, "epsilon_decay_steps", 0, "decisions over which epsilon moves linearly to epsilon_end")
+        interval = declare(self, "frame_interval_s", 1.0, "seconds (ROS time of the frame stamps) between frames")
+        stale = declare(self, "stale_timeout_s", 3.0, "wall seconds without input before waiting instead")
+        action_timeout = declare(self, "action_timeout_s", 20.0, "wall seconds to wait for an action to finish")
+        reset_timeout = declare(self, "reset_timeout_s", 5.0, "wall seconds to wait for a reset, then retry")
+        max_steps = declare(self, "max_steps", 0, "steps per episode (0 = the checkpoint's config)")
+        seed = declare(self, "seed", 0, "seed of the exploration draws")
+        device = declare(self, "device", "auto", "auto | cpu | cuda[:N]")
+        width = declare(self, "image_width", 320, "expected camera width (0 = any)")
+        height = declare(self, "image_height", 240, "expected camera height (0 = any)")
+        camera_qos = declare(self, "camera_reliability", "best_effort",
+                             "best_effort accepts reliable and best-effort cameras")
+        try:
+            schedule = EpsilonSchedule(epsilon, epsilon if epsilon_end < 0 else epsilon_end, decay)
+            device = str(default_device()) if device == "auto" else device
+            policy, config, source = load_policy_and_config(checkpoint, preset, schedule, seed, device)
+            loop_config = LoopConfig(frame_interval_s=interval, max_steps=max_steps or config.env.max_steps,
+                                     num_emotion_classes=config.env.num_emotion_classes, stale_timeout_s=stale,
+                                     action_timeout_s=action_timeout, reset_timeout_s=reset_timeout)
+        except (CheckpointError, ConfigError, ValueError) as error:
+            raise StartupError(f"socialdqn_agent cannot start: {error}") from error
+        self.expect_size = (width, height) if width and height else None
+        reliable = QoSProfile(depth=100)
+        self.action_pub = self.create_publisher(String, topics.ACTION, QoSProfile(depth=10))
+        self.q_pub = self.create_publisher(Float32MultiArray, topics.Q_VALUES, QoSProfile(depth=10))
+        # latched, so a recorder that joins late (or restarts) still gets the recent steps
+        self.step_pub = self.create_publisher(String, topics.STEP, QoSProfile(
+            depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.episode_pub = self.create_publisher(String, topics.EPISODE, reliable)
+        self.loop = AgentLoop(loop_config, policy, config.rewards,
+                              Callbacks(self.publish_action, self.publish_episode, self.publish_step, self.log),
+                              token=f"a{uuid.uuid4().hex[:6]}")
+        image_qos = QoSProfile(depth=20)
+        image_qos.reliability = (ReliabilityPolicy.RELIABLE if camera_qos == "reliable"
+                                 else ReliabilityPolicy.BEST_EFFORT)
+        self.create_subscription(Image, topics.CAMERA, self.on_image, image_qos)
+        self.create_subscription(String, topics.FRAME_SIGNALS, self.on_signals, reliable)
+        self.create_subscription(String, topics.ACTION_STATUS, self.on_status, reliable)
+        self.started = False
+        steady_timer(self, 0.05, self.on_watchdog)
+        self.get_logger().info(
+            f"acting with {source}: {type(policy.network).__name__}, {config.env.num_emotion_classes} emotion "
+            f"classes, max {loop_config.max_steps} steps, epsilon {schedule.start:g}->{schedule.end:g} over "
+            f"{schedule.decay_steps} decisions, frames every {interval:g} s")
+
+    # --- outputs ---
+    def publish_action(self, name: str, decision: Decision) -> None:
+        self.action_pub.publish(String(data=name))
+        self.q_pub.publish(Float32MultiArray(data=[float(q) for q in decision.q_values]))
+
+    def publish_episode(self, request: EpisodeRequest) -> None:
+        self.episode_pub.publish(String(data=request.to_json()))
+
+    def publish_step(self, record: StepRecord) -> None:
+        self.step_pub.publish(String(data=record.to_json()))
+        end = " (episode end)" if record.terminated or record.truncated else ""
+        self.get_logger().info(f"episode {record.episode} step {record.step}: {record.action} "
+                               f"reward {record.reward:+.2f}{end}")
+
+    def log(self, level: str, message: str) -> None:
+        logger = self.get_logger()
+        {"warn": logger.warning, "error": logger.error}.get(level, logger.info)(message)
+
+    # --- inputs ---
+    def on_image(self, msg: Image) -> None:
+        stamp = time_ns(msg.header.stamp)
+        try:
+            gray = image_to_gray(msg, self.expect_size)
+        except ImageError as error:
+            self.get_logger().error(f"dropping camera image: {error}", throttle_duration_sec=5.0)
+            return
+        if self.loop.wants_frame(stamp):
+            self.loop.add_frame(stamp, gray, time.monotonic())
+
+    def on_signals(self, msg: String) -> None:
+        try:
+            signals = FrameSignals.from_json(msg.data)
+        except RecordError as error:
+            self.get_logger().error(f"dropping frame signals: {error}", throttle_duration_sec=5.0)
+            return
+        error = self.loop.on_signals(signals, time.monotonic())
+        if error:
+            self.get_logger().error(f"frame signals: {error}; the frame's label is ignored",
+                                    throttle_duration_sec=5.0)
+
+    def on_status(self, msg: String) -> None:
+        try:
+            status = ActionStatus.from_json(msg.data)
+        except RecordError as error:
+            self.get_logger().error(f"dropping action status: {error}")
+            return
+        self.loop.on_status(status, time.monotonic())
+
+    def on_watchdog(self) -> None:
+        wall = time.monotonic()
+        if not self.started:
+            if self.episode_pub.get_subscription_count() > 0:  # a bridge is there: begin
+                self.started = True
+                self.loop.start(wall)
+            return
+        self.loop.watchdog(wall)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(AgentNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

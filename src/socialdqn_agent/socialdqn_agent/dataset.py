@@ -1,0 +1,227 @@
+"""Offline dataset: transitions rebuilt from recorded bags, cross-checked against the raw topics.
+
+Each ``/socialdqn/transitions`` record references its 8 + 8 frames by camera header stamp. A
+record is used only if every frame is on the camera topic and decodes, the stored labels match
+what perception published for those frames, the emotion is their majority, and the events agree
+with the bridge's action status. The reward is recomputed from the events with the training
+config's table (the one :mod:`sim_human.reward`), and differences from the recorded one counted.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from hri_perception.expressions import UnknownExpression, label_for
+from hri_perception.images import ImageError, image_to_gray
+from rosbags.highlevel import AnyReader
+from sim_human.camera import to_network_frame
+from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
+from sim_human.reward import RewardTable, action_reward, timeout_penalty
+from sim_human.robot import ACTIONS
+from socialdqn_msgs.records import ActionStatus, FrameSignals, RecordError
+from tqdm import tqdm
+
+from socialdqn_agent.bag import BagError, typestore
+from socialdqn_agent.replay import ReplayBuffer
+from socialdqn_msgs import topics
+
+
+def _ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+@dataclass
+class Step:
+    bag: str
+    episode: int
+    step: int
+    state: tuple[int, ...]
+    state_labels: list[str]
+    state_emotion: int
+    action: int
+    hand_touch: bool
+    eye_gaze: bool
+    action_id: str
+    reward: float
+    recorded_reward: float
+    terminated: bool
+    truncated: bool
+    next_state: tuple[int, ...]
+    next_labels: list[str]
+    next_emotion: int
+
+
+@dataclass
+class DatasetReport:
+    bags: list[str]
+    records: int = 0
+    used: int = 0
+    episodes: int = 0
+    dropped: Counter = field(default_factory=Counter)
+    reward_differs: int = 0
+    actions: Counter = field(default_factory=Counter)
+    without_status: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"bags": self.bags, "records": self.records, "used": self.used, "episodes": self.episodes,
+                "dropped": dict(self.dropped), "reward_differs_from_recorded": self.reward_differs,
+                "actions": dict(self.actions), "without_action_status": self.without_status}
+
+    def summary(self) -> str:
+        dropped = ", ".join(f"{n} {why}" for why, n in self.dropped.items()) or "none"
+        return (f"{self.used} of {self.records} transitions from {len(self.bags)} bag(s) in {self.episodes} "
+                f"episode chains; dropped: {dropped}; reward recomputed differently for {self.reward_differs}")
+
+
+class _BagScan:
+    """Pass 1 over one bag: transition records, frame signals and action statuses."""
+
+    def __init__(self, reader: AnyReader, name: str) -> None:
+        self.transitions: list[Any] = []
+        self.labels: dict[int, str] = {}
+        self.statuses: dict[str, ActionStatus] = {}
+        self.camera_topic = topics.CAMERA
+        wanted = {topics.TRANSITIONS, topics.FRAME_SIGNALS, topics.ACTION_STATUS}
+        connections = [c for c in reader.connections if c.topic in wanted]
+        for connection, _, raw in reader.messages(connections=connections):
+            message = reader.deserialize(raw, connection.msgtype)
+            if connection.topic == topics.TRANSITIONS:
+                self.transitions.append(message)
+                self.camera_topic = message.camera_topic
+            elif connection.topic == topics.FRAME_SIGNALS:
+                try:
+                    signals = FrameSignals.from_json(message.data)
+                    self.labels[signals.stamp_ns] = label_for(signals.expression)
+                except (RecordError, UnknownExpression):
+                    self.labels[-1] = ""  # counted per use below
+            else:
+                try:
+                    status = ActionStatus.from_json(message.data)
+                except RecordError:
+                    continue
+                if status.state == "finished":
+                    self.statuses[status.id] = status
+
+
+def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: RewardTable, bag: str
+           ) -> tuple[Step | None, str]:
+    """One transition record -> a Step, or the reason it cannot be used."""
+    if list(message.emotion_classes) != list(classes):
+        return None, "emotion classes differ from the config"
+    if message.action not in ACTIONS or ACTIONS.index(message.action) != message.action_index:
+        return None, "unknown action"
+    states = []
+    for ref in (message.state, message.next_state):
+        stamps = tuple(_ns(s) for s in ref.stamps)
+        labels = list(ref.labels)
+        if len(stamps) != 8 or len(labels) != 8:
+            return None, "state is not 8 frames"
+        if scan.labels and any(scan.labels.get(s) != label for s, label in zip(stamps, labels, strict=True)):
+            return None, "labels disagree with frame signals"
+        if majority_class(labels, len(classes)) != ref.emotion:
+            return None, "emotion is not the labels' majority"
+        states.append((stamps, labels, int(ref.emotion)))
+    hand_touch, eye_gaze = bool(message.hand_touch), bool(message.eye_gaze)
+    action_id = getattr(message, "action_id", "")  # absent in bags recorded before it existed
+    status = scan.statuses.get(action_id)
+    if status is not None and (status.hand_touch, status.eye_gaze, status.command) != (
+            hand_touch, eye_gaze, message.action):
+        return None, "events disagree with the action status"
+    if message.terminated != (message.action == "handshake" and hand_touch) or (
+            message.terminated and message.truncated):
+        return None, "done flags disagree with the events"
+    reward = action_reward(rewards, message.action, hand_touch, eye_gaze) + timeout_penalty(
+        rewards, bool(message.truncated), bool(message.terminated))
+    return Step(bag, int(message.episode), int(message.step), states[0][0], states[0][1], states[0][2],
+                int(message.action_index), hand_touch, eye_gaze, action_id, reward, float(message.reward),
+                bool(message.terminated), bool(message.truncated), states[1][0], states[1][1], states[1][2]), ""
+
+
+def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame_size: int,
+                   dropped: Counter) -> dict[int, np.ndarray]:
+    """Pass 2: the referenced camera images, as network frames."""
+    frames: dict[int, np.ndarray] = {}
+    connections = [c for c in reader.connections if c.topic == camera_topic]
+    for connection, _, raw in reader.messages(connections=connections):
+        image = reader.deserialize(raw, connection.msgtype)
+        stamp = _ns(image.header.stamp)
+        if stamp in wanted and stamp not in frames:
+            try:
+                frames[stamp] = to_network_frame(image_to_gray(image), frame_size)
+            except ImageError:
+                dropped["undecodable camera image"] += 1
+    return frames
+
+
+def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int = 198,
+               progress: bool = True) -> tuple[list[Step], dict[int, np.ndarray], DatasetReport]:
+    """All usable steps of the bags (sorted into episodes) and the frames they reference."""
+    classes = CLASS_NAMES[num_emotions]
+    report = DatasetReport([str(b) for b in bags])
+    steps: list[Step] = []
+    frames: dict[int, np.ndarray] = {}
+    store = typestore()
+    for bag in tqdm(bags, desc="reading bags", unit="bag", disable=not progress):
+        if not (Path(bag) / "metadata.yaml").is_file():
+            raise BagError(f"{bag}: not a bag folder with metadata.yaml (recover a killed recording with "
+                           f"`socialdqn bag-recover {bag}`)")
+        with AnyReader([Path(bag)], default_typestore=store) as reader:
+            scan = _BagScan(reader, str(bag))
+            report.records += len(scan.transitions)
+            candidates = []
+            for message in scan.transitions:
+                step, why = _check(message, scan, classes, rewards, str(bag))
+                if step is None:
+                    report.dropped[why] += 1
+                else:
+                    candidates.append(step)
+                    report.without_status += step.action_id not in scan.statuses
+            wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
+            bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report.dropped)
+        for step in candidates:
+            if all(s in bag_frames for s in (*step.state, *step.next_state)):
+                steps.append(step)
+            else:
+                report.dropped["camera frame missing"] += 1
+        frames.update(bag_frames)
+    steps.sort(key=lambda s: (s.bag, s.episode, s.step))
+    report.used = len(steps)
+    report.reward_differs = sum(abs(s.reward - s.recorded_reward) > 1e-6 for s in steps)
+    report.actions = Counter(ACTIONS[s.action] for s in steps)
+    return steps, frames, report
+
+
+def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions: int, seed: int = 0
+                 ) -> tuple[ReplayBuffer, int]:
+    """A replay buffer holding every step; a chain breaks where a step's state is not the last next_state."""
+    chains = 0
+    previous: Step | None = None
+    starts = []
+    for step in steps:
+        start = (previous is None or (previous.bag, previous.episode) != (step.bag, step.episode)
+                 or previous.next_state != step.state or previous.terminated or previous.truncated)
+        starts.append(start)
+        chains += start
+        previous = step
+    replay = ReplayBuffer(max(1, len(steps) + 4 * chains), num_emotions, storage="lz4", seed=seed)
+
+    def state(stamps: tuple[int, ...]) -> np.ndarray:
+        return np.stack([frames[s] for s in stamps])
+
+    for step, start in zip(steps, starts, strict=True):
+        if start:
+            replay.start_episode(state(step.state), one_hot(step.state_emotion, num_emotions))
+        replay.add(step.action, step.reward, state(step.next_state), one_hot(step.next_emotion, num_emotions),
+                   step.terminated, step.truncated)
+    return replay, chains
+
+
+def steps_by_episode(steps: list[Step]) -> dict[tuple[str, int], list[Step]]:
+    grouped: dict[tuple[str, int], list[Step]] = defaultdict(list)
+    for step in steps:
+        grouped[(step.bag, step.episode)].append(step)
+    return grouped

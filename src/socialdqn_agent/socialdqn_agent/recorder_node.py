@@ -1,0 +1,107 @@
+"""Experience recorder node: every contract topic, byte for byte, plus one Transition per step.
+
+Subscribes with KEEP_ALL so nothing is dropped silently, writes the serialised messages as they
+arrive (no re-encoding), turns each agent step record into a ``socialdqn_msgs/msg/Transition``,
+and flushes the bag every ``flush_every_s`` so a SIGKILL loses at most that much.
+Ctrl-C or SIGTERM closes the bag (metadata.yaml written).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from socialdqn_msgs.records import RecordError, StepRecord
+from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
+from std_msgs.msg import String
+
+from socialdqn_agent.bag import (
+    RECORDED_TOPICS,
+    TRANSITION_TYPE,
+    BagError,
+    BagWriter,
+    ros_message_class,
+    transition_message,
+)
+from socialdqn_msgs import topics
+
+
+def default_bag_name() -> str:
+    return time.strftime("socialdqn_%Y%m%d_%H%M%S")
+
+
+class RecorderNode(Node):
+    def __init__(self) -> None:
+        super().__init__("socialdqn_recorder")
+        output_dir = declare(self, "output_dir", "bags", "folder that receives one bag folder per recording")
+        name = declare(self, "bag_name", "", "bag folder name ('' = socialdqn_<date>_<time>)")
+        compression = declare(self, "compression", "zstd", "zstd (MCAP chunk compression) or none")
+        flush_every = declare(self, "flush_every_s", 1.0, "wall seconds between flushes to disk")
+        extra = declare(self, "extra_topics", [""], "more topics as topic=pkg/msg/Type")
+        self.path = Path(output_dir) / (name or default_bag_name())
+        wanted = dict(RECORDED_TOPICS)
+        for item in extra:
+            if item:
+                topic, _, msgtype = item.partition("=")
+                wanted[topic] = msgtype
+        try:
+            self.bag = BagWriter(self.path, compression)
+            classes = {topic: ros_message_class(msgtype) for topic, msgtype in wanted.items()}
+        except (BagError, ImportError, AttributeError, ValueError) as error:
+            raise StartupError(f"recorder cannot start: {error}") from error
+        reliable = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+        best_effort = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.BEST_EFFORT)
+        latched = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        for topic, msgtype in wanted.items():
+            # best effort matches both kinds of camera publisher; everything else must arrive, and
+            # step records published before this recorder was discovered are delivered late
+            qos = {"sensor_msgs/msg/Image": best_effort}.get(msgtype, latched if topic == topics.STEP else reliable)
+            self.create_subscription(classes[topic], topic, self._writer_for(topic, msgtype), qos, raw=True)
+        self.last_step: dict[int, int] = {}
+        self.transitions = 0
+        self.gaps = 0
+        steady_timer(self, flush_every, self.bag.flush)
+        self.get_logger().info(f"recording {len(wanted)} topics to {self.path}")
+
+    def _writer_for(self, topic: str, msgtype: str):
+        def write(data: bytes) -> None:
+            self.bag.write_raw(topic, msgtype, self.get_clock().now().nanoseconds, data)
+            if topic == topics.STEP:
+                self.on_step(deserialize_message(data, String))
+
+        return write
+
+    def on_step(self, msg: String) -> None:
+        try:
+            record = StepRecord.from_json(msg.data)
+        except RecordError as error:
+            self.get_logger().error(f"step record not recorded as a transition: {error}")
+            return
+        expected = self.last_step.get(record.episode, 0) + 1
+        if record.step != expected:
+            self.gaps += 1
+            self.get_logger().warning(f"transition gap: episode {record.episode} step {record.step} "
+                                      f"arrived after step {expected - 1}")
+        self.last_step[record.episode] = record.step
+        self.bag.write_message(topics.TRANSITIONS, TRANSITION_TYPE, self.get_clock().now().nanoseconds,
+                               transition_message(record))
+        self.transitions += 1
+
+    def close(self) -> None:
+        self.bag.close()
+        total = sum(self.bag.counts.values())
+        print(f"[recorder] closed {self.path}: {total} messages, {self.transitions} transitions, "
+              f"{self.gaps} gaps", file=sys.stderr, flush=True)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

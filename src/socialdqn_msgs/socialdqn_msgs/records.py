@@ -1,0 +1,231 @@
+"""JSON records carried in ``std_msgs/String`` where common_interfaces has no fitting type.
+
+Every record is a dataclass with ``to_json`` and a validating ``from_json``: a malformed record
+raises :class:`RecordError` saying which field is wrong, so a node can log it and carry on.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import MISSING, asdict, dataclass, fields
+from typing import Any, ClassVar, TypeVar, get_type_hints
+
+ROBOT_COMMANDS = ("wait", "look", "wave", "handshake", "reset")
+STATUS_STATES = ("started", "finished", "rejected", "aborted")
+
+
+class RecordError(ValueError):
+    """A wire record that cannot be used, with the reason."""
+
+
+R = TypeVar("R", bound="Record")
+
+
+def _check(name: str, expected: Any, value: Any) -> Any:
+    origin = getattr(expected, "__origin__", None)
+    if expected is bool:
+        if not isinstance(value, bool):
+            raise RecordError(f"{name} must be true/false, not {value!r}")
+        return value
+    if expected is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise RecordError(f"{name} must be an integer, not {value!r}")
+        return value
+    if expected is float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise RecordError(f"{name} must be a finite number, not {value!r}")
+        return float(value)
+    if expected is str:
+        if not isinstance(value, str):
+            raise RecordError(f"{name} must be a string, not {value!r}")
+        return value
+    if origin is list:
+        (inner,) = expected.__args__
+        if not isinstance(value, list):
+            raise RecordError(f"{name} must be a list, not {value!r}")
+        return [_check(f"{name}[{i}]", inner, item) for i, item in enumerate(value)]
+    if isinstance(expected, type) and issubclass(expected, Record):
+        if not isinstance(value, dict):
+            raise RecordError(f"{name} must be an object, not {value!r}")
+        return expected.from_dict(value, name)
+    raise TypeError(f"unsupported record field type {expected!r}")  # a programming error, not bad input
+
+
+@dataclass
+class Record:
+    """Base class: JSON (de)serialisation with type checks, then the subclass's own ``validate``."""
+
+    KIND: ClassVar[str] = "record"
+
+    def validate(self) -> None:
+        """Cross-field checks of a subclass; raise RecordError."""
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), separators=(",", ":"))
+
+    @classmethod
+    def from_dict(cls: type[R], data: dict[str, Any], where: str | None = None) -> R:
+        where = where or cls.KIND
+        hints = get_type_hints(cls)
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise RecordError(f"{where}: unknown field(s) {', '.join(unknown)}")
+        values = {}
+        for item in fields(cls):
+            if item.name in data:
+                values[item.name] = _check(f"{where}.{item.name}", hints[item.name], data[item.name])
+            elif item.default is MISSING and item.default_factory is MISSING:
+                raise RecordError(f"{where}: missing field {item.name}")
+        record = cls(**values)
+        record.validate()
+        return record
+
+    @classmethod
+    def from_json(cls: type[R], text: str) -> R:
+        try:
+            data = json.loads(text)
+        except (TypeError, json.JSONDecodeError) as error:
+            raise RecordError(f"{cls.KIND}: not JSON ({error})") from error
+        if not isinstance(data, dict):
+            raise RecordError(f"{cls.KIND}: must be a JSON object")
+        return cls.from_dict(data)
+
+
+@dataclass
+class GroundTruth(Record):
+    """sim_human -> hri_perception, one per camera image (same stamp): what a perfect detector would see."""
+
+    KIND: ClassVar[str] = "ground_truth"
+    stamp_ns: int
+    face: str  # the face's Ekman label as the simulator shows it, or "no_face"
+    mutual_gaze: bool  # engaged human and focused robot
+    engaged: bool
+    human_id: str
+    group: str  # the simulated human's emotion group (for analysis only; perception must not use it)
+    distance_m: float = 0.0
+
+
+@dataclass
+class FrameSignals(Record):
+    """hri_perception -> agent, one per camera image (same stamp): the face/emotion/gaze of that frame."""
+
+    KIND: ClassVar[str] = "frame_signals"
+    stamp_ns: int
+    face_id: str = ""  # "" = no face
+    expression: str = ""  # REP-155 Expression constant; "" when there is no face
+    gazing: bool = False
+    engagement: int = 0  # REP-155 EngagementLevel: 0 unknown, 1 disengaged, 2 engaging, 3 engaged, 4 disengaging
+
+    def validate(self) -> None:
+        if not 0 <= self.engagement <= 4:
+            raise RecordError(f"frame_signals.engagement must be 0..4, not {self.engagement}")
+        if bool(self.face_id) != bool(self.expression):
+            raise RecordError("frame_signals: face_id and expression must both be set or both empty")
+
+
+@dataclass
+class RobotCommand(Record):
+    """pepper_bridge -> backend (the sim_human node for the sim backend): run one action or reset."""
+
+    KIND: ClassVar[str] = "robot_command"
+    id: str
+    command: str
+    request: str = ""
+
+    def validate(self) -> None:
+        if self.command not in ROBOT_COMMANDS:
+            raise RecordError(f"robot_command.command must be one of {ROBOT_COMMANDS}, not {self.command!r}")
+
+
+@dataclass
+class ActionStatus(Record):
+    """The lifecycle of one command: started, then finished (with the window's events), or rejected/aborted."""
+
+    KIND: ClassVar[str] = "action_status"
+    id: str
+    command: str
+    state: str
+    stamp_ns: int  # when this state was reached (robot/sim time)
+    started_ns: int = 0
+    hand_touch: bool = False
+    eye_gaze: bool = False
+    detail: str = ""
+    backend: str = ""
+    request: str = ""  # echoed from the episode request that caused a reset, so its sender knows it
+
+    def validate(self) -> None:
+        if self.command not in ROBOT_COMMANDS:
+            raise RecordError(f"action_status.command must be one of {ROBOT_COMMANDS}, not {self.command!r}")
+        if self.state not in STATUS_STATES:
+            raise RecordError(f"action_status.state must be one of {STATUS_STATES}, not {self.state!r}")
+
+
+@dataclass
+class EpisodeRequest(Record):
+    """agent -> pepper_bridge: begin episode ``episode`` (the sim spawns a new human; the robot rests)."""
+
+    KIND: ClassVar[str] = "episode_request"
+    request: str  # unique per request (agent instance and episode): echoed in the reset's status
+    episode: int
+    reason: str = ""
+
+
+@dataclass
+class StateRecord(Record):
+    KIND: ClassVar[str] = "state"
+    stamps_ns: list[int]
+    labels: list[str]
+    emotion: int
+
+    def validate(self) -> None:
+        if len(self.stamps_ns) != len(self.labels):
+            raise RecordError("state: stamps_ns and labels differ in length")
+
+
+@dataclass
+class StepRecord(Record):
+    """agent -> recorder, once per completed step: everything a transition needs, computed by the agent."""
+
+    KIND: ClassVar[str] = "step"
+    episode: int
+    step: int
+    emotion_classes: list[str]
+    state: StateRecord
+    action: str
+    q_values: list[float]
+    epsilon: float
+    explored: bool
+    fallback: str
+    action_id: str
+    started_ns: int
+    finished_ns: int
+    hand_touch: bool
+    eye_gaze: bool
+    action_reward: float
+    timeout_penalty: float
+    reward: float
+    terminated: bool
+    truncated: bool
+    next_state: StateRecord
+
+    def validate(self) -> None:
+        if self.action not in ROBOT_COMMANDS[:4]:
+            raise RecordError(f"step.action must be one of {ROBOT_COMMANDS[:4]}, not {self.action!r}")
+        for state in (self.state, self.next_state):
+            if not 0 <= state.emotion < len(self.emotion_classes):
+                raise RecordError(f"step: emotion index {state.emotion} outside {self.emotion_classes}")
+        if self.terminated and self.truncated:
+            raise RecordError("step: terminated and truncated are exclusive")
+        if self.step < 1:
+            raise RecordError("step.step is 1-based")
+
+
+def stamp_ns(sec: int, nanosec: int) -> int:
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+def split_ns(value: int) -> tuple[int, int]:
+    """ns -> (sec, nanosec) for builtin_interfaces/Time."""
+    return divmod(int(value), 1_000_000_000)

@@ -1,0 +1,77 @@
+"""What every SocialDQN node process shares: spin until Ctrl-C or SIGTERM, then shut down cleanly.
+
+rclpy is imported here lazily so the rest of this package stays importable without ROS.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Callable
+from typing import Any
+
+
+class StartupError(RuntimeError):
+    """A node cannot start (bad parameter, unusable checkpoint); the message says why."""
+
+
+def _raise_interrupt(*_: Any) -> None:
+    raise KeyboardInterrupt
+
+
+def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> int:
+    """Create the node, spin it, and always destroy it (so e.g. the recorder closes its bag).
+
+    Returns 0 on a clean stop, 2 when the node refused to start (the reason is logged).
+    """
+    import rclpy
+    import rclpy.executors
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
+
+    # Python's own Ctrl-C (KeyboardInterrupt) instead of rclpy's handler, which shuts the context
+    # down under a running callback; SIGTERM is treated the same way.
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started in the background
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    node = None
+    code = 0
+    try:
+        node = make_node()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():  # short waits: a Ctrl-C is handled even when no message arrives
+            executor.spin_once(timeout_sec=0.2)
+    except StartupError as error:
+        print(f"[FATAL] {error}", file=sys.stderr, flush=True)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.try_shutdown()
+    return code
+
+
+def declare(node: Any, name: str, default: Any, description: str = "") -> Any:
+    """Declare a parameter with a description and return its value."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    return node.declare_parameter(name, default, ParameterDescriptor(description=description)).value
+
+
+def time_ns(stamp: Any) -> int:
+    """builtin_interfaces/Time -> int nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def steady_timer(node: Any, period_s: float, callback: Callable[[], None]) -> Any:
+    """A wall-clock (steady) timer: watchdogs must fire even when simulated time stops."""
+    from rclpy.clock import Clock, ClockType
+
+    return node.create_timer(period_s, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
