@@ -10,14 +10,14 @@ import sys
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image
+from socialdqn_msgs import topics
 from socialdqn_msgs.records import FrameSignals, GroundTruth, RecordError
-from socialdqn_msgs.runtime import StartupError, declare, run_node, time_ns
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, time_ns
 from std_msgs.msg import String, UInt8
 
 from hri_perception.expressions import UnknownExpression
 from hri_perception.images import ImageError, image_to_gray
 from hri_perception.relay import GroundTruthRelay
-from socialdqn_msgs import topics
 
 DETECTORS = ("groundtruth",)
 
@@ -40,14 +40,13 @@ class PerceptionNode(Node):
         # sensor-data QoS (best effort) matches both reliable and best-effort camera publishers
         self.create_subscription(Image, topics.CAMERA, self.on_image, qos_profile_sensor_data)
         self.create_subscription(String, topics.SIM_GROUND_TRUTH, self.on_truth, reliable)
-        self.bad_inputs = 0
+        self.bad_input = BadInputLog(self.get_logger())
 
     def on_image(self, msg: Image) -> None:
         try:
             image_to_gray(msg, self.expect_size)
         except ImageError as error:
-            self.bad_inputs += 1
-            self.get_logger().error(f"dropping camera image: {error}", throttle_duration_sec=5.0)
+            self.bad_input("dropping camera image", error)
             return
         self._emit(self.relay.add_image(time_ns(msg.header.stamp)))
 
@@ -55,8 +54,7 @@ class PerceptionNode(Node):
         try:
             self._emit(self.relay.add_truth(GroundTruth.from_json(msg.data)))
         except (RecordError, UnknownExpression) as error:
-            self.bad_inputs += 1
-            self.get_logger().error(f"dropping ground truth: {error}", throttle_duration_sec=5.0)
+            self.bad_input("dropping ground truth", error)
 
     def _emit(self, signals: FrameSignals | None) -> None:
         if signals is None:

@@ -7,12 +7,12 @@ import time
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, EpisodeRequest, RecordError
 from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
 
 from pepper_bridge.core import BridgeCore
-from socialdqn_msgs import topics
 
 BACKENDS = ("sim",)
 

@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
+from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, RecordError, RobotCommand, split_ns
 from socialdqn_msgs.runtime import StartupError, declare, run_node
 from std_msgs.msg import Bool, String
@@ -20,7 +21,6 @@ from std_msgs.msg import Bool, String
 from sim_human.config import SimConfig
 from sim_human.live import LiveSim
 from sim_human.tables import EMOTION_GROUPS
-from socialdqn_msgs import topics
 
 ENCODINGS = ("mono8", "rgb8")
 MAX_TICKS_PER_CALLBACK = 50

@@ -16,8 +16,9 @@ from hri_perception.images import ImageError, image_to_gray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
+from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, RecordError, StepRecord
-from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer, time_ns
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer, time_ns
 from std_msgs.msg import Float32MultiArray, String
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
@@ -26,7 +27,6 @@ from socialdqn_agent.config import ConfigError, TrainConfig, build_config
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
-from socialdqn_msgs import topics
 
 
 def load_policy_and_config(checkpoint: str, preset: str, schedule: EpsilonSchedule, seed: int, device: str
@@ -91,6 +91,7 @@ class AgentNode(Node):
         self.create_subscription(String, topics.FRAME_SIGNALS, self.on_signals, reliable)
         self.create_subscription(String, topics.ACTION_STATUS, self.on_status, reliable)
         self.started = False
+        self.bad_input = BadInputLog(self.get_logger())
         steady_timer(self, 0.05, self.on_watchdog)
         self.get_logger().info(
             f"acting with {source}: {type(policy.network).__name__}, {config.env.num_emotion_classes} emotion "
@@ -121,7 +122,7 @@ class AgentNode(Node):
         try:
             gray = image_to_gray(msg, self.expect_size)
         except ImageError as error:
-            self.get_logger().error(f"dropping camera image: {error}", throttle_duration_sec=5.0)
+            self.bad_input("dropping camera image", error)
             return
         if self.loop.wants_frame(stamp):
             self.loop.add_frame(stamp, gray, time.monotonic())
@@ -130,18 +131,17 @@ class AgentNode(Node):
         try:
             signals = FrameSignals.from_json(msg.data)
         except RecordError as error:
-            self.get_logger().error(f"dropping frame signals: {error}", throttle_duration_sec=5.0)
+            self.bad_input("dropping frame signals", error)
             return
         error = self.loop.on_signals(signals, time.monotonic())
         if error:
-            self.get_logger().error(f"frame signals: {error}; the frame's label is ignored",
-                                    throttle_duration_sec=5.0)
+            self.bad_input("frame signals", f"{error}; the frame's label is ignored")
 
     def on_status(self, msg: String) -> None:
         try:
             status = ActionStatus.from_json(msg.data)
         except RecordError as error:
-            self.get_logger().error(f"dropping action status: {error}")
+            self.bad_input("dropping action status", error)
             return
         self.loop.on_status(status, time.monotonic())
 

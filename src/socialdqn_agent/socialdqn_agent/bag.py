@@ -17,10 +17,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
+from socialdqn_msgs import topics
 from socialdqn_msgs.definitions import definitions, type_name
 from socialdqn_msgs.records import StateRecord, StepRecord, split_ns
-
-from socialdqn_msgs import topics
 
 TRANSITION_TYPE = type_name("Transition")
 STATEREF_TYPE = type_name("StateRef")

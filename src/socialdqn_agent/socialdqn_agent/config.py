@@ -13,9 +13,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from sim_human.config import SimConfig, dataclass_from_dict
 from sim_human.reward import RewardTable
 
-from sim_human.config import SimConfig, dataclass_from_dict
 from socialdqn_agent.learner import LearnerConfig, default_device
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+from socialdqn_msgs import topics
 from socialdqn_msgs.records import RecordError, StepRecord
 from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
@@ -27,7 +28,6 @@ from socialdqn_agent.bag import (
     ros_message_class,
     transition_message,
 )
-from socialdqn_msgs import topics
 
 
 def default_bag_name() -> str:

@@ -75,3 +75,26 @@ def steady_timer(node: Any, period_s: float, callback: Callable[[], None]) -> An
     from rclpy.clock import Clock, ClockType
 
     return node.create_timer(period_s, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
+class BadInputLog:
+    """Log each distinct kind of bad input at most once per ``period_s`` (rclpy throttles per call site,
+    which would hide a second, different problem), and count them all."""
+
+    def __init__(self, logger: Any, period_s: float = 5.0) -> None:
+        import time
+
+        self.logger = logger
+        self.period_s = period_s
+        self.clock = time.monotonic
+        self.last: dict[str, float] = {}
+        self.count = 0
+
+    def __call__(self, what: str, error: Exception | str) -> None:
+        self.count += 1
+        message = f"{what}: {error}"
+        key = message[:80]
+        now = self.clock()
+        if now - self.last.get(key, -self.period_s) >= self.period_s:
+            self.last[key] = now
+            self.logger.error(message)

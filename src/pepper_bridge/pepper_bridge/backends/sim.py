@@ -6,10 +6,9 @@ from collections.abc import Callable
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, RecordError, RobotCommand
 from std_msgs.msg import String
-
-from socialdqn_msgs import topics
 
 
 class SimBackend:

@@ -1,0 +1,207 @@
+"""The agent node's loop without ROS: frame selection by stamp, steps, episode ends and watchdogs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from sim_human.reward import RewardTable, step_outcome
+from socialdqn_agent.agent_loop import ACTING, COLLECTING, RESETTING, AgentLoop, Callbacks, LoopConfig
+from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
+from socialdqn_msgs.records import ActionStatus, FrameSignals
+
+S = 1_000_000_000
+
+
+class ConstantNet(torch.nn.Module):
+    """Q-values fixed by the test; records the emotion it was given."""
+
+    def __init__(self, q: list[float]) -> None:
+        super().__init__()
+        self.q = torch.tensor([q], dtype=torch.float32)
+        self.seen: list[np.ndarray] = []
+
+    def forward(self, frames: torch.Tensor, emotion: torch.Tensor) -> torch.Tensor:
+        assert frames.dtype == torch.uint8 and frames.shape == (1, 8, 198, 198)
+        self.seen.append(emotion.numpy()[0])
+        return self.q
+
+
+class Harness:
+    def __init__(self, q=(0.0, 0.0, 0.0, 1.0), **config) -> None:
+        self.net = ConstantNet(list(q))
+        self.actions: list[str] = []
+        self.episodes: list = []
+        self.steps: list = []
+        self.logs: list[tuple[str, str]] = []
+        callbacks = Callbacks(lambda name, d: self.actions.append(name), self.episodes.append, self.steps.append,
+                              lambda level, text: self.logs.append((level, text)))
+        self.loop = AgentLoop(LoopConfig(**config), Policy(self.net, EpsilonSchedule()), RewardTable(), callbacks,
+                              token="atest")
+        self.wall = 0.0
+        self.now = 100 * S
+        self.counter = 0
+
+    def status(self, command: str, state: str, **extra) -> None:
+        self.loop.on_status(ActionStatus(id=extra.pop("id", f"b-{self.counter}"), command=command, state=state,
+                                         stamp_ns=self.now, **extra), self.wall)
+
+    def reset(self) -> None:
+        self.status("reset", "finished", request=self.loop.request)
+
+    def frames(self, seconds: float, expression: str = "happy", step_s: float = 0.1) -> None:
+        """Camera frames and their signals every ``step_s`` of sim time."""
+        for _ in range(round(seconds / step_s)):
+            self.now += round(step_s * S)
+            self.wall += 0.01
+            if self.loop.wants_frame(self.now):
+                self.loop.add_frame(self.now, np.full((240, 320), 100, np.uint8), self.wall)
+            face = "f1" if expression else ""
+            self.loop.on_signals(FrameSignals(stamp_ns=self.now, face_id=face, expression=expression), self.wall)
+
+    def run_action(self, hand_touch: bool = False, eye_gaze: bool = False) -> None:
+        name = self.actions[-1]
+        self.counter += 1
+        self.status(name, "started")
+        self.now += 3 * S
+        self.status(name, "finished", hand_touch=hand_touch, eye_gaze=eye_gaze)
+
+
+def test_state_is_eight_frames_one_second_apart_after_the_reset() -> None:
+    h = Harness()
+    h.loop.start(0.0)
+    assert h.loop.phase == RESETTING and h.episodes[0].request == "atest:1"
+    h.status("reset", "finished", request="someone-else:1")  # not ours: ignored
+    assert h.loop.phase == RESETTING
+    reset_at = h.now
+    h.reset()
+    assert h.loop.phase == COLLECTING
+    h.frames(7.5)
+    assert h.actions == []  # 7 frames so far
+    h.frames(0.5)
+    assert h.actions == ["handshake"]
+    h.run_action(hand_touch=False)
+    h.frames(8.0)
+    (record,) = h.steps
+    assert record.state.stamps_ns == [reset_at + k * S for k in range(1, 9)]
+    assert record.state.labels == ["happiness"] * 8 and record.state.emotion == 2  # positive
+    np.testing.assert_array_equal(h.net.seen[0], [0, 0, 1, 0])
+    assert record.reward == pytest.approx(-0.2) and not record.terminated
+    assert record.next_state.stamps_ns[0] == record.finished_ns + S
+
+
+def test_successful_handshake_ends_the_episode_with_the_shared_reward() -> None:
+    h = Harness()
+    h.loop.start(0.0)
+    h.reset()
+    h.frames(8.0)
+    h.run_action(hand_touch=True)
+    h.frames(8.0)
+    (record,) = h.steps
+    expected = step_outcome(RewardTable(), "handshake", True, False, 1, 25)
+    assert (record.reward, record.terminated, record.truncated) == (expected.reward, True, False)
+    assert h.loop.phase == RESETTING and len(h.episodes) == 2  # next episode requested
+
+
+def test_time_out_after_max_steps_adds_the_penalty() -> None:
+    h = Harness(q=(1.0, 0.0, 0.0, 0.0), max_steps=3)
+    h.loop.start(0.0)
+    h.reset()
+    h.frames(8.0)
+    for _ in range(3):
+        h.run_action()
+        h.frames(8.0)
+    assert [r.step for r in h.steps] == [1, 2, 3]
+    assert h.steps[-1].truncated and h.steps[-1].reward == pytest.approx(-1.0)
+    assert not any(r.truncated for r in h.steps[:-1])
+    assert h.loop.phase == RESETTING
+
+
+def test_no_face_frames_give_the_no_face_class() -> None:
+    h = Harness()
+    h.loop.start(0.0)
+    h.reset()
+    h.frames(8.0, expression="")
+    np.testing.assert_array_equal(h.net.seen[0], [1, 0, 0, 0])
+
+
+def test_unknown_expression_is_reported_and_dropped_from_the_majority() -> None:
+    h = Harness()
+    h.loop.start(0.0)
+    h.reset()
+    error = h.loop.on_signals(FrameSignals(stamp_ns=1, face_id="f1", expression="grumpy"), 0.0)
+    assert "grumpy" in error
+
+
+def test_stale_input_publishes_wait_then_starts_a_new_episode() -> None:
+    h = Harness(stale_timeout_s=2.0)
+    h.loop.start(0.0)
+    h.reset()
+    h.frames(3.0)
+    h.loop.watchdog(h.wall + 2.5)
+    assert h.actions == ["wait"] and any("stale input" in text for _, text in h.logs)
+    h.run_action()
+    assert h.loop.phase == RESETTING and h.steps == []  # the stale wait is not a transition
+
+
+def test_non_finite_q_values_fall_back_to_wait() -> None:
+    h = Harness(q=(float("nan"), 0.0, 0.0, 1.0))
+    h.loop.start(0.0)
+    h.reset()
+    h.frames(8.0)
+    assert h.actions == ["wait"] and ("error", "non-finite Q-values from the network; acting wait") in h.logs
+    h.run_action()
+    h.frames(8.0)
+    assert h.steps[0].fallback == "non-finite Q-values" and h.steps[0].q_values == []
+
+
+def test_rejected_or_unanswered_actions_start_a_new_episode() -> None:
+    h = Harness(action_timeout_s=5.0, reset_timeout_s=1.0)
+    h.loop.start(0.0)
+    h.loop.watchdog(1.5)  # nobody answered the reset
+    assert len(h.episodes) == 2
+    h.reset()
+    h.frames(8.0)
+    h.status("handshake", "rejected", detail="busy")
+    assert h.loop.phase == RESETTING and len(h.episodes) == 3
+    h.reset()
+    h.frames(8.0)
+    h.loop.watchdog(h.wall + 6.0)
+    assert h.loop.phase == RESETTING and len(h.episodes) == 4
+
+
+def test_frames_older_than_the_action_end_are_ignored() -> None:
+    """A restarted simulator's clock starts earlier: its frames never complete a state of the old one."""
+    h = Harness()
+    h.loop.start(0.0)
+    h.reset()
+    h.now -= 50 * S
+    h.frames(8.0)
+    assert h.actions == [] and h.loop.phase == COLLECTING
+
+
+def test_statuses_of_other_actions_are_ignored() -> None:
+    h = Harness()
+    h.loop.start(0.0)
+    h.reset()
+    h.frames(8.0)
+    h.status("wave", "finished", id="old")
+    assert h.loop.phase == ACTING
+    h.run_action()
+    assert h.loop.phase == COLLECTING
+
+
+def test_epsilon_schedule_is_linear_and_validated() -> None:
+    schedule = EpsilonSchedule(1.0, 0.05, 100)
+    assert schedule.value(0) == 1.0 and schedule.value(50) == pytest.approx(0.525)
+    assert schedule.value(500) == pytest.approx(0.05)
+    with pytest.raises(ValueError):
+        EpsilonSchedule(1.5)
+
+
+def test_exploring_policy_still_reports_q_values() -> None:
+    policy = Policy(ConstantNet([0.0, 1.0, 0.0, 0.0]), EpsilonSchedule(1.0), seed=3)
+    decisions: list[Decision] = [policy.decide(np.zeros((8, 198, 198), np.uint8), np.eye(4, dtype=np.float32)[0])
+                                 for _ in range(40)]
+    assert all(d.explored and d.q_values == [0.0, 1.0, 0.0, 0.0] for d in decisions)
+    assert len({d.action for d in decisions}) == 4

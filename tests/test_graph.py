@@ -1,0 +1,181 @@
+"""The node graph end to end: five OS processes started from the README's commands.
+
+One graph runs for the whole module (the tests run in order): actions flow, bad input is logged
+and survived, restarted nodes rejoin, Ctrl-C closes the bag, a SIGKILLed recording is recovered,
+and offline training on the recorded bag beats a random policy.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from graph import ROOT, NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+from socialdqn_agent.bag import find_mcap, typestore
+from socialdqn_msgs import topics
+
+BIN = Path(sys.executable).parent
+RATE = 20.0
+EXPLORATION = {"epsilon": 1.0, "epsilon_end": 0.05, "epsilon_decay_steps": 60}
+TIMEOUTS = {"action_timeout_s": 6.0, "stale_timeout_s": 2.0, "reset_timeout_s": 2.0}
+
+
+class Graph:
+    def __init__(self, tmp: Path, checkpoint: Path) -> None:
+        self.tmp = tmp
+        self.domain = 150 + os.getpid() % 80
+        self.env = ros_env(self.domain, tmp / "roslog")
+        self.commands = readme_commands()
+        self.checkpoint = checkpoint
+        self.bags = tmp / "bags"
+        self.nodes: dict[str, NodeProcess] = {}
+        self.retired: list[NodeProcess] = []
+
+    def argv(self, name: str, **extra: object) -> list[str]:
+        params: dict[str, object] = {
+            "sim_human": {"rate": RATE},
+            "socialdqn_agent": {"checkpoint": self.checkpoint, **EXPLORATION, **TIMEOUTS},
+            "socialdqn_recorder": {"output_dir": self.bags, "bag_name": "e2e"},
+        }.get(name, {})
+        return with_params(self.commands[name], **{**params, **extra})
+
+    def start(self, name: str, key: str | None = None, **extra: object) -> NodeProcess:
+        node = NodeProcess(key or name, self.argv(name, **extra), self.env, self.tmp)
+        self.nodes[key or name] = node
+        return node
+
+    def restart(self, name: str, sig: int, **extra: object) -> None:
+        old = self.nodes[name]
+        old.stop(sig)
+        self.retired.append(old)
+        self.start(name, **extra)
+
+    def agents(self) -> list[NodeProcess]:
+        return [p for p in [*self.retired, *self.nodes.values()] if p.name == "socialdqn_agent"]
+
+    def steps(self) -> int:
+        return steps_logged(self.agents())
+
+    def logs(self, name: str) -> str:
+        return "".join(p.text() for p in [*self.retired, *self.nodes.values()] if p.name == name)
+
+    def stop_all(self) -> None:
+        for node in reversed(list(self.nodes.values())):
+            node.stop()
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A real (barely trained) checkpoint, as `make run` would leave one."""
+    runs = tmp_path_factory.mktemp("runs")
+    subprocess.run([BIN / "socialdqn", "train", "--preset", "fast", "--episodes", "2", "--runs-dir", runs,
+                    "--no-progress"], check=True, capture_output=True, timeout=300)
+    return runs / "latest"
+
+
+@pytest.fixture(scope="module")
+def graph(tmp_path_factory: pytest.TempPathFactory, checkpoint: Path):
+    graph = Graph(tmp_path_factory.mktemp("graph"), checkpoint)
+    for name in ("sim_human", "hri_perception", "pepper_bridge", "socialdqn_recorder", "socialdqn_agent"):
+        graph.start(name)
+    graph.start("socialdqn_recorder", key="killed_recorder", bag_name="killed")
+    yield graph
+    graph.stop_all()
+
+
+def test_actions_flow_through_the_graph(graph: Graph) -> None:
+    wait_for(lambda: graph.steps() >= 5, 60, "5 agent steps (discovery, reset, actions)")
+    assert "acting with checkpoint" in graph.logs("socialdqn_agent")
+
+
+def test_bad_input_is_logged_and_survived(graph: Graph) -> None:
+    before = graph.steps()
+    subprocess.run([sys.executable, ROOT / "tests" / "publish_bad_inputs.py"], env=graph.env, check=True,
+                   timeout=60, capture_output=True)
+    expected = {
+        "socialdqn_agent": ["unsupported encoding 'yuv422'", "image is 100x100, expected 320x240",
+                            "do not fit", "frame_signals: not JSON", "unknown expression 'grumpy'"],
+        "hri_perception": ["unsupported encoding", "dropping ground truth"],
+        "pepper_bridge": ["unknown action 'dance'", "ignoring episode request"],
+        "sim_human": ["ignoring robot command"],
+    }
+    for name, needles in expected.items():
+        wait_for(lambda name=name, needles=needles: all(n in graph.logs(name) for n in needles), 15,
+                 f"{name} to log {needles}")
+    wait_for(lambda: graph.steps() >= before + 3, 60, "3 more steps after the bad input")
+    assert all(node.process.poll() is None for node in graph.nodes.values())
+
+
+@pytest.mark.parametrize(("name", "sig", "extra"), [
+    ("socialdqn_agent", signal.SIGINT, {}),
+    ("pepper_bridge", signal.SIGKILL, {}),
+    ("sim_human", signal.SIGKILL, {"camera_reliability": "best_effort"}),  # and a best-effort camera
+])
+def test_restarted_node_rejoins_the_loop(graph: Graph, name: str, sig: int, extra: dict) -> None:
+    before = graph.steps()
+    graph.restart(name, sig, **extra)
+    wait_for(lambda: graph.steps() >= before + 3, 90, f"3 steps after restarting {name}")
+
+
+def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> None:
+    wait_for(lambda: graph.steps() >= 45, 120, "45 steps in all for the offline dataset")
+    killed = graph.nodes.pop("killed_recorder")
+    killed.stop(signal.SIGKILL)
+    graph.stop_all()
+    bag = graph.bags / "e2e"
+    assert (bag / "metadata.yaml").is_file()
+    with AnyReader([bag], default_typestore=typestore()) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        transitions = [reader.deserialize(raw, c.msgtype) for c, _, raw in
+                       reader.messages([c for c in reader.connections if c.topic == topics.TRANSITIONS])]
+    assert counts[topics.ACTION] >= 45 and counts[topics.CAMERA] > 1000 and len(transitions) >= 40
+    assert {t.action for t in transitions} == {"wait", "look", "wave", "handshake"}  # exploring agent
+    decoded = Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(bag))))
+    assert decoded[topics.TRANSITIONS] == len(transitions) and decoded[topics.CAMERA] == counts[topics.CAMERA]
+    assert "closed" in graph.logs("socialdqn_recorder")
+
+
+def test_sigkilled_recording_is_recovered(graph: Graph) -> None:
+    bag = graph.bags / "killed"
+    assert not (bag / "metadata.yaml").exists()
+    result = subprocess.run([BIN / "socialdqn", "bag-recover", bag], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    recovered = graph.bags / "killed-recovered"
+    with AnyReader([recovered], default_typestore=typestore()) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts.get(topics.TRANSITIONS, 0) >= 20 and counts[topics.CAMERA] > 500
+    assert Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(recovered))))[topics.TRANSITIONS] \
+        == counts[topics.TRANSITIONS]
+
+
+def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
+    runs = graph.tmp / "offline-runs"
+    train = subprocess.run(
+        [BIN / "socialdqn", "train-offline", "--bags", graph.bags / "e2e", "--preset", "fast", "--updates", "300",
+         "--set", "learner.target_update_every=50", "--runs-dir", runs, "--no-progress"],
+        capture_output=True, text=True, timeout=600)
+    assert train.returncode == 0, train.stdout + train.stderr
+    assert "dropped: none" in train.stdout, train.stdout
+    evaluate = subprocess.run([BIN / "socialdqn", "evaluate", runs / "latest", "--runs", "2", "--steps", "100",
+                               "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert evaluate.returncode == 0, evaluate.stderr
+    metrics = json.loads((runs / "latest" / "metrics.json").read_text())
+    assert metrics["offline"]["used"] >= 40
+    assert metrics["greedy"]["mean_return"] > metrics["random"]["mean_return"], evaluate.stdout
+
+
+def test_agent_refuses_a_checkpoint_that_does_not_fit(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    argv = with_params(readme_commands()["socialdqn_agent"], checkpoint=bad)
+    result = subprocess.run(argv, cwd=ROOT, env=ros_env(149, tmp_path), capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert "cannot start" in result.stderr and "not a readable checkpoint" in result.stderr
