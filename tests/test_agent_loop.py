@@ -205,3 +205,17 @@ def test_exploring_policy_still_reports_q_values() -> None:
                                  for _ in range(40)]
     assert all(d.explored and d.q_values == [0.0, 1.0, 0.0, 0.0] for d in decisions)
     assert len({d.action for d in decisions}) == 4
+
+
+def test_a_frame_perception_never_labelled_counts_as_unknown() -> None:
+    """Perception dropped an image the agent got: later signals show its label is never coming."""
+    h = Harness()
+    h.loop.start(0.0)
+    h.reset()
+    h.now += S
+    h.loop.add_frame(h.now, np.zeros((240, 320), np.uint8), h.wall)  # frame 1, its signal lost
+    h.frames(7.0)
+    assert h.actions == ["handshake"] and h.loop.missing_labels == 1
+    h.run_action()
+    h.frames(8.0)
+    assert h.steps[0].state.labels == [""] + ["happiness"] * 7 and h.steps[0].state.emotion == 2

@@ -97,6 +97,8 @@ class AgentLoop:
         self.last_progress = 0.0
         self.state_complete_at: float | None = None  # wall time the last state became complete
         self.steps_reported = 0
+        self.newest_label_ns = -1
+        self.missing_labels = 0  # frames whose signals perception never published (e.g. it dropped the image)
 
     # --- episode control ---
     def start(self, wall: float) -> None:
@@ -107,6 +109,7 @@ class AgentLoop:
         self.step = 0
         self.pending = None
         self.collection = None
+        self.newest_label_ns = -1  # a restarted simulator's clock may begin earlier
         self.phase, self.phase_since = RESETTING, wall
         self.request = f"{self.token}:{self.episode}"
         self.out.publish_episode(EpisodeRequest(request=self.request, episode=self.episode, reason=reason))
@@ -162,10 +165,12 @@ class AgentLoop:
         except UnknownExpression as exc:
             label, error = "", str(exc)  # majority_class drops labels it does not know
         self.labels[signals.stamp_ns] = label
+        self.newest_label_ns = max(self.newest_label_ns, signals.stamp_ns)
         while len(self.labels) > MAX_LABELS:
             self.labels.popitem(last=False)
-        if self.phase == COLLECTING and self.collection and signals.stamp_ns in self.collection.stamps:
-            self.last_progress = wall
+        if self.phase == COLLECTING and self.collection and self.collection.stamps:
+            if signals.stamp_ns in self.collection.stamps:
+                self.last_progress = wall
             self._try_complete(wall)
         return error
 
@@ -190,6 +195,10 @@ class AgentLoop:
 
     def _try_complete(self, wall: float) -> None:
         c = self.collection
+        for stamp in c.stamps:
+            if stamp not in self.labels and stamp < self.newest_label_ns:  # signals arrive in stamp order
+                self.labels[stamp] = ""  # never coming: an unknown label, which the majority ignores
+                self.missing_labels += 1
         if len(c.stamps) < self.config.frames_per_state or any(s not in self.labels for s in c.stamps):
             return
         self.state_complete_at = wall

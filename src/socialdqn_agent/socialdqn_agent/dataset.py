@@ -97,7 +97,7 @@ class _BagScan:
                     signals = FrameSignals.from_json(message.data)
                     self.labels[signals.stamp_ns] = label_for(signals.expression)
                 except (RecordError, UnknownExpression):
-                    self.labels[-1] = ""  # counted per use below
+                    continue  # the agent saw the same bad record and ignored its label
             else:
                 try:
                     status = ActionStatus.from_json(message.data)
@@ -120,7 +120,8 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
         labels = list(ref.labels)
         if len(stamps) != 8 or len(labels) != 8:
             return None, "state is not 8 frames"
-        if scan.labels and any(scan.labels.get(s) != label for s, label in zip(stamps, labels, strict=True)):
+        # a frame perception published nothing for is recorded with the empty (ignored) label
+        if scan.labels and any(scan.labels.get(s, "") != label for s, label in zip(stamps, labels, strict=True)):
             return None, "labels disagree with frame signals"
         if majority_class(labels, len(classes)) != ref.emotion:
             return None, "emotion is not the labels' majority"
