@@ -13,6 +13,7 @@ socialdqn_agent:
     max_steps: 0               # 0: the checkpoint's env.max_steps (25)
     seed: 0
     device: auto
+    torch_threads: 1           # a single inference thread leaves cores to the other nodes
     image_width: 320
     image_height: 240
     camera_reliability: best_effort

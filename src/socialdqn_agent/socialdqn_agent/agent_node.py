@@ -62,8 +62,10 @@ class AgentNode(Node):
         device = declare(self, "device", "auto", "auto | cpu | cuda[:N]")
         width = declare(self, "image_width", 320, "expected camera width (0 = any)")
         height = declare(self, "image_height", 240, "expected camera height (0 = any)")
+        threads = declare(self, "torch_threads", 1, "CPU threads for the network (1 leaves cores to the other nodes)")
         camera_qos = declare(self, "camera_reliability", "best_effort",
                              "best_effort accepts reliable and best-effort cameras")
+        torch.set_num_threads(max(1, threads))
         try:
             schedule = EpsilonSchedule(epsilon, epsilon if epsilon_end < 0 else epsilon_end, decay)
             device = str(default_device()) if device == "auto" else device
