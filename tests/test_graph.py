@@ -172,10 +172,23 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
     assert metrics["greedy"]["mean_return"] > metrics["random"]["mean_return"], evaluate.stdout
 
 
-def test_agent_refuses_a_checkpoint_that_does_not_fit(tmp_path: Path) -> None:
+def _mismatched_checkpoint(path: Path) -> None:
+    """Image-only weights under a header that claims the social network."""
+    from socialdqn_agent.checkpoint import network_meta, save_checkpoint
+    from socialdqn_agent.network import build_network
+
+    save_checkpoint(path, model_state=build_network(social=False).state_dict(), meta=network_meta(True, 4),
+                    config={})
+
+
+@pytest.mark.parametrize(("make", "reason"), [
+    (lambda path: path.write_bytes(b"not a checkpoint"), "not a readable checkpoint"),
+    (_mismatched_checkpoint, "weights do not match the network"),
+])
+def test_agent_refuses_a_checkpoint_that_does_not_fit(tmp_path: Path, make, reason: str) -> None:
     bad = tmp_path / "bad.pt"
-    bad.write_bytes(b"not a checkpoint")
+    make(bad)
     argv = with_params(readme_commands()["socialdqn_agent"], checkpoint=bad)
     result = subprocess.run(argv, cwd=ROOT, env=ros_env(149, tmp_path), capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
-    assert "cannot start" in result.stderr and "not a readable checkpoint" in result.stderr
+    assert "cannot start" in result.stderr and reason in result.stderr, result.stderr

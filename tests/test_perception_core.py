@@ -18,8 +18,9 @@ from hri_perception.expressions import (
     expression_for,
     label_for,
 )
-from hri_perception.images import ImageError, gray_to_image_fields, image_to_gray
+from hri_perception.images import ImageError, image_to_gray
 from hri_perception.relay import DISENGAGED, ENGAGED, GroundTruthRelay, signals_from_truth
+from sim_human.camera import image_fields
 from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, group_label
 from socialdqn_msgs.records import FrameSignals, GroundTruth
 
@@ -116,11 +117,11 @@ def test_rgb8_grey_replicated_gives_the_grey_back() -> None:
     np.testing.assert_array_equal(image_to_gray(image(7, 5, "rgb8", rgb.tobytes())), gray)
 
 
-@pytest.mark.parametrize("encoding", ["mono8", "rgb8", "bgr8"])
-def test_gray_to_image_fields_round_trip(encoding: str) -> None:
-    """What the sim publishes (gray_to_image_fields) decodes back to the same grey frame."""
+@pytest.mark.parametrize("encoding", ["mono8", "rgb8"])
+def test_sim_image_fields_round_trip(encoding: str) -> None:
+    """What the sim publishes (sim_human.camera.image_fields) decodes back to the same grey frame."""
     gray = np.random.default_rng(1).integers(0, 256, (4, 6), dtype=np.uint8)
-    fields = gray_to_image_fields(gray, encoding)
+    fields = image_fields(gray, encoding)
     np.testing.assert_array_equal(image_to_gray(SimpleNamespace(**fields)), gray)
 
 

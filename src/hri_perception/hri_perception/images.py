@@ -36,13 +36,3 @@ def image_to_gray(image: Any, expect_size: tuple[int, int] | None = None) -> np.
         return np.ascontiguousarray(pixels[:, :, 0])
     code = cv2.COLOR_RGB2GRAY if encoding == "rgb8" else cv2.COLOR_BGR2GRAY
     return cv2.cvtColor(np.ascontiguousarray(pixels), code)
-
-
-def gray_to_image_fields(gray: np.ndarray, encoding: str) -> dict[str, Any]:
-    """The Image fields for a grey frame published as ``mono8`` or (like naoqi_driver2) ``rgb8``."""
-    if encoding not in CHANNELS:
-        raise ImageError(f"unsupported encoding {encoding!r}")
-    pixels = gray if encoding == "mono8" else np.repeat(gray[:, :, None], 3, axis=2)
-    height, width = gray.shape
-    return {"height": height, "width": width, "encoding": encoding, "is_bigendian": 0,
-            "step": width * CHANNELS[encoding], "data": pixels.tobytes()}

@@ -128,3 +128,16 @@ class Camera:
 def to_network_frame(frame: np.ndarray, size: int = 198) -> np.ndarray:
     """Resize a camera frame to the Q-network's input: bilinear, aspect ratio ignored (as SocialDQN)."""
     return cv2.resize(frame, (size, size), interpolation=cv2.INTER_LINEAR)
+
+
+IMAGE_ENCODINGS = {"mono8": 1, "rgb8": 3}
+
+
+def image_fields(gray: np.ndarray, encoding: str = "mono8") -> dict:
+    """sensor_msgs/Image fields for a rendered grey frame, as ``mono8`` or (like naoqi_driver2) ``rgb8``."""
+    if encoding not in IMAGE_ENCODINGS:
+        raise ValueError(f"encoding must be one of {tuple(IMAGE_ENCODINGS)}, not {encoding!r}")
+    pixels = gray if encoding == "mono8" else np.repeat(gray[:, :, None], 3, axis=2)
+    height, width = gray.shape
+    return {"height": height, "width": width, "encoding": encoding, "is_bigendian": 0,
+            "step": width * IMAGE_ENCODINGS[encoding], "data": pixels.tobytes()}

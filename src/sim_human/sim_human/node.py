@@ -18,11 +18,12 @@ from socialdqn_msgs.records import ActionStatus, RecordError, RobotCommand, spli
 from socialdqn_msgs.runtime import StartupError, declare, run_node
 from std_msgs.msg import Bool, String
 
+from sim_human.camera import IMAGE_ENCODINGS, image_fields
 from sim_human.config import SimConfig
 from sim_human.live import LiveSim
 from sim_human.tables import EMOTION_GROUPS
 
-ENCODINGS = ("mono8", "rgb8")
+ENCODINGS = tuple(IMAGE_ENCODINGS)
 MAX_TICKS_PER_CALLBACK = 50
 
 
@@ -85,17 +86,9 @@ class SimHumanNode(Node):
             clock.clock.sec, clock.clock.nanosec = sec, nanosec
             self.clock_pub.publish(clock)
             if out.frame is not None:
-                image = Image()
+                image = Image(**image_fields(out.frame, self.encoding))
                 image.header.stamp = clock.clock
                 image.header.frame_id = "CameraTop_optical_frame"
-                gray = out.frame
-                image.height, image.width = gray.shape
-                image.encoding = self.encoding
-                if self.encoding == "mono8":
-                    image.step, image.data = image.width, gray.tobytes()
-                else:
-                    image.step = image.width * 3
-                    image.data = gray.repeat(3).tobytes()
                 self.truth_pub.publish(String(data=out.truth.to_json()))
                 self.image_pub.publish(image)
             if out.hand_touch is not None:

@@ -9,7 +9,7 @@ config's table (the one :mod:`sim_human.reward`), and differences from the recor
 
 from __future__ import annotations
 
-from collections import Counter, defaultdict
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -219,10 +219,3 @@ def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions:
         replay.add(step.action, step.reward, state(step.next_state), one_hot(step.next_emotion, num_emotions),
                    step.terminated, step.truncated)
     return replay, chains
-
-
-def steps_by_episode(steps: list[Step]) -> dict[tuple[str, int], list[Step]]:
-    grouped: dict[tuple[str, int], list[Step]] = defaultdict(list)
-    for step in steps:
-        grouped[(step.bag, step.episode)].append(step)
-    return grouped

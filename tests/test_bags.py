@@ -1,0 +1,157 @@
+"""Bags: Transition records round-trip, offline cross-checks drop inconsistent records, recovery."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap_ros2.reader import read_ros2_messages
+from rclpy.serialization import serialize_message
+from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import Image
+from sim_human.reward import RewardTable
+from socialdqn_agent.bag import BagError, BagWriter, bag_summary, find_mcap, recover_bag, transition_message, typestore
+from socialdqn_agent.dataset import build_replay, load_steps
+from socialdqn_msgs import topics
+from socialdqn_msgs.records import ActionStatus, FrameSignals, StateRecord, StepRecord
+from std_msgs.msg import String
+
+S = 1_000_000_000
+CLASSES = ["no_face", "neutral", "positive", "negative"]
+
+
+def image(stamp_ns: int, value: int) -> bytes:
+    msg = Image(height=240, width=320, encoding="mono8", step=320, data=bytes([value]) * (320 * 240))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, S)
+    return serialize_message(msg)
+
+
+def step_record(episode: int, step: int, first: int, **changes) -> StepRecord:
+    state = StateRecord(stamps_ns=[(first + k) * S for k in range(8)], labels=["happiness"] * 8, emotion=2)
+    nxt = StateRecord(stamps_ns=[(first + 12 + k) * S for k in range(8)], labels=["happiness"] * 8, emotion=2)
+    fields = dict(episode=episode, step=step, emotion_classes=CLASSES, state=state, action="handshake",
+                  q_values=[0.0, 0.1, 0.2, 0.3], epsilon=0.5, explored=True, fallback="", action_id=f"b-{step}",
+                  started_ns=(first + 8) * S, finished_ns=(first + 11) * S, hand_touch=False, eye_gaze=False,
+                  action_reward=-0.2, timeout_penalty=0.0, reward=-0.2, terminated=False, truncated=False,
+                  next_state=nxt)
+    fields.update(changes)
+    return StepRecord(**fields)
+
+
+def write_bag(path: Path, records: list[StepRecord], skip_frames: set[int] = frozenset(),
+              statuses: dict[str, bool] | None = None) -> Path:
+    writer = BagWriter(path)
+    stamps = sorted({s for r in records for s in (*r.state.stamps_ns, *r.next_state.stamps_ns)})
+    for stamp in stamps:
+        if stamp not in skip_frames:
+            writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", stamp, image(stamp, stamp // S % 250))
+        signals = FrameSignals(stamp_ns=stamp, face_id="f1", expression="happy")
+        writer.write_raw(topics.FRAME_SIGNALS, "std_msgs/msg/String", stamp,
+                         serialize_message(String(data=signals.to_json())))
+    for record in records:
+        touch = (statuses or {}).get(record.action_id, record.hand_touch)
+        status = ActionStatus(id=record.action_id, command=record.action, state="finished",
+                              stamp_ns=record.finished_ns, hand_touch=touch)
+        writer.write_raw(topics.ACTION_STATUS, "std_msgs/msg/String", record.finished_ns,
+                         serialize_message(String(data=status.to_json())))
+        writer.write_message(topics.TRANSITIONS, "socialdqn_msgs/msg/Transition", record.finished_ns,
+                             transition_message(record))
+    writer.close()
+    return path
+
+
+def chain(episode: int = 1, steps: int = 3) -> list[StepRecord]:
+    return [step_record(episode, k + 1, 12 * k) for k in range(steps)]
+
+
+def test_transitions_round_trip_through_both_readers(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", chain())
+    assert (bag / "metadata.yaml").read_text().count("version: 9") == 1
+    with AnyReader([bag], default_typestore=typestore()) as reader:
+        messages = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                    if c.topic == topics.TRANSITIONS]
+    assert [m.step for m in messages] == [1, 2, 3] and messages[0].action_index == 3
+    assert list(messages[0].emotion_classes) == CLASSES and messages[1].state.stamps[0].sec == 12
+    decoded = [m.ros_msg for m in read_ros2_messages(str(find_mcap(bag))) if m.channel.topic == topics.TRANSITIONS]
+    assert decoded[2].next_state.labels == ["happiness"] * 8 and decoded[0].action_id == "b-1"
+    assert "transitions: 3 in 1 episodes" in bag_summary(bag)
+
+
+def test_consistent_bag_rebuilds_one_chain(tmp_path: Path) -> None:
+    steps, frames, report = load_steps([write_bag(tmp_path / "bag", chain())], 4, RewardTable(), progress=False)
+    assert report.used == 3 and not report.dropped and report.reward_differs == 0
+    replay, chains = build_replay(steps, frames, 4)
+    assert chains == 1 and len(replay) == 3
+    batch = replay.sample(3)
+    assert batch.frames.shape == (3, 8, 198, 198) and np.allclose(batch.reward, -0.2)
+
+
+@pytest.mark.parametrize(("records", "skip", "statuses", "reason"), [
+    ([step_record(1, 1, 0, state=StateRecord([k * S for k in range(8)], ["sadness"] * 8, 3))], set(), None,
+     "labels disagree with frame signals"),
+    ([step_record(1, 1, 0, state=StateRecord([k * S for k in range(8)], ["happiness"] * 8, 1))], set(), None,
+     "emotion is not the labels' majority"),
+    ([step_record(1, 1, 0)], {3 * S}, None, "camera frame missing"),
+    ([step_record(1, 1, 0)], set(), {"b-1": True}, "events disagree with the action status"),
+    ([step_record(1, 1, 0, hand_touch=True)], set(), None, "done flags disagree with the events"),
+    ([step_record(1, 1, 0, emotion_classes=["no_face", "face"], state=StateRecord([k * S for k in range(8)],
+                                                                                    ["happiness"] * 8, 1),
+                  next_state=StateRecord([(12 + k) * S for k in range(8)], ["happiness"] * 8, 1))],
+     set(), None, "emotion classes differ from the config"),
+])
+def test_inconsistent_records_are_dropped_with_the_reason(tmp_path: Path, records, skip, statuses, reason) -> None:
+    good = step_record(2, 1, 100, action_id="g-1")
+    bag = write_bag(tmp_path / "bag", [*records, good], skip, statuses)
+    steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
+    assert report.dropped == {reason: 1} and [s.episode for s in steps] == [2]
+
+
+def test_reward_is_recomputed_with_the_training_table(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", chain(steps=2))
+    steps, _, report = load_steps([bag], 4, RewardTable(hs_fail=-0.5), progress=False)
+    assert [s.reward for s in steps] == [-0.5, -0.5] and report.reward_differs == 2
+
+
+def test_a_bag_without_metadata_is_refused_with_the_recovery_hint(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", chain())
+    (bag / "metadata.yaml").unlink()
+    with pytest.raises(BagError, match="bag-recover"):
+        load_steps([bag], 4, RewardTable(), progress=False)
+
+
+def test_a_torn_recording_is_recovered_up_to_its_last_chunk(tmp_path: Path) -> None:
+    """What a SIGKILL leaves: flushed chunks, a torn one, no summary and no metadata.yaml."""
+    bag = tmp_path / "killed"
+    writer = BagWriter(bag)
+    for k in range(40):
+        writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", k * S, image(k * S, k))
+        writer.write_raw(topics.ACTION, "std_msgs/msg/String", k * S, serialize_message(String(data="wait")))
+        if k % 10 == 9:
+            writer.flush()
+    writer.close()
+    source = find_mcap(bag)
+    data = source.read_bytes()
+    torn = tmp_path / "torn"
+    torn.mkdir()
+    (torn / source.name).write_bytes(data[: len(data) // 2])  # the tail (and summary) lost
+    output, counts = recover_bag(torn)
+    assert 10 <= counts[topics.ACTION] < 40 and counts[topics.CAMERA] == counts[topics.ACTION]
+    with AnyReader([output], default_typestore=typestore()) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections}[topics.ACTION] == counts[topics.ACTION]
+    with pytest.raises(BagError, match="exists"):
+        recover_bag(torn)
+    shutil.rmtree(output)
+
+
+def test_bags_are_never_overwritten(tmp_path: Path) -> None:
+    write_bag(tmp_path / "bag", chain(steps=1))
+    with pytest.raises(BagError, match="never overwritten"):
+        BagWriter(tmp_path / "bag")
+
+
+def test_frames_in_the_dataset_are_the_network_frames(tmp_path: Path) -> None:
+    steps, frames, _ = load_steps([write_bag(tmp_path / "bag", chain(steps=1))], 4, RewardTable(), progress=False)
+    frame = frames[steps[0].state[3]]
+    assert frame.shape == (198, 198) and frame.dtype == np.uint8 and int(frame[0, 0]) == 3
