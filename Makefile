@@ -41,6 +41,9 @@ bench: $(STAMP)
 	$(BIN)/python bench/sim_speed.py
 	$(BIN)/python bench/replay_memory.py
 	$(BIN)/python bench/learner_speed.py
+	$(BIN)/python bench/recorder_write.py
+	$(BIN)/python bench/agent_latency.py
+	$(BIN)/python bench/graph_throughput.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
