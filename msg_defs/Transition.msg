@@ -1,5 +1,6 @@
 # One step of experience as the DQN trainer stores it, written by the recorder for every step the
 # agent node completes. Frames are never copied: state and next_state reference camera images.
+string run                       # the agent instance; episode numbers restart with it
 uint32 episode
 uint32 step                      # 1-based step within the episode
 string camera_topic

@@ -31,7 +31,7 @@ def image(stamp_ns: int, value: int) -> bytes:
 def step_record(episode: int, step: int, first: int, **changes) -> StepRecord:
     state = StateRecord(stamps_ns=[(first + k) * S for k in range(8)], labels=["happiness"] * 8, emotion=2)
     nxt = StateRecord(stamps_ns=[(first + 12 + k) * S for k in range(8)], labels=["happiness"] * 8, emotion=2)
-    fields = dict(episode=episode, step=step, emotion_classes=CLASSES, state=state, action="handshake",
+    fields = dict(run="atest", episode=episode, step=step, emotion_classes=CLASSES, state=state, action="handshake",
                   q_values=[0.0, 0.1, 0.2, 0.3], epsilon=0.5, explored=True, fallback="", action_id=f"b-{step}",
                   started_ns=(first + 8) * S, finished_ns=(first + 11) * S, hand_touch=False, eye_gaze=False,
                   action_reward=-0.2, timeout_penalty=0.0, reward=-0.2, terminated=False, truncated=False,

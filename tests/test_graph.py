@@ -140,7 +140,7 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
     assert {t.action for t in transitions} == {"wait", "look", "wave", "handshake"}  # exploring agent
     decoded = Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(bag))))
     assert decoded[topics.TRANSITIONS] == len(transitions) and decoded[topics.CAMERA] == counts[topics.CAMERA]
-    assert "closed" in graph.logs("socialdqn_recorder")
+    assert " 0 gaps" in graph.logs("socialdqn_recorder")  # KEEP_ALL: no step record was lost
 
 
 def test_sigkilled_recording_is_recovered(graph: Graph) -> None:

@@ -39,7 +39,7 @@ def state_dict(emotion: int = 1, stamp: int = 1_000) -> dict[str, Any]:
 def step_dict(**overrides: Any) -> dict[str, Any]:
     """A valid StepRecord as a JSON object; ``overrides`` replace fields."""
     data: dict[str, Any] = {
-        "episode": 3, "step": 1, "emotion_classes": list(CLASSES), "state": state_dict(),
+        "run": "a1b2c3", "episode": 3, "step": 1, "emotion_classes": list(CLASSES), "state": state_dict(),
         "action": "wave", "q_values": [0.1, -0.2, 0.3, 0.4], "epsilon": 0.5, "explored": False,
         "fallback": "", "action_id": "abc123-1", "started_ns": 10, "finished_ns": 20, "hand_touch": False,
         "eye_gaze": True, "action_reward": 0.0, "timeout_penalty": 0.0, "reward": 0.0,

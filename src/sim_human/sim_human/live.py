@@ -94,6 +94,9 @@ class LiveSim:
         return out
 
     def _status(self, command: RobotCommand, state: str, **extra) -> ActionStatus:
-        started = self.now_ns if state == "started" or command.command == "reset" else self.started_ns
+        if state == "started" or command.command == "reset":
+            started = self.now_ns
+        else:  # a rejected command never started
+            started = self.started_ns if state in ("finished", "aborted") else 0
         return ActionStatus(id=command.id, command=command.command, state=state, stamp_ns=self.now_ns,
                             started_ns=started, request=command.request, backend="sim", **extra)

@@ -229,7 +229,8 @@ class AgentLoop:
                                self.config.max_steps)
         decision = pending.decision
         self.out.publish_step(StepRecord(
-            episode=self.episode, step=self.step, emotion_classes=list(self.classes), state=pending.state,
+            run=self.token, episode=self.episode, step=self.step, emotion_classes=list(self.classes),
+            state=pending.state,
             action=pending.name, q_values=decision.q_values, epsilon=decision.epsilon, explored=decision.explored,
             fallback=decision.fallback, action_id=pending.action_id, started_ns=pending.started_ns,
             finished_ns=status.stamp_ns, hand_touch=status.hand_touch, eye_gaze=status.eye_gaze,

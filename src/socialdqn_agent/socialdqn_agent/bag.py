@@ -118,7 +118,7 @@ def transition_message(record: StepRecord, camera_topic: str = topics.CAMERA) ->
 
     store = typestore()
     return store.types[TRANSITION_TYPE](
-        episode=record.episode, step=record.step, camera_topic=camera_topic,
+        run=record.run, episode=record.episode, step=record.step, camera_topic=camera_topic,
         emotion_classes=list(record.emotion_classes), state=_state_ref(store, record.state),
         action=record.action, action_index=ACTIONS.index(record.action),
         q_values=np.asarray(record.q_values, np.float32), epsilon=record.epsilon, explored=record.explored,

@@ -37,6 +37,7 @@ def _ns(stamp: Any) -> int:
 @dataclass
 class Step:
     bag: str
+    run: str
     episode: int
     step: int
     state: tuple[int, ...]
@@ -137,7 +138,8 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
         return None, "done flags disagree with the events"
     reward = action_reward(rewards, message.action, hand_touch, eye_gaze) + timeout_penalty(
         rewards, bool(message.truncated), bool(message.terminated))
-    return Step(bag, int(message.episode), int(message.step), states[0][0], states[0][1], states[0][2],
+    run = getattr(message, "run", "")  # absent in bags recorded before it existed
+    return Step(bag, run, int(message.episode), int(message.step), states[0][0], states[0][1], states[0][2],
                 int(message.action_index), hand_touch, eye_gaze, action_id, reward, float(message.reward),
                 bool(message.terminated), bool(message.truncated), states[1][0], states[1][1], states[1][2]), ""
 
@@ -189,7 +191,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
             else:
                 report.dropped["camera frame missing"] += 1
         frames.update(bag_frames)
-    steps.sort(key=lambda s: (s.bag, s.episode, s.step))
+    steps.sort(key=lambda s: (s.bag, s.run, s.episode, s.step))
     report.used = len(steps)
     report.reward_differs = sum(abs(s.reward - s.recorded_reward) > 1e-6 for s in steps)
     report.actions = Counter(ACTIONS[s.action] for s in steps)
@@ -203,7 +205,9 @@ def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions:
     previous: Step | None = None
     starts = []
     for step in steps:
-        start = (previous is None or (previous.bag, previous.episode) != (step.bag, step.episode)
+        same_episode = previous is not None and (previous.bag, previous.run, previous.episode) == (
+            step.bag, step.run, step.episode)
+        start = (not same_episode
                  or previous.next_state != step.state or previous.terminated or previous.truncated)
         starts.append(start)
         chains += start

@@ -62,7 +62,7 @@ class RecorderNode(Node):
             # step records published before this recorder was discovered are delivered late
             qos = {"sensor_msgs/msg/Image": best_effort}.get(msgtype, latched if topic == topics.STEP else reliable)
             self.create_subscription(classes[topic], topic, self._writer_for(topic, msgtype), qos, raw=True)
-        self.last_step: dict[int, int] = {}
+        self.last_step: dict[tuple[str, int], int] = {}
         self.transitions = 0
         self.gaps = 0
         steady_timer(self, flush_every, self.bag.flush)
@@ -82,12 +82,13 @@ class RecorderNode(Node):
         except RecordError as error:
             self.get_logger().error(f"step record not recorded as a transition: {error}")
             return
-        expected = self.last_step.get(record.episode, 0) + 1
+        episode = (record.run, record.episode)
+        expected = self.last_step.get(episode, 0) + 1
         if record.step != expected:
             self.gaps += 1
             self.get_logger().warning(f"transition gap: episode {record.episode} step {record.step} "
                                       f"arrived after step {expected - 1}")
-        self.last_step[record.episode] = record.step
+        self.last_step[episode] = record.step
         self.bag.write_message(topics.TRANSITIONS, TRANSITION_TYPE, self.get_clock().now().nanoseconds,
                                transition_message(record))
         self.transitions += 1

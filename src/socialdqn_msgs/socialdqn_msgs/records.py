@@ -189,6 +189,7 @@ class StepRecord(Record):
     """agent -> recorder, once per completed step: everything a transition needs, computed by the agent."""
 
     KIND: ClassVar[str] = "step"
+    run: str  # the agent instance (its episode numbers restart when it does)
     episode: int
     step: int
     emotion_classes: list[str]
