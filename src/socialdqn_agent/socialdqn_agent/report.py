@@ -23,8 +23,11 @@ WINDOW = 100
 GROUP_COLOURS = {"neutral": "tab:gray", "positive": "tab:green", "negative": "tab:red"}
 
 
-def read_log(run_dir: Path) -> list[dict[str, str]]:
-    with open(run_dir / LOG_NAME, newline="") as handle:
+def read_log(run_dir: Path, name: str = LOG_NAME) -> list[dict[str, str]]:
+    """Rows of a run's CSV log; none when the run has no such log (an offline run has no episodes)."""
+    if not (run_dir / name).exists():
+        return []
+    with open(run_dir / name, newline="") as handle:
         return list(csv.DictReader(handle))
 
 
@@ -120,13 +123,33 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def plot_offline(rows, metrics: dict, out: Path) -> Path:
+    """Offline training: TD loss and mean Q over updates, and the dataset's action mix."""
+    fig, (ax_loss, ax_actions) = plt.subplots(1, 2, figsize=(10, 3.6))
+    updates = [int(r["updates"]) for r in rows]
+    ax_loss.plot(updates, [float(r["loss"]) for r in rows], color="tab:blue", label="TD loss")
+    ax_loss.set(xlabel="gradient updates", ylabel="loss", title="offline training on recorded bags")
+    ax_q = ax_loss.twinx()
+    ax_q.plot(updates, [float(r["q_mean"]) for r in rows], color="tab:orange", label="mean Q")
+    ax_q.set_ylabel("mean Q")
+    actions = metrics.get("offline", {}).get("actions", {})
+    ax_actions.bar(list(ACTIONS), [actions.get(a, 0) for a in ACTIONS], color="tab:gray")
+    ax_actions.set(title=f"dataset: {metrics.get('offline', {}).get('used', 0)} transitions", ylabel="count")
+    return _save(fig, out / "offline_training.png")
+
+
 def make_report(run_dir: Path) -> list[Path]:
+    from socialdqn_agent.offline import OFFLINE_LOG
+
     out = run_dir / PLOTS_DIR
     out.mkdir(exist_ok=True)
     rows = read_log(run_dir)
     paths = []
     if rows:
         paths += [plot_returns(rows, out), plot_returns_per_group(rows, out), plot_action_proportions(rows, out)]
+    offline_rows = read_log(run_dir, OFFLINE_LOG)
+    if offline_rows:
+        paths.append(plot_offline(offline_rows, read_metrics(run_dir), out))
     evaluation = plot_evaluation(read_metrics(run_dir), out)
     if evaluation:
         paths.append(evaluation)
