@@ -172,7 +172,7 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
     assert metrics["greedy"]["mean_return"] > metrics["random"]["mean_return"], evaluate.stdout
     report = subprocess.run([BIN / "socialdqn", "report", runs / "latest"], capture_output=True, text=True, timeout=120)
     assert report.returncode == 0, report.stderr
-    assert {"offline_training.png", "fig9_evaluation.png"} <= {p.name for p in (runs / "latest" / "plots").iterdir()}
+    assert {"offline_training.png", "fig9_greedy_vs_random.png"} <= {p.name for p in (runs / "latest" / "plots").iterdir()}
 
 
 def _mismatched_checkpoint(path: Path) -> None:
