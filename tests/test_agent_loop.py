@@ -54,8 +54,7 @@ class Harness:
         for _ in range(round(seconds / step_s)):
             self.now += round(step_s * S)
             self.wall += 0.01
-            if self.loop.wants_frame(self.now):
-                self.loop.add_frame(self.now, np.full((240, 320), 100, np.uint8), self.wall)
+            self.loop.add_frame(self.now, np.full((240, 320), 100, np.uint8), self.wall)
             face = "f1" if expression else ""
             self.loop.on_signals(FrameSignals(stamp_ns=self.now, face_id=face, expression=expression), self.wall)
 
@@ -219,3 +218,31 @@ def test_a_frame_perception_never_labelled_counts_as_unknown() -> None:
     h.run_action()
     h.frames(8.0)
     assert h.steps[0].state.labels == [""] + ["happiness"] * 7 and h.steps[0].state.emotion == 2
+
+
+def test_frames_that_arrive_before_the_finished_status_are_still_used() -> None:
+    """Topics are not ordered: at high rates the first frames after an action can beat its status."""
+    h = Harness()
+    h.loop.start(0.0)
+    reset_at = h.now
+    request = h.loop.request
+    h.frames(2.5)  # frames 1 s and 2 s after the reset arrive first ...
+    h.loop.on_status(ActionStatus(id="r", command="reset", state="finished", stamp_ns=reset_at, request=request),
+                     h.wall)  # ... then the reset's status
+    h.frames(6.0)
+    assert h.actions == ["handshake"]
+    h.run_action()
+    h.frames(8.0)
+    assert h.steps[0].state.stamps_ns == [reset_at + k * S for k in range(1, 9)]
+
+
+def test_silent_perception_is_stale_input_too() -> None:
+    h = Harness(stale_timeout_s=2.0)
+    h.loop.start(0.0)
+    h.reset()
+    for _ in range(90):  # camera alive, perception silent
+        h.now += S // 10
+        h.wall += 0.01
+        h.loop.add_frame(h.now, np.zeros((240, 320), np.uint8), h.wall)
+    h.loop.watchdog(h.wall + 2.5)
+    assert h.actions == ["wait"] and any("no face signals" in text for _, text in h.logs)

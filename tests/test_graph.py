@@ -170,9 +170,11 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
     metrics = json.loads((runs / "latest" / "metrics.json").read_text())
     assert metrics["offline"]["used"] >= 40
     assert metrics["greedy"]["mean_return"] > metrics["random"]["mean_return"], evaluate.stdout
-    report = subprocess.run([BIN / "socialdqn", "report", runs / "latest"], capture_output=True, text=True, timeout=120)
+    report = subprocess.run([BIN / "socialdqn", "report", runs / "latest"], capture_output=True, text=True,
+                            timeout=120)
     assert report.returncode == 0, report.stderr
-    assert {"offline_training.png", "fig9_greedy_vs_random.png"} <= {p.name for p in (runs / "latest" / "plots").iterdir()}
+    plots = {path.name for path in (runs / "latest" / "plots").iterdir()}
+    assert {"offline_training.png", "fig9_greedy_vs_random.png"} <= plots
 
 
 def _mismatched_checkpoint(path: Path) -> None:

@@ -267,11 +267,17 @@ def test_step_terminated_and_truncated_are_exclusive() -> None:
     assert StepRecord.from_json(dumps(step_dict(truncated=True))).truncated
 
 
-@pytest.mark.parametrize("step", [0, -1])
-def test_step_is_one_based(step: int) -> None:
-    """Steps count from 1 (Transition.step)."""
-    with pytest.raises(RecordError, match="step.step is 1-based"):
+@pytest.mark.parametrize("step", [0, -1, 2**33])
+def test_step_is_one_based_and_fits_uint32(step: int) -> None:
+    """Steps count from 1 and must fit Transition.step (uint32), or the recorder could not encode them."""
+    with pytest.raises(RecordError, match="1-based"):
         StepRecord.from_json(dumps(step_dict(step=step)))
+
+
+@pytest.mark.parametrize("field", [{"episode": -1}, {"episode": 2**32}, {"started_ns": 2**70}, {"finished_ns": -5}])
+def test_step_numbers_and_stamps_must_fit_the_bag_types(field: dict) -> None:
+    with pytest.raises(RecordError, match="step: "):
+        StepRecord.from_json(dumps(step_dict(**field)))
 
 
 @pytest.mark.parametrize("action", ["reset", "dance"])

@@ -11,7 +11,7 @@ starts over rather than acting on old frames).
 
 from __future__ import annotations
 
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -27,6 +27,7 @@ from socialdqn_agent.policy import SAFE_ACTION, Decision, Policy
 
 RESETTING, COLLECTING, ACTING = "resetting", "collecting", "acting"
 MAX_LABELS = 512
+RECENT_FRAMES = 64  # frames kept in case an action's finished status arrives after them
 
 
 @dataclass
@@ -94,7 +95,10 @@ class AgentLoop:
         self.request = ""
         self.pending: Pending | None = None
         self.collection: _Collection | None = None
-        self.last_progress = 0.0
+        self.recent: deque[tuple[int, np.ndarray]] = deque(maxlen=RECENT_FRAMES)
+        self.newest_frame_ns = -1
+        self.last_input = 0.0  # wall time the camera last delivered a newer frame
+        self.frames_complete_at: float | None = None
         self.state_complete_at: float | None = None  # wall time the last state became complete
         self.steps_reported = 0
         self.newest_label_ns = -1
@@ -110,6 +114,8 @@ class AgentLoop:
         self.pending = None
         self.collection = None
         self.newest_label_ns = -1  # a restarted simulator's clock may begin earlier
+        self.newest_frame_ns = -1
+        self.recent.clear()
         self.phase, self.phase_since = RESETTING, wall
         self.request = f"{self.token}:{self.episode}"
         self.out.publish_episode(EpisodeRequest(request=self.request, episode=self.episode, reason=reason))
@@ -148,13 +154,21 @@ class AgentLoop:
                 and stamp_ns + self.tolerance_ns >= c.next_target_ns)
 
     def add_frame(self, stamp_ns: int, gray: np.ndarray, wall: float) -> None:
-        """A camera frame the loop wants (see :meth:`wants_frame`), as (H, W) uint8 grey."""
+        """Every valid camera frame, as (H, W) uint8 grey: kept briefly, taken when a state needs it."""
+        if stamp_ns > self.newest_frame_ns:
+            self.newest_frame_ns, self.last_input = stamp_ns, wall
+        self.recent.append((stamp_ns, gray))
+        if self.wants_frame(stamp_ns):
+            self._take(stamp_ns, gray, wall)
+
+    def _take(self, stamp_ns: int, gray: np.ndarray, wall: float) -> None:
         c = self.collection
         c.stamps.append(stamp_ns)
         c.frames.append(to_network_frame(gray, self.config.frame_size))
         late = stamp_ns > c.next_target_ns + self.interval_ns // 2
         c.next_target_ns = (stamp_ns if late else c.next_target_ns) + self.interval_ns  # re-anchor after a gap
-        self.last_progress = wall
+        if len(c.stamps) == self.config.frames_per_state:
+            self.frames_complete_at = wall
         self._try_complete(wall)
 
     def on_signals(self, signals: FrameSignals, wall: float) -> str | None:
@@ -169,8 +183,6 @@ class AgentLoop:
         while len(self.labels) > MAX_LABELS:
             self.labels.popitem(last=False)
         if self.phase == COLLECTING and self.collection and self.collection.stamps:
-            if signals.stamp_ns in self.collection.stamps:
-                self.last_progress = wall
             self._try_complete(wall)
         return error
 
@@ -182,16 +194,30 @@ class AgentLoop:
         elif self.phase == ACTING and waited > self.config.action_timeout_s:
             self.out.log("warn", f"{self.pending.name} unfinished after {waited:.1f} s; new episode")
             self.request_reset("action timed out", wall)
-        elif self.phase == COLLECTING and wall - self.last_progress > self.config.stale_timeout_s:
-            self.out.log("warn", f"stale input: no usable camera frame or face signal for "
-                                 f"{wall - self.last_progress:.1f} s; publishing wait, then a new episode")
+        elif self.phase == COLLECTING and self._stale(wall):
+            self.out.log("warn", f"stale input: {self._stale(wall)} for more than {self.config.stale_timeout_s:g} s; "
+                                 f"publishing wait, then a new episode")
             decision = Decision(SAFE_ACTION, [], 0.0, False, fallback="stale input")
             self._publish(Pending(ACTIONS[SAFE_ACTION], decision), wall)
 
     # --- internals ---
+    def _stale(self, wall: float) -> str:
+        """Why the input is stale ("" = it is not): the camera stopped, or perception did."""
+        limit = self.config.stale_timeout_s
+        if self.frames_complete_at is not None and wall - self.frames_complete_at > limit:
+            return "no face signals for the state's frames"
+        if wall - self.last_input > limit:
+            return "no new camera frame"
+        return ""
+
     def _begin_collecting(self, after_ns: int, wall: float) -> None:
-        self.phase, self.phase_since, self.last_progress = COLLECTING, wall, wall
+        self.phase, self.phase_since = COLLECTING, wall
+        self.last_input = max(self.last_input, wall)  # the timeout counts from here at the earliest
+        self.frames_complete_at = None
         self.collection = _Collection(after_ns + self.interval_ns)
+        for stamp_ns, gray in list(self.recent):  # frames that arrived before this status did
+            if self.wants_frame(stamp_ns):
+                self._take(stamp_ns, gray, wall)
 
     def _try_complete(self, wall: float) -> None:
         c = self.collection

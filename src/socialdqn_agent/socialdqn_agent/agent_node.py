@@ -126,8 +126,7 @@ class AgentNode(Node):
         except ImageError as error:
             self.bad_input("dropping camera image", error)
             return
-        if self.loop.wants_frame(stamp):
-            self.loop.add_frame(stamp, gray, time.monotonic())
+        self.loop.add_frame(stamp, gray, time.monotonic())
 
     def on_signals(self, msg: String) -> None:
         try:
@@ -150,7 +149,7 @@ class AgentNode(Node):
     def on_watchdog(self) -> None:
         wall = time.monotonic()
         if not self.started:
-            if self.episode_pub.get_subscription_count() > 0:  # a bridge is there: begin
+            if self.count_publishers(topics.ACTION_STATUS) > 0:  # a bridge is there: begin
                 self.started = True
                 self.loop.start(wall)
             return

@@ -7,6 +7,7 @@ reads them with ``ros2 bag info``/``play`` and this machine with ``rosbags`` or 
 from __future__ import annotations
 
 import importlib
+import struct
 from collections import Counter
 from functools import cache
 from pathlib import Path
@@ -162,8 +163,8 @@ def recover_bag(bag: Path, output: Path | None = None) -> tuple[Path, Counter[st
                     elif isinstance(record, Message) and record.channel_id in channels:
                         topic, msgtype = channels[record.channel_id]
                         writer.write_raw(topic, msgtype, record.log_time, record.data)
-            except (McapError, EOFError, ValueError, KeyError):
-                pass  # the torn tail of a killed recording: everything before it is kept
+            except (McapError, EOFError, ValueError, KeyError, struct.error):
+                pass  # the torn tail of a killed recording (in a chunk or an index): everything before it is kept
     finally:
         writer.close()
     return output, writer.counts
@@ -182,11 +183,12 @@ def bag_summary(bag: Path) -> str:
         for connection in sorted(reader.connections, key=lambda c: c.topic):
             lines.append(f"  {connection.topic:<36} {connection.msgtype:<34} {connection.msgcount}")
         actions: Counter[str] = Counter()
-        episodes, returns = set(), 0.0
+        episodes: set[tuple[str, int]] = set()
+        returns = 0.0
         for connection, _, raw in reader.messages([c for c in reader.connections if c.topic == topics.TRANSITIONS]):
             message = reader.deserialize(raw, connection.msgtype)
             actions[message.action] += 1
-            episodes.add(message.episode)
+            episodes.add((getattr(message, "run", ""), message.episode))
             returns += message.reward
         if actions:
             lines.append(f"transitions: {sum(actions.values())} in {len(episodes)} episodes, total reward "

@@ -41,6 +41,8 @@ class RecorderNode(Node):
         name = declare(self, "bag_name", "", "bag folder name ('' = socialdqn_<date>_<time>)")
         compression = declare(self, "compression", "zstd", "zstd (MCAP chunk compression) or none")
         flush_every = declare(self, "flush_every_s", 1.0, "wall seconds between flushes to disk")
+        if flush_every <= 0:
+            raise StartupError(f"recorder: flush_every_s must be > 0, not {flush_every}")
         extra = declare(self, "extra_topics", [""], "more topics as topic=pkg/msg/Type")
         self.path = Path(output_dir) / (name or default_bag_name())
         wanted = dict(RECORDED_TOPICS)
@@ -89,8 +91,14 @@ class RecorderNode(Node):
             self.get_logger().warning(f"transition gap: episode {record.episode} step {record.step} "
                                       f"arrived after step {expected - 1}")
         self.last_step[episode] = record.step
-        self.bag.write_message(topics.TRANSITIONS, TRANSITION_TYPE, self.get_clock().now().nanoseconds,
-                               transition_message(record))
+        try:
+            message = transition_message(record)
+            data = self.bag.store.serialize_cdr(message, TRANSITION_TYPE)
+        except Exception as error:  # noqa: BLE001 - a record that cannot be encoded must not stop the recording
+            self.gaps += 1
+            self.get_logger().error(f"step record not recorded as a transition: {error}")
+            return
+        self.bag.write_raw(topics.TRANSITIONS, TRANSITION_TYPE, self.get_clock().now().nanoseconds, data)
         self.transitions += 1
 
     def close(self) -> None:

@@ -13,6 +13,7 @@ from typing import Any, ClassVar, TypeVar, get_type_hints
 
 ROBOT_COMMANDS = ("wait", "look", "wave", "handshake", "reset")
 STATUS_STATES = ("started", "finished", "rejected", "aborted")
+UINT32_MAX = 2**32 - 1
 
 
 class RecordError(ValueError):
@@ -219,8 +220,11 @@ class StepRecord(Record):
                 raise RecordError(f"step: emotion index {state.emotion} outside {self.emotion_classes}")
         if self.terminated and self.truncated:
             raise RecordError("step: terminated and truncated are exclusive")
-        if self.step < 1:
-            raise RecordError("step.step is 1-based")
+        if not 1 <= self.step <= UINT32_MAX or not 0 <= self.episode <= UINT32_MAX:
+            raise RecordError("step: step must be in 1..2^32-1 (1-based) and episode in 0..2^32-1")
+        stamps = [self.started_ns, self.finished_ns, *self.state.stamps_ns, *self.next_state.stamps_ns]
+        if any(not 0 <= stamp < 2**63 for stamp in stamps):
+            raise RecordError("step: stamps must be non-negative nanoseconds below 2^63")
 
 
 def stamp_ns(sec: int, nanosec: int) -> int:

@@ -15,12 +15,22 @@ class StartupError(RuntimeError):
     """A node cannot start (bad parameter, unusable checkpoint); the message says why."""
 
 
-def _raise_interrupt(*_: Any) -> None:
-    raise KeyboardInterrupt
+class _StopRequest:
+    """Ctrl-C and SIGTERM only set a flag that the spin loop reads between callbacks.
+
+    An exception raised from a signal handler could land inside a bag write (corrupting the chunk
+    being closed) or inside ``close`` itself (leaving no metadata.yaml); a flag cannot.
+    """
+
+    def __init__(self) -> None:
+        self.requested = False
+
+    def __call__(self, *_: Any) -> None:
+        self.requested = True
 
 
 def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> int:
-    """Create the node, spin it, and always destroy it (so e.g. the recorder closes its bag).
+    """Create the node, spin it until Ctrl-C/SIGTERM, and always close and destroy it.
 
     Returns 0 on a clean stop, 2 when the node refused to start (the reason is logged).
     """
@@ -29,23 +39,23 @@ def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> int
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
-    # Python's own Ctrl-C (KeyboardInterrupt) instead of rclpy's handler, which shuts the context
-    # down under a running callback; SIGTERM is treated the same way.
+    # our own handlers instead of rclpy's, which shuts the context down under a running callback
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started in the background
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    stop = _StopRequest()
+    signal.signal(signal.SIGINT, stop)  # installed explicitly: background shells start us with SIGINT ignored
+    signal.signal(signal.SIGTERM, stop)
     node = None
     code = 0
     try:
         node = make_node()
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok():  # short waits: a Ctrl-C is handled even when no message arrives
+        while rclpy.ok() and not stop.requested:  # short waits, so a stop is seen within 0.2 s
             executor.spin_once(timeout_sec=0.2)
     except StartupError as error:
         print(f"[FATAL] {error}", file=sys.stderr, flush=True)
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:
