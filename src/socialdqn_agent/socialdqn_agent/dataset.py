@@ -9,6 +9,8 @@ config's table (the one :mod:`sim_human.reward`), and differences from the recor
 
 from __future__ import annotations
 
+import json
+import struct
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,34 +80,53 @@ class DatasetReport:
                 f"episode chains; dropped: {dropped}; reward recomputed differently for {self.reward_differs}")
 
 
-class _BagScan:
-    """Pass 1 over one bag: transition records, frame signals and action statuses."""
+def _cdr_stamp(raw: bytes | memoryview) -> int:
+    """The header stamp of a serialised stamped message, read without deserialising it.
 
-    def __init__(self, reader: AnyReader, name: str) -> None:
+    CDR: a 4-byte encapsulation header (byte 1 = 1 for little endian), then header.stamp's int32
+    sec and uint32 nanosec. Reading 431,000 camera images in full only to learn their stamps
+    would take most of an offline run's loading time.
+    """
+    sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+class _BagScan:
+    """Pass 1 over one bag: transition records and action statuses, then the referenced frame signals."""
+
+    def __init__(self, reader: AnyReader) -> None:
         self.transitions: list[Any] = []
         self.labels: dict[int, str] = {}
         self.statuses: dict[str, ActionStatus] = {}
         self.camera_topic = topics.CAMERA
-        wanted = {topics.TRANSITIONS, topics.FRAME_SIGNALS, topics.ACTION_STATUS}
-        connections = [c for c in reader.connections if c.topic in wanted]
-        for connection, _, raw in reader.messages(connections=connections):
+        by_topic: dict[str, list] = {}
+        for connection in reader.connections:
+            by_topic.setdefault(connection.topic, []).append(connection)
+        self.has_signals = topics.FRAME_SIGNALS in by_topic
+        records = by_topic.get(topics.TRANSITIONS, []) + by_topic.get(topics.ACTION_STATUS, [])
+        for connection, _, raw in reader.messages(connections=records):
             message = reader.deserialize(raw, connection.msgtype)
             if connection.topic == topics.TRANSITIONS:
                 self.transitions.append(message)
                 self.camera_topic = message.camera_topic
-            elif connection.topic == topics.FRAME_SIGNALS:
-                try:
-                    signals = FrameSignals.from_json(message.data)
-                    self.labels[signals.stamp_ns] = label_for(signals.expression)
-                except (RecordError, UnknownExpression):
-                    continue  # the agent saw the same bad record and ignored its label
-            else:
-                try:
-                    status = ActionStatus.from_json(message.data)
-                except RecordError:
+                continue
+            try:
+                status = ActionStatus.from_json(message.data)
+            except RecordError:
+                continue
+            if status.state == "finished":
+                self.statuses[status.id] = status
+        self.wanted = {_ns(s) for m in self.transitions for ref in (m.state, m.next_state) for s in ref.stamps}
+        for connection, _, raw in reader.messages(connections=by_topic.get(topics.FRAME_SIGNALS, [])):
+            text = reader.deserialize(raw, connection.msgtype).data
+            try:
+                data = json.loads(text)
+                if not isinstance(data, dict) or data.get("stamp_ns") not in self.wanted:
                     continue
-                if status.state == "finished":
-                    self.statuses[status.id] = status
+                signals = FrameSignals.from_dict(data)
+                self.labels[signals.stamp_ns] = label_for(signals.expression)
+            except (ValueError, RecordError, UnknownExpression, TypeError):
+                continue  # the agent saw the same bad record and gave the frame the empty label
 
 
 def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: RewardTable, bag: str
@@ -122,7 +143,7 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
         if len(stamps) != 8 or len(labels) != 8:
             return None, "state is not 8 frames"
         # a frame perception published nothing for is recorded with the empty (ignored) label
-        if scan.labels and any(scan.labels.get(s, "") != label for s, label in zip(stamps, labels, strict=True)):
+        if scan.has_signals and any(scan.labels.get(s, "") != label for s, label in zip(stamps, labels, strict=True)):
             return None, "labels disagree with frame signals"
         if majority_class(labels, len(classes)) != ref.emotion:
             return None, "emotion is not the labels' majority"
@@ -150,11 +171,11 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
     frames: dict[int, np.ndarray] = {}
     connections = [c for c in reader.connections if c.topic == camera_topic]
     for connection, _, raw in reader.messages(connections=connections):
-        image = reader.deserialize(raw, connection.msgtype)
-        stamp = _ns(image.header.stamp)
+        stamp = _cdr_stamp(raw)
         if stamp in wanted and stamp not in frames:
             try:
-                frames[stamp] = to_network_frame(image_to_gray(image), frame_size)
+                frames[stamp] = to_network_frame(image_to_gray(reader.deserialize(raw, connection.msgtype)),
+                                                 frame_size)
             except ImageError:
                 dropped["undecodable camera image"] += 1
     return frames
@@ -173,7 +194,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
             raise BagError(f"{bag}: not a bag folder with metadata.yaml (recover a killed recording with "
                            f"`socialdqn bag-recover {bag}`)")
         with AnyReader([Path(bag)], default_typestore=store) as reader:
-            scan = _BagScan(reader, str(bag))
+            scan = _BagScan(reader)
             report.records += len(scan.transitions)
             candidates = []
             for message in scan.transitions:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import MISSING, asdict, dataclass, fields
+from functools import cache
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
 ROBOT_COMMANDS = ("wait", "look", "wave", "handshake", "reset")
@@ -21,6 +22,11 @@ class RecordError(ValueError):
 
 
 R = TypeVar("R", bound="Record")
+
+
+@cache
+def _hints(cls: type) -> dict[str, Any]:
+    return get_type_hints(cls)
 
 
 def _check(name: str, expected: Any, value: Any) -> Any:
@@ -68,7 +74,7 @@ class Record:
     @classmethod
     def from_dict(cls: type[R], data: dict[str, Any], where: str | None = None) -> R:
         where = where or cls.KIND
-        hints = get_type_hints(cls)
+        hints = _hints(cls)
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - names)
         if unknown:
