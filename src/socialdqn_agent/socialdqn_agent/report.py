@@ -127,11 +127,12 @@ def plot_offline(rows, metrics: dict, out: Path) -> Path:
     """Offline training: TD loss and mean Q over updates, and the dataset's action mix."""
     fig, (ax_loss, ax_actions) = plt.subplots(1, 2, figsize=(10, 3.6))
     updates = [int(r["updates"]) for r in rows]
-    ax_loss.plot(updates, [float(r["loss"]) for r in rows], color="tab:blue", label="TD loss")
+    lines = ax_loss.plot(updates, [float(r["loss"]) for r in rows], color="tab:blue", label="TD loss")
     ax_loss.set(xlabel="gradient updates", ylabel="loss", title="offline training on recorded bags")
     ax_q = ax_loss.twinx()
-    ax_q.plot(updates, [float(r["q_mean"]) for r in rows], color="tab:orange", label="mean Q")
+    lines += ax_q.plot(updates, [float(r["q_mean"]) for r in rows], color="tab:orange", label="mean Q of the batch")
     ax_q.set_ylabel("mean Q")
+    ax_loss.legend(handles=lines, loc="upper left", fontsize=8)
     actions = metrics.get("offline", {}).get("actions", {})
     ax_actions.bar(list(ACTIONS), [actions.get(a, 0) for a in ACTIONS], color="tab:gray")
     ax_actions.set(title=f"dataset: {metrics.get('offline', {}).get('used', 0)} transitions", ylabel="count")
