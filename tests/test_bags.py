@@ -155,3 +155,11 @@ def test_frames_in_the_dataset_are_the_network_frames(tmp_path: Path) -> None:
     steps, frames, _ = load_steps([write_bag(tmp_path / "bag", chain(steps=1))], 4, RewardTable(), progress=False)
     frame = frames[steps[0].state[3]]
     assert frame.shape == (198, 198) and frame.dtype == np.uint8 and int(frame[0, 0]) == 3
+
+
+def test_a_frame_the_agent_had_no_signals_for_is_accepted(tmp_path: Path) -> None:
+    """The agent records the empty label when a frame's signals never reached it; that is no conflict."""
+    labels = [""] + ["happiness"] * 7
+    record = step_record(1, 1, 0, state=StateRecord([k * S for k in range(8)], labels, 2))
+    steps, _, report = load_steps([write_bag(tmp_path / "bag", [record])], 4, RewardTable(), progress=False)
+    assert report.used == 1 and steps[0].state_labels == labels

@@ -163,7 +163,7 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
          "--set", "learner.target_update_every=50", "--runs-dir", runs, "--no-progress"],
         capture_output=True, text=True, timeout=600)
     assert train.returncode == 0, train.stdout + train.stderr
-    assert "dropped: none" in train.stdout, train.stdout
+    assert "dropped: none" in train.stdout, train.stdout  # every recorded transition is consistent
     evaluate = subprocess.run([BIN / "socialdqn", "evaluate", runs / "latest", "--runs", "2", "--steps", "100",
                                "--no-progress"], capture_output=True, text=True, timeout=600)
     assert evaluate.returncode == 0, evaluate.stderr

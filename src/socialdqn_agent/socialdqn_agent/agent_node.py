@@ -90,7 +90,7 @@ class AgentNode(Node):
         image_qos.reliability = (ReliabilityPolicy.RELIABLE if camera_qos == "reliable"
                                  else ReliabilityPolicy.BEST_EFFORT)
         self.create_subscription(Image, topics.CAMERA, self.on_image, image_qos)
-        self.create_subscription(String, topics.FRAME_SIGNALS, self.on_signals, reliable)
+        self.create_subscription(String, topics.FRAME_SIGNALS, self.on_signals, QoSProfile(depth=1000))
         self.create_subscription(String, topics.ACTION_STATUS, self.on_status, reliable)
         self.started = False
         self.bad_input = BadInputLog(self.get_logger())

@@ -142,8 +142,10 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
         labels = list(ref.labels)
         if len(stamps) != 8 or len(labels) != 8:
             return None, "state is not 8 frames"
-        # a frame perception published nothing for is recorded with the empty (ignored) label
-        if scan.has_signals and any(scan.labels.get(s, "") != label for s, label in zip(stamps, labels, strict=True)):
+        # the empty label is a frame the agent had no signals for (perception published none, or the
+        # agent never received them); any other label must be what perception published for that frame
+        if scan.has_signals and any(label and scan.labels.get(s, "") != label
+                                    for s, label in zip(stamps, labels, strict=True)):
             return None, "labels disagree with frame signals"
         if majority_class(labels, len(classes)) != ref.emotion:
             return None, "emotion is not the labels' majority"
