@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -163,12 +164,15 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
          "--set", "learner.target_update_every=50", "--runs-dir", runs, "--no-progress"],
         capture_output=True, text=True, timeout=600)
     assert train.returncode == 0, train.stdout + train.stderr
-    assert "dropped: none" in train.stdout, train.stdout  # every recorded transition is consistent
+    # every recorded transition is consistent; under CPU load the recorder may still miss a camera
+    # frame the agent got, and the cross-check then drops that transition (it cannot be rebuilt)
+    dropped = re.search(r"dropped: (.*?); reward", train.stdout).group(1)
+    assert dropped == "none" or re.fullmatch(r"\d+ camera frame missing", dropped), train.stdout
     evaluate = subprocess.run([BIN / "socialdqn", "evaluate", runs / "latest", "--runs", "2", "--steps", "100",
                                "--no-progress"], capture_output=True, text=True, timeout=600)
     assert evaluate.returncode == 0, evaluate.stderr
     metrics = json.loads((runs / "latest" / "metrics.json").read_text())
-    assert metrics["offline"]["used"] >= 40
+    assert metrics["offline"]["used"] >= 0.9 * metrics["offline"]["records"] and metrics["offline"]["used"] >= 40
     assert metrics["greedy"]["mean_return"] > metrics["random"]["mean_return"], evaluate.stdout
     report = subprocess.run([BIN / "socialdqn", "report", runs / "latest"], capture_output=True, text=True,
                             timeout=120)

@@ -49,10 +49,12 @@ class SimHumanNode(Node):
             self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
         except (TypeError, ValueError) as error:
             raise StartupError(f"sim_human: {error}") from error
-        image_qos = QoSProfile(depth=10) if camera_qos == "reliable" else qos_profile_sensor_data
+        # deeper than naoqi_driver2's 10: at rate 20 a depth of 100 is 0.5 s of frames that a briefly
+        # busy reliable subscriber (the recorder) can still catch up on
+        image_qos = QoSProfile(depth=100) if camera_qos == "reliable" else qos_profile_sensor_data
         if camera_qos == "reliable":
             image_qos.reliability = ReliabilityPolicy.RELIABLE
-        reliable = QoSProfile(depth=100)
+        reliable = QoSProfile(depth=1000)
         self.clock_pub = self.create_publisher(Clock, topics.CLOCK, 10)
         self.image_pub = self.create_publisher(Image, topics.CAMERA, image_qos)
         self.truth_pub = self.create_publisher(String, topics.SIM_GROUND_TRUTH, reliable)

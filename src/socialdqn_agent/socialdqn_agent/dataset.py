@@ -9,6 +9,7 @@ config's table (the one :mod:`sim_human.reward`), and differences from the recor
 
 from __future__ import annotations
 
+import contextlib
 import json
 import struct
 from collections import Counter
@@ -92,41 +93,44 @@ def _cdr_stamp(raw: bytes | memoryview) -> int:
 
 
 class _BagScan:
-    """Pass 1 over one bag: transition records and action statuses, then the referenced frame signals."""
+    """One pass over a bag's small topics: transition records, action statuses and frame signals.
+
+    The camera is read in a second pass (:func:`_camera_frames`); every pass iterates the whole
+    bag, so everything else is gathered in this one.
+    """
 
     def __init__(self, reader: AnyReader) -> None:
         self.transitions: list[Any] = []
-        self.labels: dict[int, str] = {}
         self.statuses: dict[str, ActionStatus] = {}
         self.camera_topic = topics.CAMERA
-        by_topic: dict[str, list] = {}
-        for connection in reader.connections:
-            by_topic.setdefault(connection.topic, []).append(connection)
-        self.has_signals = topics.FRAME_SIGNALS in by_topic
-        records = by_topic.get(topics.TRANSITIONS, []) + by_topic.get(topics.ACTION_STATUS, [])
-        for connection, _, raw in reader.messages(connections=records):
+        small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS}
+        connections = [c for c in reader.connections if c.topic in small_topics]
+        self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
+        signal_texts: dict[int, str] = {}
+        for connection, _, raw in reader.messages(connections=connections):
             message = reader.deserialize(raw, connection.msgtype)
-            if connection.topic == topics.TRANSITIONS:
+            if connection.topic == topics.FRAME_SIGNALS:
+                # only the stamp now (the frames transitions use are validated below); a bad record
+                # is skipped, as the agent skipped it and gave the frame the empty label
+                with contextlib.suppress(ValueError, KeyError, TypeError):
+                    signal_texts[int(json.loads(message.data)["stamp_ns"])] = message.data
+            elif connection.topic == topics.TRANSITIONS:
                 self.transitions.append(message)
                 self.camera_topic = message.camera_topic
-                continue
-            try:
-                status = ActionStatus.from_json(message.data)
-            except RecordError:
-                continue
-            if status.state == "finished":
-                self.statuses[status.id] = status
-        self.wanted = {_ns(s) for m in self.transitions for ref in (m.state, m.next_state) for s in ref.stamps}
-        for connection, _, raw in reader.messages(connections=by_topic.get(topics.FRAME_SIGNALS, [])):
-            text = reader.deserialize(raw, connection.msgtype).data
-            try:
-                data = json.loads(text)
-                if not isinstance(data, dict) or data.get("stamp_ns") not in self.wanted:
+            else:
+                try:
+                    status = ActionStatus.from_json(message.data)
+                except RecordError:
                     continue
-                signals = FrameSignals.from_dict(data)
-                self.labels[signals.stamp_ns] = label_for(signals.expression)
-            except (ValueError, RecordError, UnknownExpression, TypeError):
-                continue  # the agent saw the same bad record and gave the frame the empty label
+                if status.state == "finished":
+                    self.statuses[status.id] = status
+        wanted = {_ns(s) for m in self.transitions for ref in (m.state, m.next_state) for s in ref.stamps}
+        self.labels: dict[int, str] = {}
+        for stamp in wanted & signal_texts.keys():
+            try:
+                self.labels[stamp] = label_for(FrameSignals.from_json(signal_texts[stamp]).expression)
+            except (RecordError, UnknownExpression):
+                continue
 
 
 def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: RewardTable, bag: str

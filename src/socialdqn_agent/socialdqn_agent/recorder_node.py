@@ -29,6 +29,8 @@ from socialdqn_agent.bag import (
     transition_message,
 )
 
+IMAGE_TYPE = "sensor_msgs/msg/Image"
+
 
 def default_bag_name() -> str:
     return time.strftime("socialdqn_%Y%m%d_%H%M%S")
@@ -56,19 +58,45 @@ class RecorderNode(Node):
         except (BagError, ImportError, AttributeError, ValueError) as error:
             raise StartupError(f"recorder cannot start: {error}") from error
         reliable = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-        best_effort = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.BEST_EFFORT)
         latched = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.classes, self.image_subs = classes, {}
         for topic, msgtype in wanted.items():
-            # best effort matches both kinds of camera publisher; everything else must arrive, and
-            # step records published before this recorder was discovered are delivered late
-            qos = {"sensor_msgs/msg/Image": best_effort}.get(msgtype, latched if topic == topics.STEP else reliable)
+            if msgtype == IMAGE_TYPE:  # best effort until the publishers are known (see match_image_qos)
+                self._subscribe_image(topic, ReliabilityPolicy.BEST_EFFORT)
+                continue
+            # everything else must arrive; step records published before this recorder was
+            # discovered are delivered late (transient local)
+            qos = latched if topic == topics.STEP else reliable
             self.create_subscription(classes[topic], topic, self._writer_for(topic, msgtype), qos, raw=True)
         self.last_step: dict[tuple[str, int], int] = {}
         self.transitions = 0
         self.gaps = 0
         steady_timer(self, flush_every, self.bag.flush)
+        steady_timer(self, 1.0, self.match_image_qos)
         self.get_logger().info(f"recording {len(wanted)} topics to {self.path}")
+
+    def _subscribe_image(self, topic: str, reliability: ReliabilityPolicy) -> None:
+        qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=reliability)
+        self.image_subs[topic] = (reliability, self.create_subscription(
+            self.classes[topic], topic, self._writer_for(topic, IMAGE_TYPE), qos, raw=True))
+
+    def match_image_qos(self) -> None:
+        """Reliable while every camera publisher is, best effort as soon as one is not.
+
+        A best-effort subscription accepts both kinds of publisher but drops images under load;
+        as ``ros2 bag record`` does, the recorder adapts to what the publishers offer.
+        """
+        for topic, (current, subscription) in list(self.image_subs.items()):
+            offered = [info.qos_profile.reliability for info in self.get_publishers_info_by_topic(topic)]
+            if not offered:
+                continue
+            wanted = (ReliabilityPolicy.RELIABLE if all(r == ReliabilityPolicy.RELIABLE for r in offered)
+                      else ReliabilityPolicy.BEST_EFFORT)
+            if wanted != current:
+                self.destroy_subscription(subscription)
+                self._subscribe_image(topic, wanted)
+                self.get_logger().info(f"{topic}: recording with {wanted.name.lower()} QoS to match its publishers")
 
     def _writer_for(self, topic: str, msgtype: str):
         def write(data: bytes) -> None:
