@@ -8,7 +8,7 @@ import time
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, EpisodeRequest, RecordError
+from socialdqn_msgs.records import ActionStatus, EpisodeRequest, parse
 from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
 
@@ -45,12 +45,10 @@ class BridgeNode(Node):
             self.get_logger().error(f"ignoring action: {error}")
 
     def on_episode(self, msg: String) -> None:
-        try:
-            request = EpisodeRequest.from_json(msg.data)
-        except RecordError as error:
-            self.get_logger().error(f"ignoring episode request: {error}")
-            return
-        self.core.on_episode(request, time.monotonic_ns())
+        request = parse(EpisodeRequest, msg.data,
+                        lambda error: self.get_logger().error(f"ignoring episode request: {error}"))
+        if request is not None:
+            self.core.on_episode(request, time.monotonic_ns())
 
     def on_watchdog(self) -> None:
         warning = self.core.check_timeout(time.monotonic_ns())

@@ -14,7 +14,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, RecordError, RobotCommand, split_ns
+from socialdqn_msgs.records import ActionStatus, RobotCommand, parse, split_ns
 from socialdqn_msgs.runtime import StartupError, declare, run_node
 from std_msgs.msg import Bool, String
 
@@ -68,12 +68,10 @@ class SimHumanNode(Node):
         self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {self.encoding}")
 
     def on_command(self, msg: String) -> None:
-        try:
-            command = RobotCommand.from_json(msg.data)
-        except RecordError as error:
-            self.get_logger().error(f"ignoring robot command: {error}")
-            return
-        self._publish_statuses(self.sim.handle(command))
+        command = parse(RobotCommand, msg.data,
+                        lambda error: self.get_logger().error(f"ignoring robot command: {error}"))
+        if command is not None:
+            self._publish_statuses(self.sim.handle(command))
 
     def on_timer(self) -> None:
         due = int((time.perf_counter() - self._wall0) * self.rate / self.tick_s) - self._ticks_done

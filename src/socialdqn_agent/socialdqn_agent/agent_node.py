@@ -17,7 +17,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, RecordError, StepRecord
+from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, StepRecord, parse
 from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer, time_ns
 from std_msgs.msg import Float32MultiArray, String
 
@@ -129,22 +129,17 @@ class AgentNode(Node):
         self.loop.add_frame(stamp, gray, time.monotonic())
 
     def on_signals(self, msg: String) -> None:
-        try:
-            signals = FrameSignals.from_json(msg.data)
-        except RecordError as error:
-            self.bad_input("dropping frame signals", error)
+        signals = parse(FrameSignals, msg.data, lambda error: self.bad_input("dropping frame signals", error))
+        if signals is None:
             return
         error = self.loop.on_signals(signals, time.monotonic())
         if error:
             self.bad_input("frame signals", f"{error}; the frame's label is ignored")
 
     def on_status(self, msg: String) -> None:
-        try:
-            status = ActionStatus.from_json(msg.data)
-        except RecordError as error:
-            self.bad_input("dropping action status", error)
-            return
-        self.loop.on_status(status, time.monotonic())
+        status = parse(ActionStatus, msg.data, lambda error: self.bad_input("dropping action status", error))
+        if status is not None:
+            self.loop.on_status(status, time.monotonic())
 
     def on_watchdog(self) -> None:
         wall = time.monotonic()

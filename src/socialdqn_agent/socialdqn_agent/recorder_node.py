@@ -16,7 +16,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import RecordError, StepRecord
+from socialdqn_msgs.records import StepRecord, parse
 from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
 
@@ -107,10 +107,9 @@ class RecorderNode(Node):
         return write
 
     def on_step(self, msg: String) -> None:
-        try:
-            record = StepRecord.from_json(msg.data)
-        except RecordError as error:
-            self.get_logger().error(f"step record not recorded as a transition: {error}")
+        record = parse(StepRecord, msg.data,
+                       lambda error: self.get_logger().error(f"step record not recorded as a transition: {error}"))
+        if record is None:
             return
         episode = (record.run, record.episode)
         expected = self.last_step.get(episode, 0) + 1

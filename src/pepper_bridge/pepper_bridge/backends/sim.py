@@ -7,7 +7,7 @@ from collections.abc import Callable
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, RecordError, RobotCommand
+from socialdqn_msgs.records import ActionStatus, RobotCommand, parse
 from std_msgs.msg import String
 
 
@@ -25,12 +25,10 @@ class SimBackend:
         self.command_pub.publish(String(data=command.to_json()))
 
     def on_status(self, msg: String) -> None:
-        try:
-            status = ActionStatus.from_json(msg.data)
-        except RecordError as error:
-            self.node.get_logger().error(f"ignoring simulator status: {error}")
-            return
-        self.report(status)
+        status = parse(ActionStatus, msg.data,
+                       lambda error: self.node.get_logger().error(f"ignoring simulator status: {error}"))
+        if status is not None:
+            self.report(status)
 
     def close(self) -> None:
         pass
