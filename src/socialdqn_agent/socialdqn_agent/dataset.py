@@ -69,16 +69,19 @@ class DatasetReport:
     reward_differs: int = 0
     actions: Counter = field(default_factory=Counter)
     without_status: int = 0
+    bad_images: int = 0  # camera messages that could not be decoded (transitions needing them are dropped)
 
     def to_dict(self) -> dict[str, Any]:
         return {"bags": self.bags, "records": self.records, "used": self.used, "episodes": self.episodes,
                 "dropped": dict(self.dropped), "reward_differs_from_recorded": self.reward_differs,
-                "actions": dict(self.actions), "without_action_status": self.without_status}
+                "actions": dict(self.actions), "without_action_status": self.without_status,
+                "bad_images": self.bad_images}
 
     def summary(self) -> str:
         dropped = ", ".join(f"{n} {why}" for why, n in self.dropped.items()) or "none"
         return (f"{self.used} of {self.records} transitions from {len(self.bags)} bag(s) in {self.episodes} "
-                f"episode chains; dropped: {dropped}; reward recomputed differently for {self.reward_differs}")
+                f"episode chains; dropped: {dropped}; reward recomputed differently for {self.reward_differs}"
+                + (f"; {self.bad_images} undecodable camera messages" if self.bad_images else ""))
 
 
 def _cdr_stamp(raw: bytes | memoryview) -> int:
@@ -172,18 +175,21 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
 
 
 def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame_size: int,
-                   dropped: Counter) -> dict[int, np.ndarray]:
+                   report: DatasetReport) -> dict[int, np.ndarray]:
     """Pass 2: the referenced camera images, as network frames."""
     frames: dict[int, np.ndarray] = {}
     connections = [c for c in reader.connections if c.topic == camera_topic]
     for connection, _, raw in reader.messages(connections=connections):
+        if len(raw) < 12:  # not a serialised image (no header stamp)
+            report.bad_images += 1
+            continue
         stamp = _cdr_stamp(raw)
         if stamp in wanted and stamp not in frames:
             try:
                 frames[stamp] = to_network_frame(image_to_gray(reader.deserialize(raw, connection.msgtype)),
                                                  frame_size)
             except ImageError:
-                dropped["undecodable camera image"] += 1
+                report.bad_images += 1
     return frames
 
 
@@ -211,7 +217,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
                     candidates.append(step)
                     report.without_status += step.action_id not in scan.statuses
             wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
-            bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report.dropped)
+            bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report)
         for step in candidates:
             if all(s in bag_frames for s in (*step.state, *step.next_state)):
                 steps.append(step)

@@ -30,6 +30,7 @@ from socialdqn_agent.bag import (
 )
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
+CDR_HEADER = 4  # bytes of encapsulation header every serialised message starts with
 
 
 def default_bag_name() -> str:
@@ -72,6 +73,7 @@ class RecorderNode(Node):
         self.last_step: dict[tuple[str, int], int] = {}
         self.transitions = 0
         self.gaps = 0
+        self.invalid = 0
         steady_timer(self, flush_every, self.bag.flush)
         steady_timer(self, 1.0, self.match_image_qos)
         self.get_logger().info(f"recording {len(wanted)} topics to {self.path}")
@@ -100,6 +102,9 @@ class RecorderNode(Node):
 
     def _writer_for(self, topic: str, msgtype: str):
         def write(data: bytes) -> None:
+            if len(data) < CDR_HEADER:  # seen once from a subscription replaced in the same spin: no message
+                self.invalid += 1
+                return
             self.bag.write_raw(topic, msgtype, self.get_clock().now().nanoseconds, data)
             if topic == topics.STEP:
                 self.on_step(deserialize_message(data, String))
@@ -132,7 +137,7 @@ class RecorderNode(Node):
         self.bag.close()
         total = sum(self.bag.counts.values())
         print(f"[recorder] closed {self.path}: {total} messages, {self.transitions} transitions, "
-              f"{self.gaps} gaps", file=sys.stderr, flush=True)
+              f"{self.gaps} gaps, {self.invalid} empty deliveries skipped", file=sys.stderr, flush=True)
 
 
 def main(args: list[str] | None = None) -> int:
