@@ -11,8 +11,8 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import FrameSignals, GroundTruth, RecordError
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, time_ns
+from socialdqn_msgs.records import FrameSignals, GroundTruth, RecordError, time_ns
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node
 from std_msgs.msg import String, UInt8
 
 from hri_perception.expressions import UnknownExpression

@@ -36,8 +36,7 @@ class LiveSim:
         if camera_rate_hz <= 0:
             raise ValueError("camera_rate_hz must be > 0")
         self.env = SocialEnv(config)
-        self.env.rng.seed(seed)
-        self.rng = random.Random(seed)
+        self.rng = random.Random(seed)  # seeds each episode's world (see _reset_world)
         self.tick_ns = round(config.tick_s * NS)
         self.ticks_per_frame = max(1, round(1.0 / (camera_rate_hz * config.tick_s)))
         self.now_ns = start_ns

@@ -99,8 +99,6 @@ class AgentLoop:
         self.newest_frame_ns = -1
         self.last_input = 0.0  # wall time the camera last delivered a newer frame
         self.frames_complete_at: float | None = None
-        self.state_complete_at: float | None = None  # wall time the last state became complete
-        self.steps_reported = 0
         self.newest_label_ns = -1
         self.missing_labels = 0  # frames whose signals perception never published (e.g. it dropped the image)
 
@@ -227,7 +225,6 @@ class AgentLoop:
                 self.missing_labels += 1
         if len(c.stamps) < self.config.frames_per_state or any(s not in self.labels for s in c.stamps):
             return
-        self.state_complete_at = wall
         labels = [self.labels[s] for s in c.stamps]
         emotion_index = majority_class(labels, self.config.num_emotion_classes)
         state = StateRecord(stamps_ns=list(c.stamps), labels=labels, emotion=emotion_index)
@@ -262,5 +259,4 @@ class AgentLoop:
             finished_ns=status.stamp_ns, hand_touch=status.hand_touch, eye_gaze=status.eye_gaze,
             action_reward=outcome.action_reward, timeout_penalty=outcome.timeout_penalty, reward=outcome.reward,
             terminated=outcome.terminated, truncated=outcome.truncated, next_state=next_state))
-        self.steps_reported += 1
         return outcome.terminated or outcome.truncated

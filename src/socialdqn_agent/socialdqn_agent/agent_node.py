@@ -17,8 +17,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, StepRecord, parse
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer, time_ns
+from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, StepRecord, parse, time_ns
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
 from std_msgs.msg import Float32MultiArray, String
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig

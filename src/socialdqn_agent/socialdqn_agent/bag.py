@@ -18,6 +18,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
+from sim_human.robot import ACTIONS
 from socialdqn_msgs import topics
 from socialdqn_msgs.definitions import definitions, type_name
 from socialdqn_msgs.records import StateRecord, StepRecord, split_ns
@@ -115,8 +116,6 @@ def _state_ref(store: Typestore, state: StateRecord) -> Any:
 
 def transition_message(record: StepRecord, camera_topic: str = topics.CAMERA) -> Any:
     """A StepRecord from the agent as the bag's ``socialdqn_msgs/msg/Transition``."""
-    from sim_human.robot import ACTIONS
-
     store = typestore()
     return store.types[TRANSITION_TYPE](
         run=record.run, episode=record.episode, step=record.step, camera_topic=camera_topic,

@@ -70,11 +70,9 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _train_offline(args: argparse.Namespace) -> int:
     from socialdqn_agent.offline import train_offline
 
-    config = build_config(args.preset, args.set, seed=args.seed, social=False if args.no_social else None,
+    overrides = [*args.set, *([f"offline.updates={args.updates}"] if args.updates is not None else [])]
+    config = build_config(args.preset, overrides, seed=args.seed, social=False if args.no_social else None,
                           device=args.device)
-    if args.updates is not None:
-        config.raw.setdefault("offline", {})["updates"] = args.updates
-        config = TrainConfig.from_dict(config.raw)
     run_dir = new_run_dir(args.runs_dir)
     print(f"run folder: {run_dir}")
     checkpoint = train_offline(config, [Path(b) for b in args.bags], run_dir, progress=not args.no_progress)

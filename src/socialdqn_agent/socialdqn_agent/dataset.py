@@ -26,15 +26,11 @@ from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
 from sim_human.reward import RewardTable, action_reward, timeout_penalty
 from sim_human.robot import ACTIONS
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, FrameSignals, RecordError
+from socialdqn_msgs.records import ActionStatus, FrameSignals, RecordError, stamp_ns, time_ns
 from tqdm import tqdm
 
 from socialdqn_agent.bag import BagError, typestore
 from socialdqn_agent.replay import ReplayBuffer
-
-
-def _ns(stamp: Any) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 @dataclass
@@ -91,8 +87,7 @@ def _cdr_stamp(raw: bytes | memoryview) -> int:
     sec and uint32 nanosec. Reading 431,000 camera images in full only to learn their stamps
     would take most of an offline run's loading time.
     """
-    sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
-    return sec * 1_000_000_000 + nanosec
+    return stamp_ns(*struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4))
 
 
 class _BagScan:
@@ -127,7 +122,7 @@ class _BagScan:
                     continue
                 if status.state == "finished":
                     self.statuses[status.id] = status
-        wanted = {_ns(s) for m in self.transitions for ref in (m.state, m.next_state) for s in ref.stamps}
+        wanted = {time_ns(s) for m in self.transitions for ref in (m.state, m.next_state) for s in ref.stamps}
         self.labels: dict[int, str] = {}
         for stamp in wanted & signal_texts.keys():
             try:
@@ -145,7 +140,7 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
         return None, "unknown action"
     states = []
     for ref in (message.state, message.next_state):
-        stamps = tuple(_ns(s) for s in ref.stamps)
+        stamps = tuple(time_ns(s) for s in ref.stamps)
         labels = list(ref.labels)
         if len(stamps) != 8 or len(labels) != 8:
             return None, "state is not 8 frames"

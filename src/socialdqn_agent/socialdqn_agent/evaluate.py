@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import torch
 from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
 from sim_human.reward import RewardTable
@@ -19,19 +18,15 @@ from sim_human.robot import ACTIONS
 from tqdm import tqdm
 
 from socialdqn_agent.metrics import new_event_counts, record_events
+from socialdqn_agent.policy import EpsilonSchedule, Policy
 
 POLICIES = ("greedy", "random")
 EVAL_SEED_OFFSET = 10_000  # evaluation seeds never coincide with the training seed
 
 
 def greedy_policy(network, device: str = "cpu"):
-    @torch.no_grad()
-    def act(obs: dict[str, np.ndarray]) -> int:
-        frames = torch.from_numpy(obs["frames"][None]).to(device)
-        emotion = torch.from_numpy(obs["emotion"][None]).to(device)
-        return int(network(frames, emotion).argmax(dim=1).item())
-
-    return act
+    policy = Policy(network, EpsilonSchedule(), device=device)
+    return lambda obs: int(np.argmax(policy.q_values(obs["frames"], obs["emotion"])))
 
 
 def random_policy(rng: np.random.Generator):

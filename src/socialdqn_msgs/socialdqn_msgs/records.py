@@ -248,6 +248,11 @@ def stamp_ns(sec: int, nanosec: int) -> int:
     return int(sec) * 1_000_000_000 + int(nanosec)
 
 
+def time_ns(stamp: Any) -> int:
+    """A builtin_interfaces/Time (rclpy or rosbags) -> int nanoseconds."""
+    return stamp_ns(stamp.sec, stamp.nanosec)
+
+
 def split_ns(value: int) -> tuple[int, int]:
     """ns -> (sec, nanosec) for builtin_interfaces/Time."""
     return divmod(int(value), 1_000_000_000)

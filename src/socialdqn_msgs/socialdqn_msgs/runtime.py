@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -75,11 +76,6 @@ def declare(node: Any, name: str, default: Any, description: str = "") -> Any:
     return node.declare_parameter(name, default, ParameterDescriptor(description=description)).value
 
 
-def time_ns(stamp: Any) -> int:
-    """builtin_interfaces/Time -> int nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
 def steady_timer(node: Any, period_s: float, callback: Callable[[], None]) -> Any:
     """A wall-clock (steady) timer: watchdogs must fire even when simulated time stops."""
     from rclpy.clock import Clock, ClockType
@@ -89,22 +85,17 @@ def steady_timer(node: Any, period_s: float, callback: Callable[[], None]) -> An
 
 class BadInputLog:
     """Log each distinct kind of bad input at most once per ``period_s`` (rclpy throttles per call site,
-    which would hide a second, different problem), and count them all."""
+    which would hide a second, different problem)."""
 
     def __init__(self, logger: Any, period_s: float = 5.0) -> None:
-        import time
-
         self.logger = logger
         self.period_s = period_s
-        self.clock = time.monotonic
         self.last: dict[str, float] = {}
-        self.count = 0
 
     def __call__(self, what: str, error: Exception | str) -> None:
-        self.count += 1
         message = f"{what}: {error}"
         key = message[:80]
-        now = self.clock()
+        now = time.monotonic()
         if now - self.last.get(key, -self.period_s) >= self.period_s:
             self.last[key] = now
             self.logger.error(message)
