@@ -9,6 +9,9 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- the naoqi backend also needs the PyPI package qi (LibQi; no rosdep key): see requirements.txt -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>socialdqn_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>

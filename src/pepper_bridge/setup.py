@@ -8,15 +8,20 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
+    package_data={PACKAGE: ["data/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools", "socialdqn_msgs"],
+    install_requires=["setuptools", "pyyaml", "socialdqn_msgs"],
+    extras_require={"naoqi": ["qi"]},
     zip_safe=False,
     description="Maps SocialDQN actions to NAOqi or to the simulated human.",
     license="GPL-3.0-only",
     python_requires=">=3.10",
-    entry_points={"console_scripts": ["pepper_bridge = pepper_bridge.node:main"]},
+    entry_points={"console_scripts": [
+        "pepper_bridge = pepper_bridge.node:main",
+        "naoqi_standin = pepper_bridge.standin:main",
+    ]},
 )

@@ -13,6 +13,8 @@ from typing import Protocol
 
 from socialdqn_msgs.records import ROBOT_COMMANDS, ActionStatus, EpisodeRequest, RobotCommand
 
+STOPPED = "emergency stop active: call /pepper/resume to accept commands again"
+
 
 class Backend(Protocol):
     """Runs commands on a body and reports their lifecycle through the ``report`` callback it was given."""
@@ -20,6 +22,10 @@ class Backend(Protocol):
     name: str
 
     def execute(self, command: RobotCommand) -> None: ...
+
+    def stop(self) -> str:
+        """Emergency stop: end all motion now; returns what was done, for the service's answer."""
+        ...
 
     def close(self) -> None: ...
 
@@ -36,6 +42,7 @@ class BridgeCore:
         self.current: RobotCommand | None = None
         self.current_since = 0
         self.issued: set[str] = set()
+        self.stopped = False  # after an emergency stop, every command is refused until resume()
 
     def _new(self, command: str, request: str = "") -> RobotCommand:
         self.counter += 1
@@ -46,15 +53,37 @@ class BridgeCore:
         if name not in ROBOT_COMMANDS[:4]:
             return f"unknown action {name!r}; expected one of {ROBOT_COMMANDS[:4]}"
         command = self._new(name)
-        if self.current is not None:
-            self.publish(ActionStatus(id=command.id, command=name, state="rejected", stamp_ns=self.now_ns(),
-                                      detail=f"busy with {self.current.command}", backend=self.backend.name))
+        busy = f"busy with {self.current.command}" if self.current is not None else ""
+        if self.stopped or busy:
+            self._reject(command, STOPPED if self.stopped else busy)
             return None
         self._run(command, wall_ns)
         return None
 
     def on_episode(self, request: EpisodeRequest, wall_ns: int) -> None:
-        self._run(self._new("reset", request.request), wall_ns)
+        command = self._new("reset", request.request)
+        if self.stopped:
+            self._reject(command, STOPPED)
+            return
+        self._run(command, wall_ns)
+
+    def _reject(self, command: RobotCommand, why: str) -> None:
+        self.publish(ActionStatus(id=command.id, command=command.command, state="rejected", stamp_ns=self.now_ns(),
+                                  detail=why, backend=self.backend.name, request=command.request))
+
+    def emergency_stop(self) -> str:
+        """Abort the running command, stop the body, refuse commands until :meth:`resume`."""
+        self.stopped = True
+        if self.current is not None:
+            command, self.current = self.current, None
+            self.issued.discard(command.id)
+            self.publish(ActionStatus(id=command.id, command=command.command, state="aborted", stamp_ns=self.now_ns(),
+                                      detail="emergency stop", request=command.request, backend=self.backend.name))
+        return self.backend.stop()
+
+    def resume(self) -> str:
+        was, self.stopped = self.stopped, False
+        return "commands accepted again" if was else "was not stopped"
 
     def _run(self, command: RobotCommand, wall_ns: int) -> None:
         self.current, self.current_since = command, wall_ns

@@ -11,10 +11,11 @@ from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, EpisodeRequest, parse
 from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
 from pepper_bridge.core import BridgeCore
 
-BACKENDS = ("sim",)
+BACKENDS = ("sim", "naoqi")
 
 
 class BridgeNode(Node):
@@ -29,11 +30,17 @@ class BridgeNode(Node):
             from pepper_bridge.backends.sim import SimBackend
 
             self.core.backend = SimBackend(self, self.core.on_backend_status)
+        elif backend == "naoqi":
+            from pepper_bridge.backends.naoqi import NaoqiBackend
+
+            self.core.backend = NaoqiBackend(self, self.core.on_backend_status)
         else:
             raise StartupError(f"pepper_bridge: backend {backend!r} is not available; choose one of {BACKENDS}")
         self.create_subscription(String, topics.ACTION, self.on_action, reliable)
         self.create_subscription(String, topics.EPISODE, self.on_episode, reliable)
         steady_timer(self, 0.5, self.on_watchdog)
+        self.create_service(Trigger, topics.EMERGENCY_STOP, self.on_emergency_stop)
+        self.create_service(Trigger, topics.RESUME, self.on_resume)
         self.get_logger().info(f"bridge ready, backend {backend}")
 
     def publish_status(self, status: ActionStatus) -> None:
@@ -54,6 +61,18 @@ class BridgeNode(Node):
         warning = self.core.check_timeout(time.monotonic_ns())
         if warning:
             self.get_logger().warning(warning)
+
+    def on_emergency_stop(self, _: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        response.message = self.core.emergency_stop()
+        response.success = "could not" not in response.message
+        self.get_logger().error(f"EMERGENCY STOP: {response.message}; commands refused until {topics.RESUME}")
+        return response
+
+    def on_resume(self, _: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        response.message = self.core.resume()
+        response.success = True
+        self.get_logger().warning(f"resume: {response.message}")
+        return response
 
     def close(self) -> None:
         self.core.backend.close()

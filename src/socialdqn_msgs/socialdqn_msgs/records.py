@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from dataclasses import MISSING, asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from functools import cache
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
@@ -125,12 +125,22 @@ class FrameSignals(Record):
     expression: str = ""  # REP-155 Expression constant; "" when there is no face
     gazing: bool = False
     engagement: int = 0  # REP-155 EngagementLevel: 0 unknown, 1 disengaged, 2 engaging, 3 engaged, 4 disengaging
+    roi: list[int] = field(default_factory=list)  # face box [x, y, width, height] in image pixels; [] = unknown
+    confidence: float = 0.0  # the detector's confidence in the expression, 0..1 (0 = not estimated)
+    image_width: int = 0  # the frame's size, so the roi can be turned into a bearing (0 = unknown)
+    image_height: int = 0
 
     def validate(self) -> None:
         if not 0 <= self.engagement <= 4:
             raise RecordError(f"frame_signals.engagement must be 0..4, not {self.engagement}")
         if bool(self.face_id) != bool(self.expression):
             raise RecordError("frame_signals: face_id and expression must both be set or both empty")
+        if self.roi and (len(self.roi) != 4 or min(self.roi) < 0 or not self.face_id):
+            raise RecordError(f"frame_signals.roi must be [x, y, width, height] >= 0 of a face, not {self.roi}")
+        if not 0.0 <= self.confidence <= 1.0:
+            raise RecordError(f"frame_signals.confidence must be within 0..1, not {self.confidence}")
+        if self.image_width < 0 or self.image_height < 0:
+            raise RecordError("frame_signals: image size must be >= 0")
 
 
 @dataclass
@@ -178,6 +188,24 @@ class EpisodeRequest(Record):
     request: str  # unique per request (agent instance and episode): echoed in the reset's status
     episode: int
     reason: str = ""
+
+
+NAOQI_EXPRESSIONS = ("neutral", "happy", "surprised", "angry", "sad")  # ALFaceCharacteristics' order
+
+
+@dataclass
+class NaoqiExpression(Record):
+    """naoqi backend -> hri_perception: the robot's own expression estimate of the person it sees."""
+
+    KIND: ClassVar[str] = "naoqi_expression"
+    stamp_ns: int
+    person_id: int
+    properties: list[float]  # ExpressionProperties, in NAOQI_EXPRESSIONS order, each 0..1
+
+    def validate(self) -> None:
+        if len(self.properties) != len(NAOQI_EXPRESSIONS) or not all(0.0 <= p <= 1.0 for p in self.properties):
+            raise RecordError(f"naoqi_expression.properties must be {len(NAOQI_EXPRESSIONS)} values in 0..1 "
+                              f"({', '.join(NAOQI_EXPRESSIONS)}), not {self.properties}")
 
 
 @dataclass

@@ -30,5 +30,8 @@ class SimBackend:
         if status is not None:
             self.report(status)
 
+    def stop(self) -> str:
+        return "the simulated robot has no motors; commands are refused until resume"
+
     def close(self) -> None:
         pass

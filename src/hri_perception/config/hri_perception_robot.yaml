@@ -1,0 +1,21 @@
+# hri_perception on Pepper: --ros-args --params-file src/hri_perception/config/hri_perception_robot.yaml
+# Signals come from the camera image alone (naoqi_driver2's rgb8 320x240 at 10 fps); see
+# hri_perception.yaml for what each parameter does.
+hri_perception:
+  ros__parameters:
+    detector: haar_fer
+    use_sim_time: false
+    image_width: 320
+    image_height: 240
+    expression_source: fer     # naoqi: ALFaceCharacteristics through pepper_bridge (backend naoqi)
+    gaze_source: frontal       # naoqi: ALGazeAnalysis through pepper_bridge (backend naoqi)
+    naoqi_max_age_s: 1.0
+    haar_scale_factor: 1.2
+    haar_min_neighbors: 5
+    haar_min_size: 30
+    track_min_iou: 0.3
+    track_max_missing: 3
+    fer_model_path: ''
+    cv_threads: 1
+    camera_rate_hz: 10.0
+    stats_period_s: 10.0

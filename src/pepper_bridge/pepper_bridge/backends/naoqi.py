@@ -1,0 +1,360 @@
+"""The ``naoqi`` backend: the four actions on a real Pepper through ``qi``, one at a time.
+
+Actions block for seconds, so they run on one worker thread; qi delivers touch and gaze events on
+its own threads. Both hand their results to the rclpy executor through a guard condition, so the
+bridge's bookkeeping and every publisher stay on the executor thread. The agent and the recorder
+see the same topics as with the ``sim`` backend.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import random
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from socialdqn_msgs import topics
+from socialdqn_msgs.records import ActionStatus as Status
+from socialdqn_msgs.records import FrameSignals, NaoqiExpression, RecordError, RobotCommand
+from socialdqn_msgs.runtime import StartupError, declare, steady_timer
+from std_msgs.msg import Bool, String
+
+from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody
+from pepper_bridge.choreography import Choreographer, Options, rest_pose
+from pepper_bridge.naoqi_link import NaoqiLink, NotConnected, naoqi_url
+from pepper_bridge.social_events import (
+    GAZE_STARTS,
+    GAZE_STOPS,
+    HAND_KEYS,
+    TOUCH_CHANGED,
+    SocialEvents,
+    is_right_hand_touch,
+)
+
+PASSWORD_ENV = "NAOQI_PASSWORD"
+FACE_FRESH_S = 0.5
+
+
+@dataclass
+class Job:
+    command: RobotCommand | None  # None: the watchdog's rest, reported to nobody
+    cancel: threading.Event = field(default_factory=threading.Event)
+    touched: bool = False
+
+
+class NaoqiBackend:
+    name = "naoqi"
+
+    def __init__(self, node: Node, report: Callable[[Status], None]) -> None:
+        self.node = node
+        self.report = report
+        self.log = node.get_logger()
+        p = self._params(node)
+        self.events = SocialEvents()
+        self.limits = JointLimits.shipped()
+        self.rng = random.Random(None if p["seed"] < 0 else p["seed"])
+        self.max_speed = p["max_speed"]
+        self.jobs: queue.Queue[Job | None] = queue.Queue()
+        self.current: Job | None = None
+        self.at_rest = False
+        self.last_command = time.monotonic()
+        self.last_handshake_end = -1e9
+        self.latest_face: tuple[list[int], int, int, float] | None = None
+        self.inbox: queue.Queue[Callable[[], None]] = queue.Queue()
+        self.wake = node.create_guard_condition(self._drain_inbox)
+        reliable = QoSProfile(depth=1000)
+        self.touch_pub = node.create_publisher(Bool, topics.HAND_TOUCH, reliable)
+        self.looking_pub = node.create_publisher(Bool, topics.LOOKING_AT_ROBOT, reliable)
+        self.expression_pub = node.create_publisher(String, topics.NAOQI_EXPRESSION, 10) if p["face_characteristics"] \
+            else None
+        if p["gaze_source"] == "perception":
+            node.create_subscription(String, topics.GAZING, lambda _: self.events.gaze_seen(), QoSProfile(depth=50))
+        if self.options.look_mode == "head_pointing":
+            node.create_subscription(String, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
+        keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS] if p["gaze_source"] == "naoqi" else [])
+        self.link = NaoqiLink(self.url, p["user"], self._password, keys, self._on_event, self._on_connected,
+                              self._log_from_thread)
+        self.link.start()
+        self.worker = threading.Thread(target=self._work, name="naoqi-actions", daemon=True)
+        self.worker.start()
+        if self.expression_pub is not None:
+            threading.Thread(target=self._poll_expressions, args=(p["face_characteristics_period_s"],),
+                             name="naoqi-face", daemon=True).start()
+        steady_timer(node, 1.0, self._watchdog)
+        self.log.info(f"naoqi backend: {self.url} (NAOqi {p['naoqi_version']}), look {self.options.look_mode}, "
+                      f"wave {self.options.wave_style}, gaze from {p['gaze_source']}, "
+                      f"arm collision protection {'DISABLED (opt-in)' if self.disable_protection else 'enabled'}")
+
+    def _params(self, node: Node) -> dict[str, Any]:
+        p = {
+            "robot_ip": declare(node, "robot_ip", "", "Pepper's address (required unless naoqi_url is set)"),
+            "naoqi_version": declare(node, "naoqi_version", "2.5", "2.5: tcp 9559, ALTracker; 2.9: tcps 9503, auth"),
+            "naoqi_url": declare(node, "naoqi_url", "", "explicit endpoint, overrides robot_ip/naoqi_version"),
+            "user": declare(node, "user", "nao", "NAOqi 2.9 user"),
+            "password": declare(node, "password", "", f"NAOqi 2.9 password (prefer the {PASSWORD_ENV} variable)"),
+            "look_mode": declare(node, "look_mode", "", "tracker | head_pointing; empty = by naoqi_version"),
+            "wave_style": declare(node, "wave_style", "keyframes", "keyframes (the reference's) | animation (Hey_1)"),
+            "greeting": declare(node, "greeting", "Hello", "said while waving; empty = silent"),
+            "offer_window_s": declare(node, "offer_window_s", 5.0, "seconds the hand is offered for a handshake"),
+            "max_speed": declare(node, "max_speed", 0.3, "cap on every setAngles speed fraction (0.1-0.3 is safe)"),
+            "gaze_source": declare(node, "gaze_source", "naoqi", "wave success from naoqi (ALGazeAnalysis) | "
+                                   "perception (/humans/interactions/gazing)"),
+            "face_characteristics": declare(node, "face_characteristics", False,
+                                            "publish ALFaceCharacteristics' expression estimate"),
+            "face_characteristics_period_s": declare(node, "face_characteristics_period_s", 0.5, "its poll period"),
+            "disable_arm_collision_protection": declare(node, "disable_arm_collision_protection", False,
+                                                        "opt in to what the reference did; restored on exit"),
+            "autonomous_life": declare(node, "autonomous_life", "disabled",
+                                       "state to set while running (restored on exit); empty = leave it"),
+            "rest_on_exit": declare(node, "rest_on_exit", True, "call ALMotion.rest() when the bridge stops"),
+            "idle_rest_s": declare(node, "idle_rest_s", 30.0, "watchdog: rest pose after this long without actions"),
+            "handshake_min_interval_s": declare(node, "handshake_min_interval_s", 5.0,
+                                                "reject a handshake sooner than this after the previous one"),
+            "seed": declare(node, "seed", -1, "seed of the wait action's head targets (-1 = random)"),
+        }
+        self._password = p["password"] or os.environ.get(PASSWORD_ENV, "")
+        if p["password"]:  # keep it out of the parameter services (`ros2 param get`)
+            from rclpy.parameter import Parameter
+
+            node.set_parameters([Parameter("password", value="")])
+        if not p["robot_ip"] and not p["naoqi_url"]:
+            raise StartupError("pepper_bridge: backend naoqi needs robot_ip (or naoqi_url)")
+        if p["gaze_source"] not in ("naoqi", "perception"):
+            raise StartupError(f"pepper_bridge: gaze_source must be naoqi or perception, not {p['gaze_source']!r}")
+        try:
+            self.url = naoqi_url(p["robot_ip"], p["naoqi_version"], p["naoqi_url"])
+            look = p["look_mode"] or ("tracker" if p["naoqi_version"] == "2.5" else "head_pointing")
+            self.options = Options(look_mode=look, wave_style=p["wave_style"], greeting=p["greeting"],
+                                   offer_window_s=p["offer_window_s"])
+        except ValueError as error:
+            raise StartupError(f"pepper_bridge: {error}") from None
+        if not 0.05 <= p["max_speed"] <= 0.5:
+            raise StartupError(f"pepper_bridge: max_speed must be within 0.05..0.5, not {p['max_speed']}")
+        self.disable_protection = p["disable_arm_collision_protection"]
+        self.autonomous_life = p["autonomous_life"]
+        self.previous_life = ""
+        self.rest_on_exit = p["rest_on_exit"]
+        self.idle_rest_s = p["idle_rest_s"]
+        self.handshake_interval_s = p["handshake_min_interval_s"]
+        return p
+
+    # --- threads -> executor -------------------------------------------------------------------
+
+    def _post(self, callback: Callable[[], None]) -> None:
+        self.inbox.put(callback)
+        self.wake.trigger()
+
+    def _drain_inbox(self) -> None:
+        while True:
+            try:
+                callback = self.inbox.get_nowait()
+            except queue.Empty:
+                return
+            callback()
+
+    def _log_from_thread(self, level: str, message: str) -> None:
+        {"info": self.log.info, "warn": self.log.warning, "error": self.log.error}[level](message)
+
+    def _status(self, command: RobotCommand, state: str, started_ns: int = 0, **fields: Any) -> None:
+        status = Status(id=command.id, command=command.command, state=state,
+                        stamp_ns=self.node.get_clock().now().nanoseconds, started_ns=started_ns,
+                        backend=self.name, request=command.request, **fields)
+        self._post(lambda: self.report(status))
+
+    # --- NAOqi events (qi threads) ------------------------------------------------------------
+
+    def _on_event(self, key: str, value: Any) -> None:
+        if key in (GAZE_STARTS, GAZE_STOPS):
+            looking = key == GAZE_STARTS
+            self.events.set_looking(looking)
+            self._post(lambda: self.looking_pub.publish(Bool(data=looking)))
+            return
+        if not is_right_hand_touch(key, value):
+            return
+        self.events.touch()
+        job = self.current
+        if job is not None and job.command is not None and not job.touched:
+            job.touched = True
+            self._post(lambda: self.touch_pub.publish(Bool(data=True)))
+
+    def _on_signals(self, msg: String) -> None:
+        try:
+            signals = FrameSignals.from_json(msg.data)
+        except RecordError:
+            return  # perception's own topic; the agent reports malformed ones
+        if signals.roi and signals.image_width and signals.image_height:
+            self.latest_face = (signals.roi, signals.image_width, signals.image_height, time.monotonic())
+
+    def _fresh_face(self) -> tuple[list[int], int, int] | None:
+        face = self.latest_face
+        if face is None or time.monotonic() - face[3] > FACE_FRESH_S:
+            return None
+        return face[0], face[1], face[2]
+
+    def _on_connected(self) -> None:
+        """Runs after every (re)connection: the robot's own limits and the session's safety settings."""
+        motion = self.link.service("ALMotion")
+        for joint in list(self.limits.limits):
+            low, high = motion.getLimits(joint)[0][:2]
+            self.limits.narrowed(joint, low, high)
+        if self.autonomous_life:
+            life = self.link.service("ALAutonomousLife")
+            if not self.previous_life:
+                self.previous_life = life.getState()
+            life.setState(self.autonomous_life)
+        motion.wakeUp()
+        if self.disable_protection:
+            motion.setExternalCollisionProtectionEnabled("Arms", False)
+            self.log.warning("arm external-collision protection DISABLED (disable_arm_collision_protection)")
+        if self.options.look_mode == "tracker" and not self.link.has_service("ALTracker"):
+            self.log.error("ALTracker is not served (NAOqi 2.9?): look falls back to head pointing")
+            self.options.look_mode = "head_pointing"
+
+    # --- the action worker ----------------------------------------------------------------------
+
+    def execute(self, command: RobotCommand) -> None:
+        """Executor thread: queue the command, or reject it at once."""
+        self.last_command = time.monotonic()
+        if not self.link.connected.is_set():
+            self._status(command, "rejected", detail=f"NAOqi not connected (reconnecting to {self.url})")
+            return
+        since = time.monotonic() - self.last_handshake_end
+        if command.command == "handshake" and since < self.handshake_interval_s:
+            self._status(command, "rejected", detail=f"handshake rate limit: {since:.1f} s since the last one, "
+                                                     f"minimum {self.handshake_interval_s:g} s")
+            return
+        if command.command == "reset" and self.current is not None:
+            self.current.cancel.set()  # a reset preempts the running action
+        self.jobs.put(Job(command))
+
+    def _work(self) -> None:
+        while True:
+            job = self.jobs.get()
+            if job is None:
+                return
+            self.current = job
+            try:
+                self._run(job)
+            finally:
+                self.current = None
+
+    def _run(self, job: Job) -> None:
+        body = NaoqiBody(self.link.service, self.limits, job.cancel, self.max_speed, self.log.warning)
+        if job.command is None:
+            self._rest(body, f"watchdog: no action for {self.idle_rest_s:g} s, rest pose")
+            return
+        command = job.command
+        started = self.node.get_clock().now().nanoseconds
+        self._status(command, "started", started_ns=started)
+        self.at_rest = False
+        action = "reset" if command.command == "reset" else command.command
+        try:
+            outcome = Choreographer(body, self.events, self.options, self._fresh_face, self.rng).run(action)
+        except Cancelled:
+            self._status(command, "aborted", started, detail="cut short (emergency stop or reset)")
+            return
+        except (NotConnected, RuntimeError) as error:
+            if not self._session_alive():
+                self.link.mark_broken(str(error))
+            self._status(command, "aborted", started, detail=self.link.redact(f"NAOqi call failed: {error}"))
+            return
+        finally:
+            if command.command == "handshake":
+                self.last_handshake_end = time.monotonic()
+            if job.touched:
+                self._post(lambda: self.touch_pub.publish(Bool(data=False)))
+        self.at_rest = action == "reset"
+        self._status(command, "finished", started, hand_touch=outcome.hand_touch, eye_gaze=outcome.eye_gaze,
+                     detail=outcome.detail)
+
+    def _session_alive(self) -> bool:
+        session = self.link.session
+        try:
+            return session is not None and session.isConnected()
+        except RuntimeError:
+            return False
+
+    def _rest(self, body: NaoqiBody, why: str) -> None:
+        try:
+            rest_pose(body)
+            self.at_rest = True
+            self._log_from_thread("info", why)
+        except (Cancelled, NotConnected, RuntimeError) as error:
+            self._log_from_thread("error", self.link.redact(f"could not reach the rest pose: {error}"))
+
+    def _watchdog(self) -> None:
+        idle = time.monotonic() - self.last_command
+        if (idle > self.idle_rest_s and not self.at_rest and self.current is None and self.jobs.empty()
+                and self.link.connected.is_set()):
+            self.at_rest = True  # one rest per idle period
+            self.jobs.put(Job(None))
+
+    def _poll_expressions(self, period_s: float) -> None:
+        while not self.link.stopping.wait(period_s):
+            if not self.link.connected.is_set():
+                continue
+            try:
+                memory = self.link.service("ALMemory")
+                people = memory.getData("PeoplePerception/PeopleList")
+                if not people:
+                    continue
+                person = int(people[0])
+                self.link.service("ALFaceCharacteristics").analyzeFaceCharacteristics(person)
+                values = memory.getData(f"PeoplePerception/Person/{person}/ExpressionProperties")
+                record = NaoqiExpression(stamp_ns=self.node.get_clock().now().nanoseconds, person_id=person,
+                                         properties=[float(v) for v in values])
+                record.validate()
+            except (NotConnected, RuntimeError, RecordError, TypeError, ValueError) as error:
+                self._log_from_thread("warn", self.link.redact(f"ALFaceCharacteristics: {error}"))
+                continue
+            self._post(lambda record=record: self.expression_pub.publish(String(data=record.to_json())))
+
+    # --- safety -----------------------------------------------------------------------------------
+
+    def stop(self) -> str:
+        """Emergency stop (executor thread): cut the action short, end all motion, arms to rest."""
+        for job in (self.current,):
+            if job is not None:
+                job.cancel.set()
+        while not self.jobs.empty():
+            try:
+                self.jobs.get_nowait()
+            except queue.Empty:
+                break
+        try:
+            body = NaoqiBody(self.link.service, self.limits, threading.Event(), self.max_speed, self.log.warning)
+            body.stop_all_motion()
+            rest_pose(body)
+            self.at_rest = True
+            return "all motion stopped, arms to rest"
+        except (NotConnected, RuntimeError) as error:
+            return self.link.redact(f"motion could not be stopped through NAOqi: {error}")
+
+    def close(self) -> None:
+        """Restore what the bridge changed: tracking, collision protection, rest, autonomous life."""
+        if self.current is not None:
+            self.current.cancel.set()
+        self.jobs.put(None)
+        self.worker.join(5)
+        if self.link.connected.is_set():
+            try:
+                if self.options.look_mode == "tracker":
+                    self.link.service("ALTracker").stopTracker()
+                motion = self.link.service("ALMotion")
+                if self.disable_protection:
+                    motion.setExternalCollisionProtectionEnabled("Arms", True)
+                if self.rest_on_exit:
+                    motion.rest()
+                if self.autonomous_life and self.previous_life:
+                    self.link.service("ALAutonomousLife").setState(self.previous_life)
+                self.log.info("robot restored: tracking stopped, collision protection on, rest, autonomous life "
+                              f"{self.previous_life or 'unchanged'}")
+            except (NotConnected, RuntimeError) as error:
+                self.log.error(self.link.redact(f"could not restore the robot on exit: {error}"))
+        self.link.close()

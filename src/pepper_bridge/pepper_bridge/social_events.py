@@ -1,0 +1,78 @@
+"""Touch and gaze events with their times, fed from qi callbacks and read by the running action.
+
+qi delivers ALMemory events on its own threads; this log is the lock-protected hand-off, so an
+action can ask "was the hand touched inside the offer window?" without racing the callback.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+HAND_KEYS = ("HandRightBackTouched", "HandRightLeftTouched", "HandRightRightTouched")
+TOUCH_CHANGED = "TouchChanged"  # ALTouch: [[bodyPart, touched], ...]
+RIGHT_HAND_PARTS = ("RArm", "RHand")
+GAZE_STARTS = "GazeAnalysis/PersonStartsLookingAtRobot"
+GAZE_STOPS = "GazeAnalysis/PersonStopsLookingAtRobot"
+
+
+def is_right_hand_touch(key: str, value: Any) -> bool:
+    """Whether an ALMemory event says the right hand was touched (not released)."""
+    if key in HAND_KEYS:
+        try:
+            return float(value) > 0.5
+        except (TypeError, ValueError):
+            return False
+    if key == TOUCH_CHANGED and isinstance(value, list | tuple):
+        return any(isinstance(item, list | tuple) and len(item) == 2 and item[0] in RIGHT_HAND_PARTS and bool(item[1])
+                   for item in value)
+    return False
+
+
+class SocialEvents:
+    def __init__(self, clock: Callable[[], float] = time.monotonic, keep: int = 256) -> None:
+        self.clock = clock
+        self.changed = threading.Condition()
+        self.touches: deque[float] = deque(maxlen=keep)
+        self.gazes: deque[float] = deque(maxlen=keep)  # moments someone was seen looking at the robot
+        self.looking = False
+
+    def touch(self) -> None:
+        with self.changed:
+            self.touches.append(self.clock())
+            self.changed.notify_all()
+
+    def gaze_seen(self) -> None:
+        """Perception saw mutual gaze in a frame (one moment, no lasting state)."""
+        with self.changed:
+            self.gazes.append(self.clock())
+
+    def set_looking(self, looking: bool) -> None:
+        """ALGazeAnalysis: someone starts (True) or stops (False) looking at the robot."""
+        with self.changed:
+            self.looking = looking
+            if looking:
+                self.gazes.append(self.clock())
+
+    def touched_between(self, start: float, end: float) -> bool:
+        with self.changed:
+            return any(start <= t <= end for t in self.touches)
+
+    def gazed_between(self, start: float, end: float) -> bool:
+        """Someone looked at the robot at some moment of [start, end] (already looking at start counts)."""
+        with self.changed:
+            return self.looking or any(start <= t <= end for t in self.gazes)
+
+    def wait_touch(self, start: float, deadline: float, cancelled: Callable[[], bool]) -> bool:
+        """Block until a touch at or after ``start`` or until ``deadline`` (checks ``cancelled`` often)."""
+        with self.changed:
+            while True:
+                if any(t >= start for t in self.touches):
+                    return True
+                remaining = deadline - self.clock()
+                if remaining <= 0 or cancelled():
+                    return False
+                self.changed.wait(min(remaining, 0.05))
