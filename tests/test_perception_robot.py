@@ -321,6 +321,8 @@ def test_processing_stats() -> None:
     summary = stats.summary()
     assert summary.count == 200 and summary.mean_ms == pytest.approx(150.5)
     assert summary.p95_ms == pytest.approx(195.05) and summary.max_ms == 200.0
+    assert stats.summary(last=10).mean_ms == pytest.approx(195.5)
+    assert stats.summary(last=1000).mean_ms == pytest.approx(150.5)  # no more than the window holds
     assert ProcessingStats().summary().count == 0
 
 
@@ -334,5 +336,5 @@ def test_the_pipeline_keeps_up_with_a_10_fps_camera(faces, classifier, astronaut
         start = time.perf_counter()
         pipeline.process(frame, i)
         times.append(time.perf_counter() - start)
-    assert statistics.median(times) < 0.05
+    assert statistics.median(times) < 0.1  # loose: the suite may share the cores; the bench gives ~20 ms
     assert pipeline.stats.summary().count == len(frames)

@@ -15,7 +15,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, declare_text, run_node, steady_timer
 
 FRAME_ID = "CameraTop_optical_frame"
 CONVERSIONS = {"rgb8": (cv2.COLOR_BGR2RGB, 3), "bgr8": (None, 3), "mono8": (cv2.COLOR_BGR2GRAY, 1)}
@@ -74,7 +74,7 @@ def to_image_fields(frame: np.ndarray, width: int, height: int, encoding: str) -
 class CameraPublisherNode(Node):
     def __init__(self) -> None:
         super().__init__("camera_publisher")
-        source = declare(self, "source", "0", "camera device index ('0') or a video/image file path")
+        source = declare_text(self, "source", "0", "camera device index ('0') or a video/image file path")
         loop = declare(self, "loop", True, "start a video file again at its end")
         rate = declare(self, "rate_hz", 10.0, "frames per second (naoqi_driver2: 10)")
         self.width = declare(self, "width", 320, "published width (frames are resized)")

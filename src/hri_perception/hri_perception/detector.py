@@ -27,7 +27,7 @@ GAZE_SOURCES = ("frontal", "naoqi")
 @dataclass(frozen=True)
 class TimingSummary:
     count: int  # frames processed since start
-    mean_ms: float  # over the rolling window
+    mean_ms: float  # over the frames summarised
     p95_ms: float
     max_ms: float
 
@@ -43,10 +43,13 @@ class ProcessingStats:
         self.times_ms.append(ms)
         self.count += 1
 
-    def summary(self) -> TimingSummary:
-        if not self.times_ms:
-            return TimingSummary(self.count, 0.0, 0.0, 0.0)
+    def summary(self, last: int | None = None) -> TimingSummary:
+        """Over the window, or over its ``last`` frames (a report period's)."""
         times = np.fromiter(self.times_ms, float)
+        if last is not None:
+            times = times[len(times) - min(last, len(times)):]
+        if not times.size:
+            return TimingSummary(self.count, 0.0, 0.0, 0.0)
         return TimingSummary(self.count, float(times.mean()), float(np.percentile(times, 95)), float(times.max()))
 
 

@@ -94,7 +94,7 @@ class FaceDetector:
 
 
 def crop(gray: np.ndarray, box: Box, margin: float = 0.1) -> np.ndarray:
-    """The face box grown by ``margin`` of its width on every side (edge pixels repeated past the frame),
+    """The face box grown by ``margin`` of its size on every side (edge pixels repeated past the frame),
     as fer crops before classifying."""
     x, y, w, h = box
     pad = int(round(margin * max(w, h)))

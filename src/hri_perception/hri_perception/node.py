@@ -113,11 +113,16 @@ class PerceptionNode(Node):
         self.pipeline.set_looking_at_robot(msg.data)
 
     def report_stats(self) -> None:
-        now, summary = time.monotonic(), self.pipeline.stats.summary()
+        """Processing time and achieved rate over the frames since the last report."""
+        now, stats = time.monotonic(), self.pipeline.stats
         then, count = self.reported
-        self.reported = (now, summary.count)
-        fps = (summary.count - count) / max(now - then, 1e-9)
-        line = (f"haar_fer: {summary.count - count} frames in {now - then:.1f} s ({fps:.1f} fps); processing "
+        frames = stats.count - count
+        self.reported = (now, stats.count)
+        if frames == 0:
+            self.get_logger().info(f"haar_fer: no camera frames in the last {now - then:.1f} s")
+            return
+        summary = stats.summary(last=frames)
+        line = (f"haar_fer: {frames} frames in {now - then:.1f} s ({frames / (now - then):.1f} fps); processing "
                 f"mean {summary.mean_ms:.1f} ms, p95 {summary.p95_ms:.1f} ms, max {summary.max_ms:.1f} ms")
         if self.pipeline.expression_fallbacks or self.pipeline.gaze_stale:
             line += (f"; naoqi expression missing/old {self.pipeline.expression_fallbacks} times (fer used), "

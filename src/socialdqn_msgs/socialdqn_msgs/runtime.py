@@ -76,6 +76,15 @@ def declare(node: Any, name: str, default: Any, description: str = "") -> Any:
     return node.declare_parameter(name, default, ParameterDescriptor(description=description)).value
 
 
+def declare_text(node: Any, name: str, default: str, description: str = "") -> str:
+    """A string parameter that also takes what YAML reads as a number: ``-p naoqi_version:=2.9``
+    or ``-p source:=0`` arrive as a double or an integer, and are meant as text."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    descriptor = ParameterDescriptor(description=description, dynamic_typing=True)
+    return str(node.declare_parameter(name, default, descriptor).value)
+
+
 def steady_timer(node: Any, period_s: float, callback: Callable[[], None]) -> Any:
     """A wall-clock (steady) timer: watchdogs must fire even when simulated time stops."""
     from rclpy.clock import Clock, ClockType

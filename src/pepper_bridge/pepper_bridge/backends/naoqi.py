@@ -22,7 +22,7 @@ from rclpy.qos import QoSProfile
 from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus as Status
 from socialdqn_msgs.records import FrameSignals, NaoqiExpression, RecordError, RobotCommand
-from socialdqn_msgs.runtime import StartupError, declare, steady_timer
+from socialdqn_msgs.runtime import StartupError, declare, declare_text, steady_timer
 from std_msgs.msg import Bool, String
 
 from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody
@@ -94,7 +94,7 @@ class NaoqiBackend:
     def _params(self, node: Node) -> dict[str, Any]:
         p = {
             "robot_ip": declare(node, "robot_ip", "", "Pepper's address (required unless naoqi_url is set)"),
-            "naoqi_version": declare(node, "naoqi_version", "2.5", "2.5: tcp 9559, ALTracker; 2.9: tcps 9503, auth"),
+            "naoqi_version": declare_text(node, "naoqi_version", "2.5", "2.5: tcp 9559; 2.9: tcps 9503 + auth"),
             "naoqi_url": declare(node, "naoqi_url", "", "explicit endpoint, overrides robot_ip/naoqi_version"),
             "user": declare(node, "user", "nao", "NAOqi 2.9 user"),
             "password": declare(node, "password", "", f"NAOqi 2.9 password (prefer the {PASSWORD_ENV} variable)"),
@@ -159,7 +159,13 @@ class NaoqiBackend:
             callback()
 
     def _log_from_thread(self, level: str, message: str) -> None:
-        {"info": self.log.info, "warn": self.log.warning, "error": self.log.error}[level](message)
+        # one call site per severity: rclpy refuses a severity change at the same site
+        if level == "error":
+            self.log.error(message)
+        elif level == "warn":
+            self.log.warning(message)
+        else:
+            self.log.info(message)
 
     def _status(self, command: RobotCommand, state: str, started_ns: int = 0, **fields: Any) -> None:
         status = Status(id=command.id, command=command.command, state=state,

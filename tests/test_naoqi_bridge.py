@@ -1,0 +1,233 @@
+"""The pepper_bridge node with ``backend:=naoqi`` as an OS process, driven through the real ROS topics,
+against NAOqi stand-in services served by the real ``qi`` in this test process on 127.0.0.1.
+
+Only NAOqi itself is imitated (there is no robot here); the bridge, its qi RPC and ROS are real.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+from graph import NodeProcess, ros_env, wait_for
+from pepper_bridge.body import JointLimits
+from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS, HAND_KEYS
+from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn
+from rcl_interfaces.srv import GetParameters
+from ros_probe import RosProbe
+from socialdqn_msgs import topics
+from socialdqn_msgs.records import ActionStatus
+from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger
+
+BIN = Path(sys.executable).parent
+DOMAIN = 80 + os.getpid() % 20
+OTHER_DOMAIN = DOMAIN + 20  # bridges started by one test, away from the module's bridge
+PASSWORD = "hunter2-not-for-logs"
+LIMITS = {**JointLimits.shipped().limits, "HeadYaw": (-0.3, 0.3)}  # the robot reports a narrower range
+
+
+def bridge_argv(url: str, **params: object) -> list[str]:
+    argv = [str(BIN / "pepper_bridge"), "--ros-args", "-p", "backend:=naoqi", "-p", f"naoqi_url:={url}",
+            "-p", "use_sim_time:=false"]
+    for name, value in params.items():
+        argv += ["-p", f"{name}:={value}"]
+    return argv
+
+
+class Bridge:
+    """One stand-in robot, one bridge process, and the test's ROS side."""
+
+    def __init__(self, tmp: Path, ros: RosProbe, name: str, **params: object) -> None:
+        self.tmp = tmp
+        self.standin = NaoqiStandIn(limits=LIMITS)
+        self.url = self.standin.serve()
+        env = {**ros_env(ros.domain, tmp / "roslog"), "NAOQI_PASSWORD": PASSWORD}
+        self.process = NodeProcess(name, bridge_argv(self.url, **params), env, tmp)
+        self.ros = ros
+        wait_for(lambda: "bridge ready" in self.process.text() or self.process.process.poll() is not None, 20,
+                 "the bridge to start")
+        assert self.process.process.poll() is None, self.process.text()
+        ros.until(lambda: self.action_pub.get_subscription_count() > 0, "the bridge's action subscription")
+        wait_for(lambda: self.standin.log.of("ALMotion", "wakeUp"), 20, "the bridge to connect and wake the robot")
+
+    def calls(self, service: str, method: str | None = None) -> list[dict]:
+        return self.standin.log.of(service, method)
+
+    @property
+    def action_pub(self):
+        return self.ros.action_pub
+
+
+class Ros(RosProbe):
+    def __init__(self, domain: int = DOMAIN) -> None:
+        super().__init__("naoqi_bridge_test", domain)
+        self.domain = domain
+        self.action_pub = self.node.create_publisher(String, topics.ACTION, 10)
+        self.statuses = self.collect(String, topics.ACTION_STATUS)
+        self.touches = self.collect(Bool, topics.HAND_TOUCH)
+        self.looking = self.collect(Bool, topics.LOOKING_AT_ROBOT)
+
+    def act(self, action: str, timeout: float = 20.0) -> ActionStatus:
+        """Send one action and return its final status (finished, rejected or aborted)."""
+        seen = len(self.statuses)
+        self.action_pub.publish(String(data=action))
+
+        def final():
+            for msg in self.statuses[seen:]:
+                status = ActionStatus.from_json(msg.data)
+                if status.command == action and status.state != "started":
+                    return status
+            return None
+        return self.until(final, f"{action} to end", timeout)
+
+
+@pytest.fixture(scope="module")
+def ros():
+    probe = Ros()
+    yield probe
+    probe.close()
+
+
+@pytest.fixture(scope="module")
+def bridge(tmp_path_factory, ros):
+    tmp = tmp_path_factory.mktemp("naoqi_bridge")
+    bridge = Bridge(tmp, ros, "bridge", offer_window_s=1.5, handshake_min_interval_s=0.0, seed=1,
+                    password=PASSWORD)
+    yield bridge
+    bridge.process.stop()
+    bridge.standin.close()
+
+
+def in_limits(calls: list[dict]) -> None:
+    for call in calls:
+        names, values = call["args"][0], call["args"][1]
+        for name, value in zip(names, values, strict=True):
+            for v in value if isinstance(value, list) else [value]:
+                low, high = LIMITS[name]
+                assert low - 1e-6 <= v <= high + 1e-6, (call, name, v)
+
+
+def test_each_action_runs_on_naoqi_within_the_limits(bridge, ros):
+    for action in ("wait", "look", "wave", "wait", "wait"):
+        status = ros.act(action)
+        assert status.state == "finished" and status.backend == "naoqi", status
+    assert bridge.calls("ALTracker", "track") and bridge.calls("ALTracker", "stopTracker")
+    assert bridge.calls("ALTextToSpeech", "say")[0]["args"] == ["Hello"]
+    heads = [c for c in bridge.calls("ALMotion", "angleInterpolation") if c["args"][0] == ["HeadYaw", "HeadPitch"]]
+    assert heads, "no wait moved the head"
+    in_limits(bridge.calls("ALMotion", "angleInterpolation") + bridge.calls("ALMotion", "setAngles"))
+    assert not [c for c in bridge.standin.log.calls if c["method"] in BASE_MOTION]
+    assert not ros.node.get_publishers_info_by_topic("/cmd_vel")
+    assert not bridge.calls("ALMotion", "setExternalCollisionProtectionEnabled")  # protection stays on
+
+
+def test_handshake_success_needs_a_touch_inside_the_offer_window(bridge, ros):
+    threading.Timer(2.5, bridge.standin.raise_event, (HAND_KEYS[0], 1.0)).start()  # 0.5 s into the window
+    touches_before = len(ros.touches)
+    success = ros.act("handshake")
+    assert success.state == "finished" and success.hand_touch, success
+    ros.until(lambda: [m.data for m in ros.touches[touches_before:]] == [True, False], "touch true then false")
+
+    threading.Timer(0.5, bridge.standin.raise_event, (HAND_KEYS[0], 1.0)).start()  # before the offer is made
+    early = ros.act("handshake")
+    assert early.state == "finished" and not early.hand_touch, early
+    in_limits(bridge.calls("ALMotion", "angleInterpolation") + bridge.calls("ALMotion", "setAngles"))
+
+
+def test_wave_success_is_someone_looking_at_the_robot(bridge, ros):
+    bridge.standin.raise_event(GAZE_STARTS, 7)
+    ros.until(lambda: ros.looking and ros.looking[-1].data, "looking_at_robot true")
+    assert ros.act("wave").eye_gaze
+    bridge.standin.raise_event(GAZE_STOPS, 7)
+    ros.until(lambda: not ros.looking[-1].data, "looking_at_robot false")
+    assert not ros.act("wave").eye_gaze
+
+
+def test_emergency_stop_stops_motion_and_refuses_actions_until_resume(bridge, ros):
+    seen = len(ros.statuses)
+    ros.action_pub.publish(String(data="handshake"))
+    ros.until(lambda: any(ActionStatus.from_json(m.data).state == "started" for m in ros.statuses[seen:]),
+              "the handshake to start")
+    kills_before = len(bridge.calls("ALMotion", "killAll"))
+    answer = ros.call(Trigger, topics.EMERGENCY_STOP)
+    assert answer.success and "stopped" in answer.message
+    ros.until(lambda: any(ActionStatus.from_json(m.data).state == "aborted" for m in ros.statuses[seen:]),
+              "the handshake to be aborted")
+    assert len(bridge.calls("ALMotion", "killAll")) == kills_before + 1
+    rest = bridge.calls("ALMotion", "setAngles")[-1]
+    assert "RShoulderPitch" in rest["args"][0] and "LShoulderPitch" in rest["args"][0]
+    refused = ros.act("wave")
+    assert refused.state == "rejected" and "emergency stop" in refused.detail
+    assert ros.call(Trigger, topics.RESUME).success
+    assert ros.act("look").state == "finished"
+
+
+def test_a_dropped_naoqi_connection_is_survived(bridge, ros):
+    bridge.standin.close()
+    wait_for(lambda: "connection lost" in bridge.process.text(), 20, "the bridge to notice the drop")
+    refused = ros.act("wait")
+    assert refused.state == "rejected" and "not connected" in refused.detail
+    wait_for(lambda: bridge.process.text().count("unreachable") >= 2, 20, "reconnection attempts")
+    bridge.standin = NaoqiStandIn(limits=LIMITS)
+    bridge.standin.serve(bridge.url)
+    wait_for(lambda: bridge.standin.log.of("ALMotion", "wakeUp"), 30, "the bridge to reconnect")
+    assert ros.act("wait").state == "finished"
+    assert bridge.process.process.poll() is None
+
+
+def test_the_password_is_neither_logged_nor_readable_as_a_parameter(bridge, ros):
+    request = GetParameters.Request(names=["password"])
+    answer = ros.call(GetParameters, "/pepper_bridge/get_parameters", request)
+    assert answer.values[0].string_value == ""
+    assert PASSWORD not in bridge.process.text()
+
+
+def test_naoqi_29_endpoint_retries_without_showing_the_password(tmp_path):
+    """A tcps endpoint with nothing behind it: the bridge retries with backoff and never logs the password."""
+    env = {**ros_env(OTHER_DOMAIN, tmp_path / "roslog"), "NAOQI_PASSWORD": PASSWORD}
+    argv = [str(BIN / "pepper_bridge"), "--ros-args", "-p", "backend:=naoqi", "-p", "robot_ip:=127.0.0.1",
+            "-p", "naoqi_version:=2.9", "-p", "use_sim_time:=false"]
+    process = NodeProcess("bridge29", argv, env, tmp_path)
+    try:
+        wait_for(lambda: process.text().count("unreachable") >= 2, 30, "two connection attempts")
+        assert "tcps://127.0.0.1:9503" in process.text() and "look head_pointing" in process.text()
+        assert PASSWORD not in process.text()
+    finally:
+        assert process.stop() == 0
+
+
+def test_safety_settings_are_opt_in_and_restored_on_exit(tmp_path):
+    """Collision protection off only by request and back on at exit; the watchdog rests an idle robot;
+    handshakes are rate limited; exit rests the robot and restores autonomous life."""
+    ros = Ros(OTHER_DOMAIN)
+    bridge = Bridge(tmp_path, ros, "optin", disable_arm_collision_protection=True, idle_rest_s=1.5,
+                    handshake_min_interval_s=60.0, offer_window_s=1.0)
+    try:
+        (off,) = bridge.calls("ALMotion", "setExternalCollisionProtectionEnabled")
+        assert off["args"] == ["Arms", False]
+        assert bridge.calls("ALAutonomousLife", "setState")[0]["args"] == ["disabled"]
+        wait_for(lambda: bridge.calls("ALMotion", "setAngles"), 10, "the watchdog's rest pose")
+        assert "watchdog" in bridge.process.text()
+        assert ros.act("handshake").state == "finished"
+        limited = ros.act("handshake")
+        assert limited.state == "rejected" and "rate limit" in limited.detail
+        assert bridge.process.stop(signal.SIGINT) == 0
+        on = bridge.calls("ALMotion", "setExternalCollisionProtectionEnabled")[-1]
+        assert on["args"] == ["Arms", True]
+        assert bridge.calls("ALMotion", "rest")
+        assert bridge.calls("ALAutonomousLife", "setState")[-1]["args"] == ["solitary"]
+    finally:
+        bridge.process.stop()
+        bridge.standin.close()
+        ros.close()
+
+
+def test_unknown_action_and_backend_errors_are_reported(bridge, ros):
+    ros.action_pub.publish(String(data="dance"))
+    wait_for(lambda: "unknown action 'dance'" in bridge.process.text(), 10, "the bridge to log the bad action")
+    assert bridge.process.process.poll() is None

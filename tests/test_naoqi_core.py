@@ -1,0 +1,219 @@
+"""The naoqi backend's core against NAOqi stand-in services served by the real ``qi`` on 127.0.0.1.
+
+No ROS here: the qi link (reconnection, 2.9 authentication, redaction), the body's safety layer
+(joint clamping, the robot's own limits, cancellation) and the four actions' NAOqi calls.
+"""
+
+from __future__ import annotations
+
+import random
+import threading
+import time
+
+import pytest
+from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody, choreography
+from pepper_bridge.choreography import Choreographer, Options, face_bearing
+from pepper_bridge.naoqi_link import AuthenticatorFactory, Backoff, NaoqiLink, NotConnected, naoqi_url
+from pepper_bridge.social_events import HAND_KEYS, TOUCH_CHANGED, SocialEvents, is_right_hand_touch
+from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn
+
+
+def joint_values(call: dict) -> list[tuple[str, float]]:
+    names, values = call["args"][0], call["args"][1]
+    pairs = []
+    for name, value in zip(names, values, strict=True):
+        for v in value if isinstance(value, list) else [value]:
+            pairs.append((name, v))
+    return pairs
+
+
+class Rig:
+    def __init__(self, version: str = "2.5", limits: dict | None = None) -> None:
+        self.standin = NaoqiStandIn(version, limits=limits)
+        self.url = self.standin.serve()
+        self.events = SocialEvents()
+        self.logs: list[tuple[str, str]] = []
+        self.link = NaoqiLink(self.url, "nao", "", list(HAND_KEYS), self.on_event, lambda: None,
+                              lambda level, message: self.logs.append((level, message)), Backoff(0.1, 0.5))
+        self.link.start()
+        assert self.link.connected.wait(10), self.logs
+        self.limits = JointLimits.shipped()
+        motion = self.link.service("ALMotion")
+        for joint in self.limits.limits:
+            self.limits.narrowed(joint, *motion.getLimits(joint)[0][:2])
+        self.cancel = threading.Event()
+        self.warnings: list[str] = []
+        self.body = NaoqiBody(self.link.service, self.limits, self.cancel, warn=self.warnings.append)
+        self.choreographer = Choreographer(self.body, self.events, Options(offer_window_s=1.0), rng=random.Random(3))
+
+    def on_event(self, key: str, value) -> None:
+        if is_right_hand_touch(key, value):
+            self.events.touch()
+
+    def calls(self, service: str, method: str | None = None) -> list[dict]:
+        return self.standin.log.of(service, method)
+
+    def close(self) -> None:
+        self.link.close()
+        self.standin.close()
+
+
+@pytest.fixture
+def rig():
+    rig = Rig()
+    yield rig
+    rig.close()
+
+
+def test_endpoints_by_version():
+    assert naoqi_url("10.0.0.5", "2.5") == "tcp://10.0.0.5:9559"
+    assert naoqi_url("10.0.0.5", "2.9") == "tcps://10.0.0.5:9503"
+    assert naoqi_url("10.0.0.5", "2.9", "tcp://127.0.0.1:1") == "tcp://127.0.0.1:1"
+    with pytest.raises(ValueError, match="naoqi_version"):
+        naoqi_url("10.0.0.5", "3.0")
+
+
+def test_authenticator_sends_the_credentials_and_never_shows_them():
+    factory = AuthenticatorFactory("nao", "hunter2")
+    assert factory.newAuthenticator().initialAuthData() == {"user": "nao", "token": "hunter2"}
+    assert "hunter2" not in repr(factory)
+
+
+def test_backoff_doubles_up_to_its_cap_and_resets():
+    backoff = Backoff(0.5, 3.0)
+    assert [backoff.next() for _ in range(5)] == [0.5, 1.0, 2.0, 3.0, 3.0]
+    backoff.reset()
+    assert backoff.next() == 0.5
+
+
+def test_touch_events_of_the_right_hand_only():
+    assert is_right_hand_touch("HandRightBackTouched", 1.0)
+    assert not is_right_hand_touch("HandRightBackTouched", 0.0)  # released
+    assert not is_right_hand_touch("HandLeftBackTouched", 1.0)
+    assert is_right_hand_touch(TOUCH_CHANGED, [["Head", False], ["RArm", True]])
+    assert not is_right_hand_touch(TOUCH_CHANGED, [["RArm", False]])
+    assert not is_right_hand_touch(TOUCH_CHANGED, "garbage")
+
+
+def test_face_bearing_from_the_camera_field_of_view():
+    yaw, pitch = face_bearing([0, 0, 0, 0], 320, 240, 56.3, 43.7)  # the top-left corner
+    assert yaw == pytest.approx(0.4913, abs=1e-3) and pitch == pytest.approx(-0.3814, abs=1e-3)
+    assert face_bearing([150, 110, 20, 20], 320, 240, 56.3, 43.7) == (pytest.approx(0.0), pytest.approx(0.0))
+
+
+def test_joint_targets_are_clamped_to_the_robots_own_limits():
+    rig = Rig(limits={**JointLimits.shipped().limits, "HeadYaw": (-0.3, 0.3)})
+    try:
+        rig.body.interpolate({"HeadYaw": ([0.7], [-0.4]), "HeadPitch": ([0.7], [-2.0])})
+        rig.body.set_angles({"RHand": 1.5}, speed=0.9)
+        (call,) = rig.calls("ALMotion", "angleInterpolation")
+        assert call["args"][1] == [[pytest.approx(-0.3)], [pytest.approx(-0.7069)]]
+        (set_call,) = rig.calls("ALMotion", "setAngles")
+        assert set_call["args"][1] == [pytest.approx(0.98)] and set_call["args"][2] == pytest.approx(0.3)
+        assert len(rig.warnings) == 3 and "clamped" in rig.warnings[0]
+        with pytest.raises(ValueError, match="not one the bridge may move"):
+            rig.body.set_angles({"LegJoint": 0.0}, 0.1)
+    finally:
+        rig.close()
+
+
+def test_each_action_makes_the_reference_calls_within_the_limits(rig):
+    for action in ("wait", "look", "wave", "reset"):
+        rig.choreographer.run(action)
+    assert {c["method"] for c in rig.calls("ALTracker")} == {"registerTarget", "track", "stopTracker",
+                                                            "unregisterAllTargets"}
+    assert rig.calls("ALBasicAwareness", "setEngagementMode")[0]["args"] == ["FullyEngaged"]
+    assert rig.calls("ALTextToSpeech", "say")[0]["args"] == ["Hello"]
+    wave = [c for c in rig.calls("ALMotion", "angleInterpolation") if "LElbowRoll" in c["args"][0]]
+    assert len(wave) == 1 and wave[0]["args"][2][0] == [1.0, 1.5, 2.0, 2.5]
+    limits = choreography()["joint_limits"]
+    for call in rig.calls("ALMotion", "angleInterpolation") + rig.calls("ALMotion", "setAngles"):
+        for name, value in joint_values(call):
+            assert limits[name][0] - 1e-6 <= value <= limits[name][1] + 1e-6, (name, value)  # float32 on the wire
+    for call in rig.calls("ALMotion", "setAngles"):
+        assert call["args"][2] <= 0.3 + 1e-6
+    assert not [c for c in rig.standin.log.calls if c["method"] in BASE_MOTION]
+
+
+def test_handshake_succeeds_only_on_a_touch_inside_the_offer_window(rig):
+    threading.Timer(2.4, rig.standin.raise_event, (HAND_KEYS[0], 1.0)).start()  # offer takes 2 s
+    outcome = rig.choreographer.run("handshake")
+    assert outcome.hand_touch and "touched after" in outcome.detail
+    offer = rig.calls("ALMotion", "angleInterpolation")[0]
+    assert offer["args"][0] == ["RHand", "RShoulderPitch"] and offer["args"][1] == [[0.98], [pytest.approx(-0.2058)]]
+    assert rig.calls("ALMotion", "setAngles")[0]["args"][1] == [0.5]  # the grip, then the shake and the rest
+
+    threading.Timer(0.5, rig.standin.raise_event, (HAND_KEYS[1], 1.0)).start()  # while the arm still moves
+    early = rig.choreographer.run("handshake")
+    assert not early.hand_touch
+    late_start = time.monotonic()
+    late = rig.choreographer.run("handshake")
+    rig.standin.raise_event(HAND_KEYS[2], 1.0)  # after the window closed
+    assert not late.hand_touch and time.monotonic() - late_start == pytest.approx(3.0, abs=0.5)
+    rests = [c for c in rig.calls("ALMotion", "setAngles") if c["args"][0][0] == "RShoulderPitch"]
+    assert len(rests) == 3 and all(c["args"][2] == pytest.approx(0.1) for c in rests)
+
+
+def test_a_cancel_cuts_a_blocking_motion_short(rig):
+    threading.Timer(0.3, rig.cancel.set).start()
+    start = time.monotonic()
+    with pytest.raises(Cancelled):
+        rig.choreographer.run("wave")
+    assert time.monotonic() - start < 1.0
+    assert rig.calls("ALMotion", "killTasksUsingResources")
+
+
+def test_look_on_naoqi_29_points_the_head_at_perceptions_face():
+    rig = Rig(version="2.9")
+    try:
+        assert not rig.link.has_service("ALTracker")
+        face = ([40, 60, 40, 40], 320, 240)  # left of centre and above it
+        chor = Choreographer(rig.body, rig.events, Options(look_mode="head_pointing"), lambda: face)
+        outcome = chor.run("look")
+        targets = rig.calls("ALMotion", "setAngles")
+        assert len(targets) >= 5 and "head pointing" in outcome.detail
+        yaw, pitch = targets[0]["args"][1]
+        assert yaw > 0.2 and pitch < -0.05 and targets[0]["args"][2] == pytest.approx(0.15)
+    finally:
+        rig.close()
+
+
+def test_the_link_survives_a_dropped_connection_and_reconnects(rig):
+    rig.standin.close()
+    with pytest.raises(NotConnected):
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            rig.link.service("ALMotion").setAngles(["HeadYaw"], [0.0], 0.1)
+            time.sleep(0.1)
+    assert not rig.link.connected.is_set() and rig.link.drops == 1
+    deadline = time.monotonic() + 10
+    while sum("unreachable" in m for _, m in rig.logs) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)  # retried with backoff while the robot is away
+    standin = NaoqiStandIn()
+    standin.serve(rig.url)  # the robot comes back on the same address
+    try:
+        assert rig.link.connected.wait(10), rig.logs
+        rig.link.service("ALMotion").setAngles(["HeadYaw"], [0.0], 0.1)
+        assert standin.log.of("ALMotion", "setAngles")
+        assert sum("unreachable" in m for _, m in rig.logs) >= 2 and any("lost" in m for _, m in rig.logs)
+        rig.standin.raise_event = standin.raise_event
+        standin.raise_event(HAND_KEYS[0], 1.0)  # events re-subscribed on the new session
+        deadline = time.monotonic() + 5
+        while not rig.events.touches and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert rig.events.touches
+    finally:
+        standin.close()
+
+
+def test_a_failed_29_connection_never_shows_the_password():
+    logs: list[str] = []
+    link = NaoqiLink("tcps://127.0.0.1:9", "nao", "hunter2-secret", [], lambda *_: None, lambda: None,
+                     lambda _, message: logs.append(message), Backoff(0.05, 0.1))
+    link.start()
+    deadline = time.monotonic() + 5
+    while len(logs) < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    link.close()
+    assert len(logs) >= 3 and all("unreachable" in m for m in logs)
+    assert not any("secret" in m for m in logs)
