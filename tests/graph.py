@@ -15,11 +15,11 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 
 
-def readme_commands() -> dict[str, list[str]]:
-    """The by-hand commands of the README's graph block, keyed by executable name."""
+def readme_commands(block_name: str = "graph-commands") -> dict[str, list[str]]:
+    """The by-hand commands of one of the README's command blocks, keyed by executable name."""
     text = README.read_text()
-    block = re.search(r"<!-- graph-commands.*?```bash\n(.*?)```", text, re.S)
-    assert block, "README.md lost its graph-commands block"
+    block = re.search(rf"<!-- {block_name}.*?```bash\n(.*?)```", text, re.S)
+    assert block, f"README.md lost its {block_name} block"
     commands = {}
     for line in block.group(1).strip().splitlines():
         argv = shlex.split(line)

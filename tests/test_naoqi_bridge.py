@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import sys
 import threading
 from pathlib import Path
@@ -163,7 +164,9 @@ def test_emergency_stop_stops_motion_and_refuses_actions_until_resume(bridge, ro
     assert "RShoulderPitch" in rest["args"][0] and "LShoulderPitch" in rest["args"][0]
     refused = ros.act("wave")
     assert refused.state == "rejected" and "emergency stop" in refused.detail
-    assert ros.call(Trigger, topics.RESUME).success
+    resume = subprocess.run([BIN / "pepper_trigger", topics.RESUME], env=ros_env(DOMAIN, bridge.tmp),
+                            capture_output=True, text=True, timeout=60)  # the by-hand way, without the ros2 CLI
+    assert resume.returncode == 0 and "ok: commands accepted again" in resume.stdout, resume
     assert ros.act("look").state == "finished"
 
 

@@ -17,11 +17,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-import rclpy
-from graph import ROOT, NodeProcess, ros_env, wait_for
-from rclpy.executors import SingleThreadedExecutor
+from graph import ROOT, NodeProcess, ros_env
+from photos import qvga
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
-from rclpy.signals import SignalHandlerOptions
+from ros_probe import RosProbe
 from sensor_msgs.msg import Image, RegionOfInterest
 from skimage import data
 from socialdqn_msgs import topics
@@ -32,17 +31,6 @@ BIN = Path(sys.executable).parent
 DOMAIN = 60 + os.getpid() % 20
 TIMEOUT = 20.0
 HAAR_FER = ["--ros-args", "-p", "detector:=haar_fer", "-p", "use_sim_time:=false"]
-
-
-def rgb_qvga(rgb: np.ndarray) -> np.ndarray:
-    """A photo letterboxed into 320x240 RGB, the size and encoding naoqi_driver2 publishes."""
-    height, width = rgb.shape[:2]
-    scale = min(320 / width, 240 / height)
-    size = (round(width * scale), round(height * scale))
-    frame = np.zeros((240, 320, 3), np.uint8)
-    x, y = (320 - size[0]) // 2, (240 - size[1]) // 2
-    frame[y:y + size[1], x:x + size[0]] = cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
-    return frame
 
 
 def image(sec: int, encoding: str = "rgb8", pixels: np.ndarray | None = None, width: int = 0, height: int = 0,
@@ -60,32 +48,9 @@ def image(sec: int, encoding: str = "rgb8", pixels: np.ndarray | None = None, wi
     return msg
 
 
-class Ros:
-    """The test's own rclpy context in DOMAIN, spun only inside wait_for conditions."""
-
+class Ros(RosProbe):
     def __init__(self) -> None:
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=DOMAIN, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("perception_test", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin(self, seconds: float = 0.05) -> None:
-        self.executor.spin_once(timeout_sec=seconds)
-
-    def until(self, condition, what: str, timeout: float = TIMEOUT, every=None) -> None:
-        """Spin until ``condition``; ``every`` (e.g. a re-publish) runs before each check."""
-        def check() -> bool:
-            if every is not None:
-                every()
-            self.spin()
-            return condition()
-        wait_for(check, timeout, what, poll=0.05)
-
-    def close(self) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
+        super().__init__("perception_test", DOMAIN)
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +100,7 @@ def test_haar_fer_node_finds_the_happy_face_and_survives_bad_images(ros: Ros, st
     camera = ros.node.create_publisher(Image, topics.CAMERA, QoSProfile(depth=10))
     ros.until(lambda: alive(perception) and camera.get_subscription_count() > 0 and signals.sub.get_publisher_count(),
               "hri_perception to subscribe and publish")
-    astronaut, chelsea = rgb_qvga(data.astronaut()), rgb_qvga(data.chelsea())
+    astronaut, chelsea = qvga(data.astronaut()), qvga(data.chelsea())
 
     ros.until(lambda: 1 in signals.by_sec, "the astronaut's FrameSignals", every=lambda: camera.publish(
         image(1, pixels=astronaut)))
@@ -178,7 +143,7 @@ def test_naoqi_sources_are_used_and_bad_records_survived(ros: Ros, start) -> Non
     looking = ros.node.create_publisher(Bool, topics.LOOKING_AT_ROBOT, QoSProfile(depth=10))
     ros.until(lambda: alive(perception) and all(p.get_subscription_count() for p in (camera, expression, looking))
               and signals.sub.get_publisher_count(), "hri_perception to subscribe to the NAOqi topics")
-    astronaut = rgb_qvga(data.astronaut())
+    astronaut = qvga(data.astronaut())
 
     ros.until(lambda: 11 in signals.by_sec, "FrameSignals without NAOqi input", every=lambda: camera.publish(
         image(11, pixels=astronaut)))

@@ -30,6 +30,7 @@ from hri_perception.fer_model import (
     naoqi_expression,
 )
 from hri_perception.tracker import FaceTracker, new_face_id
+from photos import qvga
 from sim_human.camera import HEAD_RADIUS_M, PERSON_HEIGHT_M, Camera
 from sim_human.config import SimConfig
 from sim_human.emotions import group_label
@@ -42,17 +43,6 @@ SIM_DISTANCE_M = 2.0
 
 def gray(rgb: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-
-
-def qvga(image: np.ndarray) -> np.ndarray:
-    """A photo letterboxed into a 320x240 frame, as Pepper's top camera delivers."""
-    height, width = image.shape[:2]
-    scale = min(320 / width, 240 / height)
-    size = (round(width * scale), round(height * scale))
-    frame = np.zeros((240, 320), np.uint8)
-    x, y = (320 - size[0]) // 2, (240 - size[1]) // 2
-    frame[y:y + size[1], x:x + size[0]] = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
-    return frame
 
 
 @pytest.fixture(scope="module")

@@ -23,5 +23,6 @@ setup(
     entry_points={"console_scripts": [
         "pepper_bridge = pepper_bridge.node:main",
         "naoqi_standin = pepper_bridge.standin:main",
+        "pepper_trigger = pepper_bridge.trigger:main",
     ]},
 )

@@ -31,6 +31,8 @@ RECORDED_TOPICS: dict[str, str] = {
     topics.CAMERA: "sensor_msgs/msg/Image",
     topics.SIM_GROUND_TRUTH: "std_msgs/msg/String",
     topics.HAND_TOUCH: "std_msgs/msg/Bool",
+    topics.LOOKING_AT_ROBOT: "std_msgs/msg/Bool",  # robot sessions (naoqi backend)
+    topics.NAOQI_EXPRESSION: "std_msgs/msg/String",  # robot sessions with face_characteristics
     topics.FRAME_SIGNALS: "std_msgs/msg/String",
     topics.FACES_TRACKED: "std_msgs/msg/String",
     topics.GAZING: "std_msgs/msg/String",
