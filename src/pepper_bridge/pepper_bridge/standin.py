@@ -331,8 +331,7 @@ class NaoqiStandIn:
         ]
         if self.version == "2.5":  # ALTracker is gone on NAOqi 2.9
             services.append(Tracker(self.log))
-        for service in services:
-            self.session.registerService(service.NAME, service)
+        self.service_ids = [self.session.registerService(service.NAME, service) for service in services]
         return self.url
 
     def raise_event(self, key: str, value: Any) -> None:
@@ -340,6 +339,8 @@ class NaoqiStandIn:
 
     def close(self) -> None:
         if self.session is not None:
+            for service_id in reversed(self.service_ids):  # closing with services registered aborts at exit
+                self.session.unregisterService(service_id)
             self.session.close()
             self.session = None
 
