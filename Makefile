@@ -45,6 +45,8 @@ bench: $(STAMP)
 	$(BIN)/python bench/recorder_write.py
 	$(BIN)/python bench/agent_latency.py
 	$(BIN)/python bench/graph_throughput.py
+	$(BIN)/python bench/perception_speed.py
+	$(BIN)/python bench/naoqi_latency.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

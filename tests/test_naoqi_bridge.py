@@ -21,7 +21,7 @@ from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn
 from rcl_interfaces.srv import GetParameters
 from ros_probe import RosProbe
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus
+from socialdqn_msgs.records import ActionStatus, NaoqiExpression
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 
@@ -208,14 +208,27 @@ def test_safety_settings_are_opt_in_and_restored_on_exit(tmp_path):
     """Collision protection off only by request and back on at exit; the watchdog rests an idle robot;
     handshakes are rate limited; exit rests the robot and restores autonomous life."""
     ros = Ros(OTHER_DOMAIN)
+    expressions = ros.collect(String, topics.NAOQI_EXPRESSION)
     bridge = Bridge(tmp_path, ros, "optin", disable_arm_collision_protection=True, idle_rest_s=1.5,
-                    handshake_min_interval_s=60.0, offer_window_s=1.0)
+                    handshake_min_interval_s=60.0, offer_window_s=1.0, gaze_source="perception",
+                    face_characteristics=True, face_characteristics_period_s=0.2)
     try:
+        bridge.standin.memory.data["PeoplePerception/PeopleList"] = [42]  # NAOqi sees person 42
+        ros.until(lambda: expressions, "ALFaceCharacteristics' estimate on /pepper/face_expression")
+        estimate = NaoqiExpression.from_json(expressions[-1].data)
+        assert estimate.person_id == 42 and estimate.properties == pytest.approx([0.1, 0.8, 0.05, 0.03, 0.02])
+        gazing = ros.node.create_publisher(String, topics.GAZING, 50)
+        ros.until(lambda: gazing.get_subscription_count() > 0, "the bridge's gazing subscription")
+        # perception publishes, per frame, that face fab12 looks at the robot
+        timer = ros.node.create_timer(0.1, lambda: gazing.publish(String(data="fab12:")))
+        assert ros.act("wave").eye_gaze
+        ros.node.destroy_timer(timer)
         (off,) = bridge.calls("ALMotion", "setExternalCollisionProtectionEnabled")
         assert off["args"] == ["Arms", False]
         assert bridge.calls("ALAutonomousLife", "setState")[0]["args"] == ["disabled"]
-        wait_for(lambda: bridge.calls("ALMotion", "setAngles"), 10, "the watchdog's rest pose")
-        assert "watchdog" in bridge.process.text()
+        wait_for(lambda: "watchdog" in bridge.process.text(), 10, "the watchdog's rest pose after 1.5 s idle")
+        rest = bridge.calls("ALMotion", "setAngles")[-1]["args"][0]
+        assert {"HeadYaw", "LShoulderPitch", "RShoulderPitch"} <= set(rest)
         assert ros.act("handshake").state == "finished"
         limited = ros.act("handshake")
         assert limited.state == "rejected" and "rate limit" in limited.detail

@@ -111,6 +111,7 @@ class NaoqiLink:
     def _connect(self) -> None:
         import qi
 
+        qi.logging.setLevel(qi.logging.ERROR)  # libqi's info lines would drown the node's log; we log failures
         session = qi.Session()
         if self.url.startswith("tcps://"):
             session.setClientAuthenticatorFactory(AuthenticatorFactory(self.user, self._password))

@@ -320,6 +320,7 @@ class NaoqiStandIn:
     def serve(self, url: str = "tcp://127.0.0.1:0") -> str:
         if not url.startswith("tcp://127.0.0.1:"):
             raise ValueError("the stand-in serves on loopback only: tcp://127.0.0.1:<port>")
+        qi.logging.setLevel(qi.logging.ERROR)
         self.session = qi.Session()
         self.session.listenStandalone(url)
         self.url = next(e for e in self.session.endpoints() if e.startswith("tcp://127.0.0.1"))
