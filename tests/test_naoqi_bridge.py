@@ -18,8 +18,12 @@ from graph import NodeProcess, ros_env, wait_for
 from pepper_bridge.body import JointLimits
 from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS, HAND_KEYS
 from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn
+from photos import qvga
 from rcl_interfaces.srv import GetParameters
+from rclpy.qos import qos_profile_sensor_data
 from ros_probe import RosProbe
+from sensor_msgs.msg import Image
+from skimage import data
 from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, NaoqiExpression
 from std_msgs.msg import Bool, String
@@ -247,3 +251,27 @@ def test_unknown_action_and_backend_errors_are_reported(bridge, ros):
     ros.action_pub.publish(String(data="dance"))
     wait_for(lambda: "unknown action 'dance'" in bridge.process.text(), 10, "the bridge to log the bad action")
     assert bridge.process.process.poll() is None
+
+
+def test_naoqi_camera_publishes_the_top_camera_as_naoqi_driver2_would(tmp_path):
+    standin = NaoqiStandIn()
+    url = standin.serve()
+    standin.video.frame = qvga(data.astronaut())
+    ros = Ros(OTHER_DOMAIN)
+    images = ros.collect(Image, topics.CAMERA, qos_profile_sensor_data)
+    argv = [str(BIN / "naoqi_camera"), "--ros-args", "-p", f"naoqi_url:={url}"]
+    process = NodeProcess("naoqi_camera", argv, ros_env(OTHER_DOMAIN, tmp_path / "roslog"), tmp_path)
+    try:
+        ros.until(lambda: len(images) >= 3, "three camera images")
+        image = images[-1]
+        assert (image.width, image.height, image.encoding, image.step) == (320, 240, "rgb8", 960)
+        assert image.header.frame_id == "CameraTop_optical_frame"
+        assert bytes(image.data) == standin.video.frame.tobytes()
+        (subscribe,) = standin.log.of("ALVideoDevice", "subscribeCamera")
+        assert subscribe["args"][1:] == [0, 1, 11, 10]  # top camera, kQVGA, kRGB, 10 fps
+        assert process.stop() == 0
+        assert standin.log.of("ALVideoDevice", "unsubscribe")  # NAOqi allows 6 subscriptions per name
+    finally:
+        process.stop()
+        standin.close()
+        ros.close()

@@ -24,5 +24,6 @@ setup(
         "pepper_bridge = pepper_bridge.node:main",
         "naoqi_standin = pepper_bridge.standin:main",
         "pepper_trigger = pepper_bridge.trigger:main",
+        "naoqi_camera = pepper_bridge.naoqi_camera:main",
     ]},
 )

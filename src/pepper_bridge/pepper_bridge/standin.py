@@ -2,7 +2,7 @@
 
 There is no robot here, so the NAOqi side is the only thing imitated: the services the bridge uses
 (ALMotion, ALMemory, ALTextToSpeech, ALAnimationPlayer, ALTracker, ALBasicAwareness,
-ALAutonomousLife, ALGazeAnalysis, ALFaceCharacteristics) with NAOqi's method names, served over
+ALAutonomousLife, ALGazeAnalysis, ALFaceCharacteristics, ALVideoDevice) with NAOqi's method names, served over
 real qi RPC, so the bridge connects to it exactly as to a Pepper. Every call is recorded (with
 its arguments and time) and blocking motions take their real duration unless killed. Touch and
 gaze events are raised with :meth:`NaoqiStandIn.raise_event`, or automatically for a rehearsal.
@@ -22,6 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import cv2
+import numpy as np
 import qi
 
 from pepper_bridge.body import JointLimits
@@ -306,6 +308,60 @@ class FaceCharacteristics(_Service):
         return True
 
 
+class _Signature:
+    """A qi type signature qi's own helpers cannot spell (``qi.Struct`` is broken in 3.1.5)."""
+
+    def __init__(self, signature: str) -> None:
+        self.signature = signature
+
+    def __str__(self) -> str:
+        return self.signature
+
+
+IMAGE_SIGNATURE = _Signature("(iiiiiir)")  # width, height, layers, colour space, seconds, microseconds, data
+
+
+class VideoDevice(_Service):
+    NAME = "ALVideoDevice"
+    MAX_SUBSCRIBERS = 6  # per name, as on the robot
+
+    def __init__(self, log: CallLog) -> None:
+        super().__init__(log)
+        self.frame = np.full((240, 320, 3), 128, np.uint8)  # RGB; set it to show something else
+        self.handles: set[str] = set()
+
+    @qi.bind(qi.String, [qi.String, qi.Int32, qi.Int32, qi.Int32, qi.Int32])
+    def subscribeCamera(self, name, camera, resolution, color_space, fps):  # noqa: N802
+        self._record("subscribeCamera", name, camera, resolution, color_space, fps)
+        if resolution != 1 or color_space not in (0, 11, 13):
+            raise RuntimeError("the stand-in serves kQVGA (1) in kYuv (0), kRGB (11) or kBGR (13) only")
+        if len(self.handles) >= self.MAX_SUBSCRIBERS:
+            raise RuntimeError(f"ALVideoDevice: more than {self.MAX_SUBSCRIBERS} subscribers")
+        handle = f"{name}_{len(self.handles)}"
+        self.handles.add(handle)
+        self.color_space = color_space
+        return handle
+
+    @qi.bind(IMAGE_SIGNATURE, [qi.String])
+    def getImageRemote(self, handle):  # noqa: N802
+        if handle not in self.handles:
+            raise RuntimeError(f"ALVideoDevice: unknown subscriber {handle}")
+        frame = self.frame
+        if self.color_space == 0:
+            frame = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)[:, :, None]
+        elif self.color_space == 13:
+            frame = frame[:, :, ::-1]
+        now = time.time()
+        return [frame.shape[1], frame.shape[0], frame.shape[2], self.color_space, int(now),
+                int((now % 1) * 1e6), np.ascontiguousarray(frame).tobytes()]
+
+    @qi.bind(qi.Bool, [qi.String])
+    def unsubscribe(self, handle):
+        self._record("unsubscribe", handle)
+        self.handles.discard(handle)
+        return True
+
+
 class NaoqiStandIn:
     """The stand-in services on one standalone qi session (its own service directory)."""
 
@@ -326,9 +382,10 @@ class NaoqiStandIn:
         self.url = next(e for e in self.session.endpoints() if e.startswith("tcp://127.0.0.1"))
         self.motion = Motion(self.log, self.limits)
         self.memory = Memory(self.log)
+        self.video = VideoDevice(self.log)
         services: list[_Service] = [
             self.motion, self.memory, TextToSpeech(self.log), AnimationPlayer(self.log), BasicAwareness(self.log),
-            AutonomousLife(self.log), GazeAnalysis(self.log), FaceCharacteristics(self.log, self.memory),
+            AutonomousLife(self.log), GazeAnalysis(self.log), FaceCharacteristics(self.log, self.memory), self.video,
         ]
         if self.version == "2.5":  # ALTracker is gone on NAOqi 2.9
             services.append(Tracker(self.log))
@@ -383,9 +440,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gaze-probability", type=float, default=0.5, help="chance a wave is looked at")
     parser.add_argument("--touch-delay", type=float, default=1.0, help="seconds into the offer window")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--camera-image", type=Path, help="what ALVideoDevice shows (any image OpenCV reads)")
     args = parser.parse_args(argv)
     standin = NaoqiStandIn(args.version, CallLog(args.calls))
     url = standin.serve(f"tcp://127.0.0.1:{args.port}")
+    if args.camera_image:
+        image = cv2.imread(str(args.camera_image), cv2.IMREAD_COLOR)
+        if image is None:
+            parser.error(f"cannot read {args.camera_image}")
+        standin.video.frame = cv2.cvtColor(cv2.resize(image, (320, 240)), cv2.COLOR_BGR2RGB)
     Rehearsal(standin, args.touch_probability, args.gaze_probability, args.touch_delay, args.seed)
     print(f"NAOqi {args.version} stand-in serving on {url} (Ctrl-C to stop)", flush=True)
     stop = threading.Event()

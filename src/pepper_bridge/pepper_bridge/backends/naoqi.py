@@ -8,7 +8,6 @@ see the same topics as with the ``sim`` backend.
 
 from __future__ import annotations
 
-import os
 import queue
 import random
 import threading
@@ -22,12 +21,13 @@ from rclpy.qos import QoSProfile
 from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus as Status
 from socialdqn_msgs.records import FrameSignals, NaoqiExpression, RecordError, RobotCommand
-from socialdqn_msgs.runtime import StartupError, declare, declare_text, steady_timer
+from socialdqn_msgs.runtime import StartupError, declare, steady_timer
 from std_msgs.msg import Bool, String
 
 from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody
 from pepper_bridge.choreography import Choreographer, Options, rest_pose
-from pepper_bridge.naoqi_link import NaoqiLink, NotConnected, naoqi_url
+from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
+from pepper_bridge.naoqi_params import declare_connection
 from pepper_bridge.social_events import (
     GAZE_STARTS,
     GAZE_STOPS,
@@ -37,7 +37,6 @@ from pepper_bridge.social_events import (
     is_right_hand_touch,
 )
 
-PASSWORD_ENV = "NAOQI_PASSWORD"
 FACE_FRESH_S = 0.5
 
 
@@ -93,11 +92,6 @@ class NaoqiBackend:
 
     def _params(self, node: Node) -> dict[str, Any]:
         p = {
-            "robot_ip": declare(node, "robot_ip", "", "Pepper's address (required unless naoqi_url is set)"),
-            "naoqi_version": declare_text(node, "naoqi_version", "2.5", "2.5: tcp 9559; 2.9: tcps 9503 + auth"),
-            "naoqi_url": declare(node, "naoqi_url", "", "explicit endpoint, overrides robot_ip/naoqi_version"),
-            "user": declare(node, "user", "nao", "NAOqi 2.9 user"),
-            "password": declare(node, "password", "", f"NAOqi 2.9 password (prefer the {PASSWORD_ENV} variable)"),
             "look_mode": declare(node, "look_mode", "", "tracker | head_pointing; empty = by naoqi_version"),
             "wave_style": declare(node, "wave_style", "keyframes", "keyframes (the reference's) | animation (Hey_1)"),
             "greeting": declare(node, "greeting", "Hello", "said while waving; empty = silent"),
@@ -118,17 +112,11 @@ class NaoqiBackend:
                                                 "reject a handshake sooner than this after the previous one"),
             "seed": declare(node, "seed", -1, "seed of the wait action's head targets (-1 = random)"),
         }
-        self._password = p["password"] or os.environ.get(PASSWORD_ENV, "")
-        if p["password"]:  # keep it out of the parameter services (`ros2 param get`)
-            from rclpy.parameter import Parameter
-
-            node.set_parameters([Parameter("password", value="")])
-        if not p["robot_ip"] and not p["naoqi_url"]:
-            raise StartupError("pepper_bridge: backend naoqi needs robot_ip (or naoqi_url)")
+        self.url, user, self._password, version = declare_connection(node)
+        p.update(user=user, naoqi_version=version)
         if p["gaze_source"] not in ("naoqi", "perception"):
             raise StartupError(f"pepper_bridge: gaze_source must be naoqi or perception, not {p['gaze_source']!r}")
         try:
-            self.url = naoqi_url(p["robot_ip"], p["naoqi_version"], p["naoqi_url"])
             look = p["look_mode"] or ("tracker" if p["naoqi_version"] == "2.5" else "head_pointing")
             self.options = Options(look_mode=look, wave_style=p["wave_style"], greeting=p["greeting"],
                                    offer_window_s=p["offer_window_s"])
@@ -276,6 +264,7 @@ class NaoqiBackend:
             if job.touched:
                 self._post(lambda: self.touch_pub.publish(Bool(data=False)))
         self.at_rest = action == "reset"
+        self._log_from_thread("info", f"{command.command}: {outcome.detail}")
         self._status(command, "finished", started, hand_touch=outcome.hand_touch, eye_gaze=outcome.eye_gaze,
                      detail=outcome.detail)
 

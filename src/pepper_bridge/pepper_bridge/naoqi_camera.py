@@ -1,0 +1,110 @@
+"""naoqi_camera node: Pepper's top camera through ALVideoDevice, for robots without naoqi_driver2.
+
+naoqi_driver2 has no confirmed Jazzy binary (pepper-naoqi.md §1). This node publishes what it
+would (``/camera/front/image_raw``, rgb8 320x240 at 10 fps, frame ``CameraTop_optical_frame``,
+reliable depth 10) from ``ALVideoDevice.getImageRemote``, over the same reconnecting qi link as the
+bridge, and unsubscribes the camera on exit (NAOqi allows 6 subscriptions per name).
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import Image
+from socialdqn_msgs import topics
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
+
+from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
+from pepper_bridge.naoqi_params import declare_connection
+
+FRAME_ID = "CameraTop_optical_frame"
+TOP_CAMERA, QVGA = 0, 1
+COLOR_SPACES = {"rgb8": (11, 3), "bgr8": (13, 3), "mono8": (0, 1)}  # kRGB, kBGR, kYuv (the Y plane: grey)
+
+
+class CameraError(ValueError):
+    """An image NAOqi returned that does not fit its own header."""
+
+
+def image_fields(remote: Any, encoding: str) -> dict[str, Any]:
+    """``getImageRemote``'s [width, height, layers, colour space, s, µs, data, ...] -> Image fields."""
+    width, height, layers, _, _, _, data = remote[:7]
+    if isinstance(data, str):
+        raise CameraError("image data arrived as text, not bytes (an old qi on the robot side?)")
+    data = bytes(data)
+    if len(data) != width * height * layers or layers != COLOR_SPACES[encoding][1]:
+        raise CameraError(f"{width}x{height}x{layers} image with {len(data)} bytes, expected {encoding}")
+    return {"width": width, "height": height, "encoding": encoding, "is_bigendian": 0, "step": width * layers,
+            "data": data}
+
+
+class NaoqiCameraNode(Node):
+    def __init__(self) -> None:
+        super().__init__("naoqi_camera")
+        url, user, password, _ = declare_connection(self)
+        rate = declare(self, "rate_hz", 10.0, "frames per second (naoqi_driver2: 10)")
+        self.encoding = declare(self, "encoding", "rgb8", f"one of {tuple(COLOR_SPACES)}")
+        self.subscriber_name = declare(self, "subscriber_name", "socialdqn_camera", "ALVideoDevice subscriber")
+        if self.encoding not in COLOR_SPACES:
+            raise StartupError(f"naoqi_camera: encoding must be one of {tuple(COLOR_SPACES)}, not {self.encoding!r}")
+        if not 0 < rate <= 30:
+            raise StartupError(f"naoqi_camera: rate_hz must be within (0, 30], not {rate}")
+        self.rate = rate
+        self.camera_handle = ""
+        self.publisher = self.create_publisher(Image, topics.CAMERA, QoSProfile(depth=10))
+        self.bad = BadInputLog(self.get_logger())
+        self.link = NaoqiLink(url, user, password, [], lambda *_: None, self._subscribe, self._log)
+        self.link.start()
+        steady_timer(self, 1.0 / rate, self.on_timer)
+        self.get_logger().info(f"naoqi_camera: {url}, top camera kQVGA {self.encoding} at {rate:g} fps")
+
+    def _log(self, level: str, message: str) -> None:
+        if level == "error":
+            self.get_logger().error(message)
+        elif level == "warn":
+            self.get_logger().warning(message)
+        else:
+            self.get_logger().info(message)
+
+    def _subscribe(self) -> None:
+        """After every (re)connection: a fresh ALVideoDevice subscription."""
+        color_space = COLOR_SPACES[self.encoding][0]
+        video = self.link.service("ALVideoDevice")
+        fps = round(self.rate)
+        self.camera_handle = video.subscribeCamera(self.subscriber_name, TOP_CAMERA, QVGA, color_space, fps)
+
+    def on_timer(self) -> None:
+        if not self.camera_handle or not self.link.connected.is_set():
+            return
+        try:
+            remote = self.link.service("ALVideoDevice").getImageRemote(self.camera_handle)
+            fields = image_fields(remote, self.encoding)
+        except (NotConnected, RuntimeError) as error:
+            self.bad("no camera image from NAOqi", self.link.redact(str(error)))
+            return
+        except (CameraError, TypeError, ValueError) as error:
+            self.bad("dropping camera image", error)
+            return
+        msg = Image(**fields)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = FRAME_ID
+        self.publisher.publish(msg)
+
+    def close(self) -> None:
+        if self.camera_handle and self.link.connected.is_set():
+            try:
+                self.link.service("ALVideoDevice").unsubscribe(self.camera_handle)
+            except (NotConnected, RuntimeError) as error:
+                self.get_logger().error(self.link.redact(f"could not unsubscribe the camera: {error}"))
+        self.link.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(NaoqiCameraNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
