@@ -74,15 +74,6 @@ class Graph:
 
 
 @pytest.fixture(scope="module")
-def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A real (barely trained) checkpoint, as `make run` would leave one."""
-    runs = tmp_path_factory.mktemp("runs")
-    subprocess.run([BIN / "socialdqn", "train", "--preset", "fast", "--episodes", "2", "--runs-dir", runs,
-                    "--no-progress"], check=True, capture_output=True, timeout=300)
-    return runs / "latest"
-
-
-@pytest.fixture(scope="module")
 def graph(tmp_path_factory: pytest.TempPathFactory, checkpoint: Path):
     graph = Graph(tmp_path_factory.mktemp("graph"), checkpoint)
     for name in ("sim_human", "hri_perception", "pepper_bridge", "socialdqn_recorder", "socialdqn_agent"):

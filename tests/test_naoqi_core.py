@@ -15,7 +15,7 @@ from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody, choreography
 from pepper_bridge.choreography import Choreographer, Options, face_bearing
 from pepper_bridge.naoqi_link import AuthenticatorFactory, Backoff, NaoqiLink, NotConnected, naoqi_url
 from pepper_bridge.social_events import HAND_KEYS, TOUCH_CHANGED, SocialEvents, is_right_hand_touch
-from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn
+from pepper_bridge.standin import BASE_MOTION, AnimationPlayer, NaoqiStandIn
 
 
 def joint_values(call: dict) -> list[tuple[str, float]]:
@@ -133,6 +133,15 @@ def test_each_action_makes_the_reference_calls_within_the_limits(rig):
     for call in rig.calls("ALMotion", "setAngles"):
         assert call["args"][2] <= 0.3 + 1e-6
     assert not [c for c in rig.standin.log.calls if c["method"] in BASE_MOTION]
+
+
+def test_wave_can_be_the_stock_animation_with_an_optional_greeting(rig, monkeypatch):
+    monkeypatch.setattr(AnimationPlayer, "DURATION_S", 0.2)
+    silent = Choreographer(rig.body, rig.events, Options(wave_style="animation", greeting=""))
+    silent.run("wave")
+    assert rig.calls("ALAnimationPlayer", "run")[0]["args"] == ["animations/Stand/Gestures/Hey_1"]
+    assert not rig.calls("ALTextToSpeech", "say")
+    assert not [c for c in rig.calls("ALMotion", "angleInterpolation") if "LElbowRoll" in c["args"][0]]
 
 
 def test_handshake_succeeds_only_on_a_touch_inside_the_offer_window(rig):

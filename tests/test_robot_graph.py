@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
 import cv2
-import pytest
 from graph import NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params
 from mcap_ros2.reader import read_ros2_messages
 from photos import qvga
@@ -76,16 +74,8 @@ def rehearsal_argv(tmp: Path, checkpoint: Path) -> dict[str, list[str]]:
     }
 
 
-@pytest.fixture(scope="module")
-def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    runs = tmp_path_factory.mktemp("runs")
-    subprocess.run([BIN / "socialdqn", "train", "--preset", "fast", "--episodes", "2", "--runs-dir", runs,
-                    "--no-progress"], check=True, capture_output=True, timeout=300)
-    return runs / "latest"
-
-
-def test_the_robot_rehearsal_runs_records_and_trains(tmp_path: Path, checkpoint: Path) -> None:
-    env = ros_env(110 + os.getpid() % 20, tmp_path / "roslog")
+def test_the_robot_rehearsal_runs_and_records_a_trainable_bag(tmp_path: Path, checkpoint: Path) -> None:
+    env = ros_env(30 + os.getpid() % 20, tmp_path / "roslog")
     argv = rehearsal_argv(tmp_path, checkpoint)
     nodes = {name: NodeProcess(name, argv[name], env, tmp_path) for name in ORDER}
     try:
