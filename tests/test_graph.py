@@ -25,7 +25,7 @@ from socialdqn_msgs import topics
 
 BIN = Path(sys.executable).parent
 RATE = 20.0
-EXPLORATION = {"epsilon": 1.0, "epsilon_end": 0.05, "epsilon_decay_steps": 60}
+EXPLORATION = {"epsilon": 1.0, "epsilon_end": 0.05, "epsilon_decay_steps": 90}
 TIMEOUTS = {"action_timeout_s": 6.0, "stale_timeout_s": 2.0, "reset_timeout_s": 2.0}
 
 
@@ -118,7 +118,7 @@ def test_restarted_node_rejoins_the_loop(graph: Graph, name: str, sig: int, extr
 
 
 def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> None:
-    wait_for(lambda: graph.steps() >= 45, 120, "45 steps in all for the offline dataset")
+    wait_for(lambda: graph.steps() >= 90, 180, "90 steps in all for the offline dataset")
     killed = graph.nodes.pop("killed_recorder")
     killed.stop(signal.SIGKILL)
     graph.stop_all()
@@ -128,7 +128,7 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
         counts = {c.topic: c.msgcount for c in reader.connections}
         transitions = [reader.deserialize(raw, c.msgtype) for c, _, raw in
                        reader.messages([c for c in reader.connections if c.topic == topics.TRANSITIONS])]
-    assert counts[topics.ACTION] >= 45 and counts[topics.CAMERA] > 1000 and len(transitions) >= 40
+    assert counts[topics.ACTION] >= 90 and counts[topics.CAMERA] > 2000 and len(transitions) >= 80
     assert {t.action for t in transitions} == {"wait", "look", "wave", "handshake"}  # exploring agent
     decoded = Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(bag))))
     assert decoded[topics.TRANSITIONS] == len(transitions) and decoded[topics.CAMERA] == counts[topics.CAMERA]
@@ -163,7 +163,7 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
                                "--no-progress"], capture_output=True, text=True, timeout=600)
     assert evaluate.returncode == 0, evaluate.stderr
     metrics = json.loads((runs / "latest" / "metrics.json").read_text())
-    assert metrics["offline"]["used"] >= 0.9 * metrics["offline"]["records"] and metrics["offline"]["used"] >= 40
+    assert metrics["offline"]["used"] >= 0.9 * metrics["offline"]["records"] and metrics["offline"]["used"] >= 80
     assert metrics["greedy"]["mean_return"] > metrics["random"]["mean_return"], evaluate.stdout
     report = subprocess.run([BIN / "socialdqn", "report", runs / "latest"], capture_output=True, text=True,
                             timeout=120)
