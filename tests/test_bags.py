@@ -7,63 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bagfactory import CLASSES, S, chain, image, step_record, write_bag
 from mcap_ros2.reader import read_ros2_messages
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
-from sensor_msgs.msg import Image
 from sim_human.reward import RewardTable
-from socialdqn_agent.bag import BagError, BagWriter, bag_summary, find_mcap, recover_bag, transition_message, typestore
+from socialdqn_agent.bag import BagError, BagWriter, bag_summary, find_mcap, recover_bag, typestore
 from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, FrameSignals, StateRecord, StepRecord
+from socialdqn_msgs.records import StateRecord
 from std_msgs.msg import String
-
-S = 1_000_000_000
-CLASSES = ["no_face", "neutral", "positive", "negative"]
-
-
-def image(stamp_ns: int, value: int) -> bytes:
-    msg = Image(height=240, width=320, encoding="mono8", step=320, data=bytes([value]) * (320 * 240))
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, S)
-    return serialize_message(msg)
-
-
-def step_record(episode: int, step: int, first: int, **changes) -> StepRecord:
-    state = StateRecord(stamps_ns=[(first + k) * S for k in range(8)], labels=["happiness"] * 8, emotion=2)
-    nxt = StateRecord(stamps_ns=[(first + 12 + k) * S for k in range(8)], labels=["happiness"] * 8, emotion=2)
-    fields = dict(run="atest", episode=episode, step=step, emotion_classes=CLASSES, state=state, action="handshake",
-                  q_values=[0.0, 0.1, 0.2, 0.3], epsilon=0.5, explored=True, fallback="", action_id=f"b-{step}",
-                  started_ns=(first + 8) * S, finished_ns=(first + 11) * S, hand_touch=False, eye_gaze=False,
-                  action_reward=-0.2, timeout_penalty=0.0, reward=-0.2, terminated=False, truncated=False,
-                  next_state=nxt)
-    fields.update(changes)
-    return StepRecord(**fields)
-
-
-def write_bag(path: Path, records: list[StepRecord], skip_frames: set[int] = frozenset(),
-              statuses: dict[str, bool] | None = None) -> Path:
-    writer = BagWriter(path)
-    stamps = sorted({s for r in records for s in (*r.state.stamps_ns, *r.next_state.stamps_ns)})
-    for stamp in stamps:
-        if stamp not in skip_frames:
-            writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", stamp, image(stamp, stamp // S % 250))
-        signals = FrameSignals(stamp_ns=stamp, face_id="f1", expression="happy")
-        writer.write_raw(topics.FRAME_SIGNALS, "std_msgs/msg/String", stamp,
-                         serialize_message(String(data=signals.to_json())))
-    for record in records:
-        touch = (statuses or {}).get(record.action_id, record.hand_touch)
-        status = ActionStatus(id=record.action_id, command=record.action, state="finished",
-                              stamp_ns=record.finished_ns, hand_touch=touch)
-        writer.write_raw(topics.ACTION_STATUS, "std_msgs/msg/String", record.finished_ns,
-                         serialize_message(String(data=status.to_json())))
-        writer.write_message(topics.TRANSITIONS, "socialdqn_msgs/msg/Transition", record.finished_ns,
-                             transition_message(record))
-    writer.close()
-    return path
-
-
-def chain(episode: int = 1, steps: int = 3) -> list[StepRecord]:
-    return [step_record(episode, k + 1, 12 * k) for k in range(steps)]
 
 
 def test_transitions_round_trip_through_both_readers(tmp_path: Path) -> None:

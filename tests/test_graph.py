@@ -192,3 +192,16 @@ def test_agent_refuses_a_checkpoint_that_does_not_fit(tmp_path: Path, make, reas
     result = subprocess.run(argv, cwd=ROOT, env=ros_env(149, tmp_path), capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert "cannot start" in result.stderr and reason in result.stderr, result.stderr
+
+
+def test_referee_export_from_the_recorded_bag(graph: Graph, checkpoint: Path) -> None:
+    study = graph.tmp / "studies" / "e2e"
+    result = subprocess.run([BIN / "socialdqn", "referee", "export", "--bags", graph.bags / "e2e", "--n", "20",
+                             "--policies", checkpoint, "--out", study, "--no-progress"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    manifest = json.loads((study / "manifest.json").read_text())
+    scenarios = manifest["scenarios"]
+    assert len(scenarios) == 20 and {s["action"] for s in scenarios} == {"wait", "look", "wave", "handshake"}
+    assert all((study / path).is_file() for s in scenarios for path in s["frames"])
+    assert all(s["bag"] == str(graph.bags / "e2e") for s in scenarios)

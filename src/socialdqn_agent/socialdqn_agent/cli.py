@@ -13,6 +13,7 @@ from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network
 from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
 from socialdqn_agent.evaluate import POLICIES, greedy_policy, random_policy, run_protocol
 from socialdqn_agent.learner import default_device
+from socialdqn_agent.referee.errors import RefereeError
 from socialdqn_agent.runs import new_run_dir, read_metrics, write_metrics
 
 
@@ -156,6 +157,10 @@ def parser() -> argparse.ArgumentParser:
     report = sub.add_parser("report", help="PNG plots of the paper's figures for a run")
     report.add_argument("run")
     report.set_defaults(func=_report)
+
+    from socialdqn_agent.referee.cli import add_parser as add_referee
+
+    add_referee(sub)
     return main
 
 
@@ -163,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, CheckpointError, BagError, FileNotFoundError) as error:
+    except (ConfigError, CheckpointError, BagError, FileNotFoundError, RefereeError) as error:
         print(f"socialdqn {args.command}: error: {error}", file=sys.stderr)
         return 2
 

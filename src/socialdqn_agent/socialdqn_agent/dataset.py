@@ -169,9 +169,9 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
                 bool(message.terminated), bool(message.truncated), states[1][0], states[1][1], states[1][2]), ""
 
 
-def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame_size: int,
+def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame_size: int | None,
                    report: DatasetReport) -> dict[int, np.ndarray]:
-    """Pass 2: the referenced camera images, as network frames."""
+    """Pass 2: the referenced camera images, as network frames (``frame_size`` None: grey, as recorded)."""
     frames: dict[int, np.ndarray] = {}
     connections = [c for c in reader.connections if c.topic == camera_topic]
     for connection, _, raw in reader.messages(connections=connections):
@@ -181,16 +181,17 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
         stamp = _cdr_stamp(raw)
         if stamp in wanted and stamp not in frames:
             try:
-                frames[stamp] = to_network_frame(image_to_gray(reader.deserialize(raw, connection.msgtype)),
-                                                 frame_size)
+                gray = image_to_gray(reader.deserialize(raw, connection.msgtype))
+                frames[stamp] = gray if frame_size is None else to_network_frame(gray, frame_size)
             except ImageError:
                 report.bad_images += 1
     return frames
 
 
-def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int = 198,
+def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int | None = 198,
                progress: bool = True) -> tuple[list[Step], dict[int, np.ndarray], DatasetReport]:
-    """All usable steps of the bags (sorted into episodes) and the frames they reference."""
+    """All usable steps of the bags (sorted into episodes) and the frames they reference (network
+    frames of ``frame_size``, or the recorded grey images when it is None)."""
     classes = CLASS_NAMES[num_emotions]
     report = DatasetReport([str(b) for b in bags])
     steps: list[Step] = []
