@@ -17,11 +17,11 @@ from socialdqn_agent.referee.score import (
     format_table,
     ground_truth,
     load_answers,
-    load_study,
     one_vs_rest,
     score_study,
     write_results,
 )
+from socialdqn_agent.referee.study import load_manifest
 
 ORACLE = "oracle/v2"  # always right; the slash must not reach a file name
 # Per scenario: the recorded (shown) action, the oracle's action, and each referee's vote (None: no answer).
@@ -247,7 +247,7 @@ def _edit_json(path: Path, change: dict[str, object]) -> None:
 def test_bad_manifest_format(study: Path) -> None:
     _edit_json(study / "manifest.json", {"format": "socialdqn-referee-study/2"})
     with pytest.raises(StudyError, match=r"manifest\.json: format is 'socialdqn-referee-study/2'"):
-        load_study(study)
+        load_manifest(study, frames=False)
 
 
 def test_bad_answers_format(study: Path) -> None:
@@ -262,7 +262,7 @@ def test_vote_that_is_not_an_action(study: Path) -> None:
     data["answers"]["s002"]["vote"] = "dance"
     path.write_text(json.dumps(data))
     with pytest.raises(StudyError, match=r"alice\.json: answers\['s002'\]\.vote is 'dance'"):
-        load_answers(study / "answers", load_study(study))
+        load_answers(study / "answers", load_manifest(study, frames=False))
 
 
 def test_unknown_scenario_id(study: Path) -> None:
@@ -279,7 +279,7 @@ def test_policy_action_that_is_not_an_action(study: Path) -> None:
     manifest["scenarios"][1]["policies"][ORACLE] = "jump"
     (study / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(StudyError, match=r"scenarios\[1\]\.policies\['oracle/v2'\] is 'jump'"):
-        load_study(study)
+        load_manifest(study, frames=False)
 
 
 def test_nothing_answered(study: Path, tmp_path: Path) -> None:

@@ -32,8 +32,8 @@ from socialdqn_agent.dataset import Step, load_steps
 from socialdqn_agent.network import FRAME_SIZE
 from socialdqn_agent.policy import EpsilonSchedule, Policy
 from socialdqn_agent.referee.errors import RefereeError
+from socialdqn_agent.referee.study import STUDY_FORMAT
 
-STUDY_FORMAT = "socialdqn-referee-study/1"
 NUM_EMOTIONS = 4  # the paper's grouping: no_face, neutral, positive, negative
 RECORDED, RANDOM = "recorded", "random"
 

@@ -8,15 +8,12 @@ one-vs-rest with undefined precision/recall counted as 0 (scikit-learn's ``zero_
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
-import os
 import re
-import tempfile
 from collections import Counter
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
@@ -27,80 +24,28 @@ import matplotlib.pyplot as plt  # noqa: E402
 from sim_human.robot import ACTIONS  # noqa: E402
 
 from socialdqn_agent.referee.errors import StudyError
+from socialdqn_agent.referee.study import (
+    ANSWERS_FORMAT,
+    REFEREE_NAME,
+    check_action,
+    load_manifest,
+    read_json,
+    write_atomic,
+)
 
-STUDY_FORMAT = "socialdqn-referee-study/1"
-ANSWERS_FORMAT = "socialdqn-referee-answers/1"
 SCORES_FORMAT = "socialdqn-referee-scores/1"
-SCENARIO_ID = re.compile(r"^s[0-9]{3,}$")
-REFEREE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,31}$")
 METRICS = ("accuracy", "precision", "recall", "f1")
 CSV_HEADER = ("policy", "action", *METRICS)
 Votes = Mapping[str, Sequence[str]]
 
 
 # --- loading ---
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise StudyError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise StudyError(f"{path}: not readable JSON ({error})") from None
-    if not isinstance(data, dict):
-        raise StudyError(f"{path}: the top level must be a JSON object")
-    return data
-
-
-def _check_action(value: Any, path: Path, field: str) -> None:
-    if value not in ACTIONS:
-        raise StudyError(f"{path}: {field} is {value!r}, not one of {', '.join(ACTIONS)}")
-
-
-def load_study(folder: Path | str) -> dict[str, Any]:
-    """The validated manifest of a study folder, so scoring never meets a half-formed scenario."""
-    path = Path(folder) / "manifest.json"
-    manifest = _read_json(path)
-    if manifest.get("format") != STUDY_FORMAT:
-        raise StudyError(f"{path}: format is {manifest.get('format')!r}, expected {STUDY_FORMAT!r}")
-    if "actions" in manifest and manifest["actions"] != list(ACTIONS):
-        raise StudyError(f"{path}: actions is {manifest['actions']!r}, expected {list(ACTIONS)!r} (their order "
-                         "decides ties)")
-    policies = manifest.get("policies")
-    if (not isinstance(policies, list) or not policies or len(set(policies)) != len(policies)
-            or not all(isinstance(p, str) and p for p in policies)):
-        raise StudyError(f"{path}: policies must be a non-empty list of distinct names, not {policies!r}")
-    scenarios = manifest.get("scenarios")
-    if not isinstance(scenarios, list):
-        raise StudyError(f"{path}: scenarios must be a list")
-    seen: set[str] = set()
-    for index, scenario in enumerate(scenarios):
-        where = f"scenarios[{index}]"
-        if not isinstance(scenario, dict):
-            raise StudyError(f"{path}: {where} must be an object")
-        sid = scenario.get("id")
-        if not isinstance(sid, str) or not SCENARIO_ID.match(sid):
-            raise StudyError(f"{path}: {where}.id is {sid!r}, which does not match {SCENARIO_ID.pattern}")
-        if sid in seen:
-            raise StudyError(f"{path}: {where}.id {sid!r} appears twice")
-        seen.add(sid)
-        if "action" in scenario:
-            _check_action(scenario["action"], path, f"{where}.action")
-        actions = scenario.get("policies")
-        if not isinstance(actions, dict):
-            raise StudyError(f"{path}: {where}.policies must be an object")
-        for policy in policies:
-            if policy not in actions:
-                raise StudyError(f"{path}: {where}.policies has no action for policy {policy!r}")
-            _check_action(actions[policy], path, f"{where}.policies[{policy!r}]")
-    return manifest
-
-
 def _check_answer(answer: Any, path: Path, where: str) -> str:
     """The vote of one answer, after checking it agrees with acceptable/better/shown when they are given."""
     if not isinstance(answer, dict):
         raise StudyError(f"{path}: {where} must be an object")
     vote = answer.get("vote")
-    _check_action(vote, path, f"{where}.vote")
+    check_action(vote, path, f"{where}.vote")
     acceptable, shown, better = answer.get("acceptable"), answer.get("shown"), answer.get("better")
     if acceptable is True and shown is not None and vote != shown:
         raise StudyError(f"{path}: {where} is acceptable, so vote {vote!r} should be the shown action {shown!r}")
@@ -124,11 +69,11 @@ def load_answers(answers_dir: Path | str, manifest: Mapping[str, Any]) -> dict[s
     for path in paths:
         if path.name.startswith("."):  # a temporary file of an atomic write
             continue
-        data = _read_json(path)
+        data = read_json(path)
         if data.get("format") != ANSWERS_FORMAT:
             raise StudyError(f"{path}: format is {data.get('format')!r}, expected {ANSWERS_FORMAT!r}")
         referee = data.get("referee")
-        if not isinstance(referee, str) or not REFEREE_NAME.match(referee):
+        if not isinstance(referee, str) or not REFEREE_NAME.fullmatch(referee):
             raise StudyError(f"{path}: referee is {referee!r}, which does not match {REFEREE_NAME.pattern}")
         if referee != path.stem:
             raise StudyError(f"{path}: referee is {referee!r} but the file is named for {path.stem!r}")
@@ -249,7 +194,7 @@ def fleiss_kappa(votes: Votes, n_raters: int | None = None) -> float | None:
 def score_study(folder: Path | str, answers_dir: Path | str | None = None) -> dict[str, Any]:
     """Everything Table 2 needs, for every policy of the manifest, as one JSON-ready dict."""
     folder = Path(folder)
-    manifest = load_study(folder)
+    manifest = load_manifest(folder, frames=False)
     answers = load_answers(folder / "answers" if answers_dir is None else answers_dir, manifest)
     active = sorted(name for name, votes in answers.items() if votes)  # empty files are ignored, but counted
     ids = [scenario["id"] for scenario in manifest["scenarios"]]
@@ -291,19 +236,6 @@ def score_study(folder: Path | str, answers_dir: Path | str | None = None) -> di
 def safe_name(policy: str) -> str:
     """A file-name-safe form of a policy name (run folder names may hold anything)."""
     return re.sub(r"[^A-Za-z0-9_.-]", "_", policy) or "_"
-
-
-def _write_atomic(path: Path, write: Callable[[IO[Any]], None], binary: bool = False) -> None:
-    """Write through a temp file in the same folder and os.replace, so a reader never sees half a file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
-            write(handle)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
 
 
 def _table_rows(scores: Mapping[str, Any]) -> list[list[Any]]:
@@ -352,13 +284,13 @@ def write_results(scores: Mapping[str, Any], out_dir: Path | str) -> list[Path]:
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(CSV_HEADER)
     writer.writerows(_table_rows(scores))
-    _write_atomic(out / "table.csv", lambda handle: handle.write(text.getvalue()))
+    write_atomic(out / "table.csv", lambda handle: handle.write(text.getvalue()))
     payload = {**scores, "confusion_png": pngs}
-    _write_atomic(out / "scores.json", lambda handle: handle.write(json.dumps(payload, indent=2) + "\n"))
+    write_atomic(out / "scores.json", lambda handle: handle.write(json.dumps(payload, indent=2) + "\n"))
     paths = [out / "table.csv", out / "scores.json"]
     for policy, name in pngs.items():
         result = scores["policies"][policy]
-        _write_atomic(out / name, lambda handle, p=policy, r=result: _plot_confusion(p, r, handle), binary=True)
+        write_atomic(out / name, lambda handle, p=policy, r=result: _plot_confusion(p, r, handle), binary=True)
         paths.append(out / name)
     return paths
 
