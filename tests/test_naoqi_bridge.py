@@ -10,13 +10,12 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import pytest
 from graph import NodeProcess, ros_env, wait_for
 from pepper_bridge.body import JointLimits
-from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS, HAND_KEYS
+from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS
 from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn
 from photos import qvga
 from rcl_interfaces.srv import GetParameters
@@ -132,13 +131,13 @@ def test_each_action_runs_on_naoqi_within_the_limits(bridge, ros):
 
 
 def test_handshake_success_needs_a_touch_inside_the_offer_window(bridge, ros):
-    threading.Timer(2.5, bridge.standin.raise_event, (HAND_KEYS[0], 1.0)).start()  # 0.5 s into the window
+    bridge.standin.touch_after_offer(2.5)  # the offer takes 2 s: 0.5 s into the 1.5 s window
     touches_before = len(ros.touches)
     success = ros.act("handshake")
     assert success.state == "finished" and success.hand_touch, success
     ros.until(lambda: [m.data for m in ros.touches[touches_before:]] == [True, False], "touch true then false")
 
-    threading.Timer(0.5, bridge.standin.raise_event, (HAND_KEYS[0], 1.0)).start()  # before the offer is made
+    bridge.standin.touch_after_offer(0.5)  # while the arm still comes forward: before the window
     early = ros.act("handshake")
     assert early.state == "finished" and not early.hand_touch, early
     in_limits(bridge.calls("ALMotion", "angleInterpolation") + bridge.calls("ALMotion", "setAngles"))

@@ -145,14 +145,14 @@ def test_wave_can_be_the_stock_animation_with_an_optional_greeting(rig, monkeypa
 
 
 def test_handshake_succeeds_only_on_a_touch_inside_the_offer_window(rig):
-    threading.Timer(2.4, rig.standin.raise_event, (HAND_KEYS[0], 1.0)).start()  # offer takes 2 s
+    rig.standin.touch_after_offer(2.4)  # the offer takes 2 s
     outcome = rig.choreographer.run("handshake")
     assert outcome.hand_touch and "touched after" in outcome.detail
     offer = rig.calls("ALMotion", "angleInterpolation")[0]
     assert offer["args"][0] == ["RHand", "RShoulderPitch"] and offer["args"][1] == [[0.98], [pytest.approx(-0.2058)]]
     assert rig.calls("ALMotion", "setAngles")[0]["args"][1] == [0.5]  # the grip, then the shake and the rest
 
-    threading.Timer(0.5, rig.standin.raise_event, (HAND_KEYS[1], 1.0)).start()  # while the arm still moves
+    rig.standin.touch_after_offer(0.5, HAND_KEYS[1])  # while the arm still moves
     early = rig.choreographer.run("handshake")
     assert not early.hand_touch
     late_start = time.monotonic()

@@ -46,7 +46,7 @@ class CallLog:
             if self.file:
                 self.file.write(json.dumps(entry) + "\n")
                 self.file.flush()
-        for listener in self.listeners:
+        for listener in list(self.listeners):  # a listener may remove itself
             listener(entry)
 
     def of(self, service: str, method: str | None = None) -> list[dict[str, Any]]:
@@ -362,6 +362,11 @@ class VideoDevice(_Service):
         return True
 
 
+def is_offer(call: dict[str, Any]) -> bool:
+    """The handshake's first motion: hand and shoulder together (choreography's ``handshake.offer``)."""
+    return call["method"] == "angleInterpolation" and {"RHand", "RShoulderPitch"} <= set(call["args"][0])
+
+
 class NaoqiStandIn:
     """The stand-in services on one standalone qi session (its own service directory)."""
 
@@ -395,6 +400,17 @@ class NaoqiStandIn:
     def raise_event(self, key: str, value: Any) -> None:
         self.memory.raiseEvent(key, value)
 
+    def touch_after_offer(self, delay_s: float, key: str = HAND_KEYS[0]) -> None:
+        """Touch the hand ``delay_s`` after the next handshake offer motion starts (it takes 2 s), timed
+        from the robot's side so the caller's own scheduling delays cannot move it."""
+        def on_call(call: dict[str, Any]) -> None:
+            if is_offer(call):
+                self.log.listeners.remove(on_call)
+                timer = threading.Timer(delay_s, self.raise_event, (key, 1.0))
+                timer.daemon = True
+                timer.start()
+        self.log.listeners.append(on_call)
+
     def close(self) -> None:
         if self.session is not None:
             for service_id in reversed(self.service_ids):  # closing with services registered aborts at exit
@@ -418,10 +434,9 @@ class Rehearsal:
     def on_call(self, call: dict[str, Any]) -> None:
         if call["method"] != "angleInterpolation":
             return
-        names = call["args"][0]
-        if "RShoulderPitch" in names and "RHand" in names and self.rng.random() < self.touch_probability:
+        if is_offer(call) and self.rng.random() < self.touch_probability:
             self._later(self.delay_s + 2.0, HAND_KEYS[0], 1.0)  # 2 s: the offer motion's duration
-        if "LElbowRoll" in names:
+        if "LElbowRoll" in call["args"][0]:
             looks = self.rng.random() < self.gaze_probability
             self._later(0.5, GAZE_STARTS if looks else GAZE_STOPS, 1)
 
