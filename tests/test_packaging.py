@@ -47,3 +47,9 @@ def test_colcon_builds_the_workspace(tmp_path: Path) -> None:
     tables = list((install / "sim_human").rglob("engaged_hri_probabilities.csv"))
     presets = list((install / "socialdqn_agent").rglob("presets/paper.yaml"))
     assert len(tables) == 3 and presets
+    # the robot side's data and the referee page ship inside the installed packages too
+    assert list((install / "pepper_bridge").rglob("pepper_bridge/data/pepper.yaml"))
+    assert list((install / "socialdqn_agent").rglob("referee/web/index.html"))
+    for script in ("pepper_bridge", "naoqi_standin", "naoqi_camera", "pepper_trigger"):
+        assert (install / "pepper_bridge" / "lib" / "pepper_bridge" / script).is_file(), script
+    assert (install / "hri_perception" / "lib" / "hri_perception" / "camera_publisher").is_file()
