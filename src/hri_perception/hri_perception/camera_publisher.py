@@ -15,10 +15,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
+from socialdqn_msgs.camera import FRAME_ID, image_fields
 from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, declare_text, run_node, steady_timer
 
-FRAME_ID = "CameraTop_optical_frame"
-CONVERSIONS = {"rgb8": (cv2.COLOR_BGR2RGB, 3), "bgr8": (None, 3), "mono8": (cv2.COLOR_BGR2GRAY, 1)}
+CONVERSIONS = {"rgb8": cv2.COLOR_BGR2RGB, "bgr8": None, "mono8": cv2.COLOR_BGR2GRAY}  # from OpenCV's BGR
 
 
 class FrameSource:
@@ -65,10 +65,8 @@ def to_image_fields(frame: np.ndarray, width: int, height: int, encoding: str) -
         frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
     if (frame.shape[1], frame.shape[0]) != (width, height):
         frame = cv2.resize(frame, (width, height), interpolation=cv2.INTER_AREA)
-    code, channels = CONVERSIONS[encoding]
-    pixels = np.ascontiguousarray(cv2.cvtColor(frame, code) if code is not None else frame)
-    return {"height": height, "width": width, "encoding": encoding, "is_bigendian": 0, "step": width * channels,
-            "data": pixels.tobytes()}
+    code = CONVERSIONS[encoding]
+    return image_fields(np.ascontiguousarray(cv2.cvtColor(frame, code) if code is not None else frame), encoding)
 
 
 class CameraPublisherNode(Node):

@@ -9,8 +9,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-
-CHANNELS = {"mono8": 1, "rgb8": 3, "bgr8": 3}
+from socialdqn_msgs.camera import ENCODING_CHANNELS as CHANNELS
 
 
 class ImageError(ValueError):

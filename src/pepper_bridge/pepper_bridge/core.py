@@ -68,17 +68,24 @@ class BridgeCore:
         self._run(command, wall_ns)
 
     def _reject(self, command: RobotCommand, why: str) -> None:
-        self.publish(ActionStatus(id=command.id, command=command.command, state="rejected", stamp_ns=self.now_ns(),
+        self._publish_end(command, "rejected", why)
+
+    def _publish_end(self, command: RobotCommand, state: str, why: str) -> None:
+        """The bridge's own end of a command (rejected, or aborted on the backend's behalf)."""
+        self.publish(ActionStatus(id=command.id, command=command.command, state=state, stamp_ns=self.now_ns(),
                                   detail=why, backend=self.backend.name, request=command.request))
+
+    def _abort_current(self, why: str) -> RobotCommand:
+        command, self.current = self.current, None
+        self.issued.discard(command.id)  # a late status from the backend is then ignored
+        self._publish_end(command, "aborted", why)
+        return command
 
     def emergency_stop(self) -> str:
         """Abort the running command, stop the body, refuse commands until :meth:`resume`."""
         self.stopped = True
         if self.current is not None:
-            command, self.current = self.current, None
-            self.issued.discard(command.id)
-            self.publish(ActionStatus(id=command.id, command=command.command, state="aborted", stamp_ns=self.now_ns(),
-                                      detail="emergency stop", request=command.request, backend=self.backend.name))
+            self._abort_current("emergency stop")
         return self.backend.stop()
 
     def resume(self) -> str:
@@ -103,8 +110,5 @@ class BridgeCore:
         """Give up on a command the backend never finished (e.g. the simulator was restarted)."""
         if self.current is None or wall_ns - self.current_since < self.action_timeout_ns:
             return None
-        command, self.current = self.current, None
-        self.issued.discard(command.id)
-        self.publish(ActionStatus(id=command.id, command=command.command, state="aborted", stamp_ns=self.now_ns(),
-                                  detail="backend timed out", request=command.request, backend=self.backend.name))
+        command = self._abort_current("backend timed out")
         return f"{command.command} ({command.id}) timed out after {self.action_timeout_ns / 1e9:g} s; aborted"

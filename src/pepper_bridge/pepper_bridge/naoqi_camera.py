@@ -15,12 +15,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
+from socialdqn_msgs.camera import FRAME_ID
 from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
 
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
-from pepper_bridge.naoqi_params import declare_connection
+from pepper_bridge.naoqi_params import declare_connection, link_log
 
-FRAME_ID = "CameraTop_optical_frame"
 TOP_CAMERA, QVGA = 0, 1
 COLOR_SPACES = {"rgb8": (11, 3), "bgr8": (13, 3), "mono8": (0, 1)}  # kRGB, kBGR, kYuv (the Y plane: grey)
 
@@ -56,18 +56,10 @@ class NaoqiCameraNode(Node):
         self.camera_handle = ""
         self.publisher = self.create_publisher(Image, topics.CAMERA, QoSProfile(depth=10))
         self.bad = BadInputLog(self.get_logger())
-        self.link = NaoqiLink(url, user, password, [], lambda *_: None, self._subscribe, self._log)
+        self.link = NaoqiLink(url, user, password, [], lambda *_: None, self._subscribe, link_log(self))
         self.link.start()
         steady_timer(self, 1.0 / rate, self.on_timer)
         self.get_logger().info(f"naoqi_camera: {url}, top camera kQVGA {self.encoding} at {rate:g} fps")
-
-    def _log(self, level: str, message: str) -> None:
-        if level == "error":
-            self.get_logger().error(message)
-        elif level == "warn":
-            self.get_logger().warning(message)
-        else:
-            self.get_logger().info(message)
 
     def _subscribe(self) -> None:
         """After every (re)connection: a fresh ALVideoDevice subscription."""
@@ -83,6 +75,7 @@ class NaoqiCameraNode(Node):
             remote = self.link.service("ALVideoDevice").getImageRemote(self.camera_handle)
             fields = image_fields(remote, self.encoding)
         except (NotConnected, RuntimeError) as error:
+            self.link.note_failure(error)
             self.bad("no camera image from NAOqi", self.link.redact(str(error)))
             return
         except (CameraError, TypeError, ValueError) as error:

@@ -143,6 +143,17 @@ class NaoqiLink:
         self.drops += 1
         self.log("error", self.redact(f"NAOqi connection lost: {why}; reconnecting"))
 
+    def note_failure(self, error: Exception) -> None:
+        """A call failed: if the session is gone with it, reconnect (a remote error alone is not a drop)."""
+        with self.lock:
+            session = self.session
+        try:
+            alive = session is not None and session.isConnected()
+        except RuntimeError:
+            alive = False
+        if not alive:
+            self.mark_broken(str(error))
+
     def service(self, name: str) -> Any:
         with self.lock:
             session = self.session

@@ -13,6 +13,7 @@ import math
 
 import cv2
 import numpy as np
+from socialdqn_msgs.camera import image_fields as camera_image_fields
 
 from sim_human.config import SimConfig
 from sim_human.world import wrap_angle
@@ -137,7 +138,4 @@ def image_fields(gray: np.ndarray, encoding: str = "mono8") -> dict:
     """sensor_msgs/Image fields for a rendered grey frame, as ``mono8`` or (like naoqi_driver2) ``rgb8``."""
     if encoding not in IMAGE_ENCODINGS:
         raise ValueError(f"encoding must be one of {tuple(IMAGE_ENCODINGS)}, not {encoding!r}")
-    pixels = gray if encoding == "mono8" else np.repeat(gray[:, :, None], 3, axis=2)
-    height, width = gray.shape
-    return {"height": height, "width": width, "encoding": encoding, "is_bigendian": 0,
-            "step": width * IMAGE_ENCODINGS[encoding], "data": pixels.tobytes()}
+    return camera_image_fields(gray if encoding == "mono8" else np.repeat(gray[:, :, None], 3, axis=2), encoding)

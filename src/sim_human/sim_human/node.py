@@ -14,6 +14,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
+from socialdqn_msgs.camera import FRAME_ID
 from socialdqn_msgs.records import ActionStatus, RobotCommand, parse, split_ns
 from socialdqn_msgs.runtime import StartupError, declare, run_node
 from std_msgs.msg import Bool, String
@@ -88,7 +89,7 @@ class SimHumanNode(Node):
             if out.frame is not None:
                 image = Image(**image_fields(out.frame, self.encoding))
                 image.header.stamp = clock.clock
-                image.header.frame_id = "CameraTop_optical_frame"
+                image.header.frame_id = FRAME_ID
                 self.truth_pub.publish(String(data=out.truth.to_json()))
                 self.image_pub.publish(image)
             if out.hand_touch is not None:

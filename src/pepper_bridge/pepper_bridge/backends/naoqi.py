@@ -27,7 +27,7 @@ from std_msgs.msg import Bool, String
 from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody
 from pepper_bridge.choreography import Choreographer, Options, rest_pose
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
-from pepper_bridge.naoqi_params import declare_connection
+from pepper_bridge.naoqi_params import declare_connection, link_log
 from pepper_bridge.social_events import (
     GAZE_STARTS,
     GAZE_STOPS,
@@ -77,8 +77,9 @@ class NaoqiBackend:
         if self.options.look_mode == "head_pointing":
             node.create_subscription(String, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
         keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS] if p["gaze_source"] == "naoqi" else [])
+        self.log_any = link_log(node)  # usable from the action, link and poll threads alike
         self.link = NaoqiLink(self.url, p["user"], self._password, keys, self._on_event, self._on_connected,
-                              self._log_from_thread)
+                              self.log_any)
         self.link.start()
         self.worker = threading.Thread(target=self._work, name="naoqi-actions", daemon=True)
         self.worker.start()
@@ -145,15 +146,6 @@ class NaoqiBackend:
             except queue.Empty:
                 return
             callback()
-
-    def _log_from_thread(self, level: str, message: str) -> None:
-        # one call site per severity: rclpy refuses a severity change at the same site
-        if level == "error":
-            self.log.error(message)
-        elif level == "warn":
-            self.log.warning(message)
-        else:
-            self.log.info(message)
 
     def _status(self, command: RobotCommand, state: str, started_ns: int = 0, **fields: Any) -> None:
         status = Status(id=command.id, command=command.command, state=state,
@@ -254,8 +246,7 @@ class NaoqiBackend:
             self._status(command, "aborted", started, detail="cut short (emergency stop or reset)")
             return
         except (NotConnected, RuntimeError) as error:
-            if not self._session_alive():
-                self.link.mark_broken(str(error))
+            self.link.note_failure(error)
             self._status(command, "aborted", started, detail=self.link.redact(f"NAOqi call failed: {error}"))
             return
         finally:
@@ -264,24 +255,17 @@ class NaoqiBackend:
             if job.touched:
                 self._post(lambda: self.touch_pub.publish(Bool(data=False)))
         self.at_rest = action == "reset"
-        self._log_from_thread("info", f"{command.command}: {outcome.detail}")
+        self.log_any("info", f"{command.command}: {outcome.detail}")
         self._status(command, "finished", started, hand_touch=outcome.hand_touch, eye_gaze=outcome.eye_gaze,
                      detail=outcome.detail)
-
-    def _session_alive(self) -> bool:
-        session = self.link.session
-        try:
-            return session is not None and session.isConnected()
-        except RuntimeError:
-            return False
 
     def _rest(self, body: NaoqiBody, why: str) -> None:
         try:
             rest_pose(body)
             self.at_rest = True
-            self._log_from_thread("info", why)
+            self.log_any("info", why)
         except (Cancelled, NotConnected, RuntimeError) as error:
-            self._log_from_thread("error", self.link.redact(f"could not reach the rest pose: {error}"))
+            self.log_any("error", self.link.redact(f"could not reach the rest pose: {error}"))
 
     def _watchdog(self) -> None:
         idle = time.monotonic() - self.last_command
@@ -306,7 +290,7 @@ class NaoqiBackend:
                                          properties=[float(v) for v in values])
                 record.validate()
             except (NotConnected, RuntimeError, RecordError, TypeError, ValueError) as error:
-                self._log_from_thread("warn", self.link.redact(f"ALFaceCharacteristics: {error}"))
+                self.log_any("warn", self.link.redact(f"ALFaceCharacteristics: {error}"))
                 continue
             self._post(lambda record=record: self.expression_pub.publish(String(data=record.to_json())))
 
@@ -314,9 +298,8 @@ class NaoqiBackend:
 
     def stop(self) -> str:
         """Emergency stop (executor thread): cut the action short, end all motion, arms to rest."""
-        for job in (self.current,):
-            if job is not None:
-                job.cancel.set()
+        if self.current is not None:
+            self.current.cancel.set()
         while not self.jobs.empty():
             try:
                 self.jobs.get_nowait()

@@ -16,7 +16,6 @@ import random
 import shutil
 import tempfile
 from collections import defaultdict
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +31,7 @@ from socialdqn_agent.dataset import Step, load_steps
 from socialdqn_agent.network import FRAME_SIZE
 from socialdqn_agent.policy import EpsilonSchedule, Policy
 from socialdqn_agent.referee.errors import RefereeError
-from socialdqn_agent.referee.study import STUDY_FORMAT
+from socialdqn_agent.referee.study import STUDY_FORMAT, now_utc
 
 NUM_EMOTIONS = 4  # the paper's grouping: no_face, neutral, positive, negative
 RECORDED, RANDOM = "recorded", "random"
@@ -71,14 +70,11 @@ def _policy_names(runs: list[Path]) -> list[str]:
     return names
 
 
-def _greedy_actions(run: Path, states: list[tuple[np.ndarray, int]]) -> list[str]:
+def _greedy_actions(run: Path, inputs: list[tuple[np.ndarray, np.ndarray]]) -> list[str]:
+    """The run's greedy action on each (network frames, emotion one-hot) input."""
     network, _ = load_network(resolve_checkpoint(run), expect_emotions=NUM_EMOTIONS)
     policy = Policy(network, EpsilonSchedule())
-    actions = []
-    for gray_frames, emotion in states:
-        frames = np.stack([to_network_frame(frame, FRAME_SIZE) for frame in gray_frames])
-        actions.append(ACTIONS[int(np.argmax(policy.q_values(frames, one_hot(emotion, NUM_EMOTIONS))))])
-    return actions
+    return [ACTIONS[int(np.argmax(policy.q_values(frames, emotion)))] for frames, emotion in inputs]
 
 
 def export_study(bags: list[Path], out: Path, n: int = 100, seed: int = 0, runs: list[Path] | None = None,
@@ -107,8 +103,11 @@ def export_study(bags: list[Path], out: Path, n: int = 100, seed: int = 0, runs:
     choices: dict[str, list[str]] = {RECORDED: [ACTIONS[step.action] for step in picked]}
     random_rng = random.Random(f"{seed}-random")
     choices[RANDOM] = [random_rng.choice(ACTIONS) for _ in picked]
-    for name, run in zip(names, runs, strict=True):
-        choices[name] = _greedy_actions(run, states)
+    if runs:  # the network's view of each state, computed once for every policy
+        inputs = [(np.stack([to_network_frame(frame, FRAME_SIZE) for frame in gray_frames]),
+                   one_hot(emotion, NUM_EMOTIONS)) for gray_frames, emotion in states]
+        for name, run in zip(names, runs, strict=True):
+            choices[name] = _greedy_actions(run, inputs)
 
     classes = CLASS_NAMES[NUM_EMOTIONS]
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -132,7 +131,7 @@ def export_study(bags: list[Path], out: Path, n: int = 100, seed: int = 0, runs:
             })
         manifest = {
             "format": STUDY_FORMAT, "name": out.name,
-            "created": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"), "seed": seed,
+            "created": now_utc(), "seed": seed,
             "actions": list(ACTIONS), "emotion_classes": list(classes), "policies": list(choices),
             "policy_runs": {name: str(run) for name, run in zip(names, runs, strict=True)},
             "bags": [str(b) for b in bags], "transitions_available": len(steps), "scenarios": scenarios,

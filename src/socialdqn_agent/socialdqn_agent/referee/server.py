@@ -13,7 +13,6 @@ import json
 import random
 import threading
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +24,7 @@ from socialdqn_agent.referee.study import (
     NAME_RULE,
     REFEREE_NAME,
     load_manifest,
+    now_utc,
     write_json_atomic,
 )
 
@@ -59,11 +59,6 @@ def load_study(root: Path) -> Study:
     manifest = load_manifest(root)
     return Study(Path(root).resolve(), manifest["name"], tuple(manifest["actions"]),
                  {scenario["id"]: scenario for scenario in manifest["scenarios"]})
-
-
-def now_utc() -> str:
-    """The answers file's timestamp format, e.g. 2026-12-13T17:31:02Z."""
-    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def referee_order(study: Study, referee: str) -> list[str]:

@@ -12,6 +12,7 @@ import os
 import re
 import tempfile
 from collections.abc import Callable
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import IO, Any
 
@@ -26,6 +27,11 @@ SCENARIO_ID = re.compile(r"s[0-9]{3,}")  # use with fullmatch
 REFEREE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,31}")  # use with fullmatch; no path can be built from it
 NAME_RULE = "a letter, then up to 31 letters, digits, '_' or '-'"
 FRAMES = 8
+
+
+def now_utc() -> str:
+    """The study's timestamp format (manifest ``created``, answers ``time``), e.g. 2026-12-13T17:31:02Z."""
+    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def read_json(path: Path) -> dict[str, Any]:
