@@ -1,11 +1,19 @@
-"""Checkpoints: written atomically, validated on load so a wrong file fails with a clear reason."""
+"""Checkpoints: written atomically, validated on load so a wrong file fails with a clear reason.
+
+A checkpoint holds only tensors and plain values (dicts, lists, tuples, numbers, strings), so it is
+loaded with ``torch.load(weights_only=True)``: a file that would run code when unpickled, or that
+holds any other object, is refused instead of executed.
+"""
 
 from __future__ import annotations
 
 import os
+import pickle
+import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from socialdqn_agent.network import FRAME_SIZE, FRAMES, build_network
@@ -13,6 +21,8 @@ from socialdqn_agent.network import FRAME_SIZE, FRAMES, build_network
 FORMAT = "socialdqn-checkpoint"
 VERSION = 1
 CHECKPOINT_NAME = "checkpoint.pt"
+# how torch's weights-only unpickler names what it refused: a global (a function or class), or a type to build
+_FORBIDDEN = re.compile(r"GLOBAL (\S+)|got <class '([^']+)'>")
 
 
 class CheckpointError(ValueError):
@@ -34,6 +44,18 @@ def network_meta(social: bool, num_emotions: int) -> dict[str, Any]:
     return {"social": social, "num_emotions": num_emotions, "frames": FRAMES, "frame_size": FRAME_SIZE}
 
 
+def numpy_rng_state() -> list[Any]:
+    """numpy's global RNG state as plain values (its key array as a list), which weights-only loading accepts."""
+    name, key, position, has_gauss, gauss = np.random.get_state()
+    return [name, key.tolist(), position, has_gauss, gauss]
+
+
+def set_numpy_rng_state(state: list[Any]) -> None:
+    """The inverse of :func:`numpy_rng_state`."""
+    name, key, position, has_gauss, gauss = state
+    np.random.set_state((name, np.asarray(key, np.uint32), position, has_gauss, gauss))
+
+
 def save_checkpoint(path: Path, *, model_state: dict, meta: dict[str, Any], **extra: Any) -> None:
     atomic_torch_save({"format": FORMAT, "version": VERSION, "network": meta, "model": model_state, **extra}, path)
 
@@ -51,8 +73,13 @@ def resolve_checkpoint(run_or_checkpoint: str | Path) -> Path:
 def load_checkpoint(path: str | Path, device: str = "cpu") -> dict[str, Any]:
     path = resolve_checkpoint(path)
     try:
-        data = torch.load(path, map_location=device, weights_only=False)
+        data = torch.load(path, map_location=device, weights_only=True)
     except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
+        forbidden = _FORBIDDEN.search(str(error)) if isinstance(error, pickle.UnpicklingError) else None
+        if forbidden:
+            raise CheckpointError(f"{path} is refused: it holds {forbidden.group(1) or forbidden.group(2)}, not "
+                                  f"only tensors and plain values (checkpoints are never loaded with code)"
+                                  ) from None
         raise CheckpointError(f"{path} is not a readable checkpoint: {error}") from error
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a SocialDQN checkpoint (missing format tag)")

@@ -19,7 +19,14 @@ from sim_human.env import SocialEnv
 from sim_human.robot import ACTIONS
 from tqdm import tqdm
 
-from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint, network_meta, save_checkpoint
+from socialdqn_agent.checkpoint import (
+    CHECKPOINT_NAME,
+    load_checkpoint,
+    network_meta,
+    numpy_rng_state,
+    save_checkpoint,
+    set_numpy_rng_state,
+)
 from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.metrics import EVENT_KEYS, new_event_counts, record_events
@@ -82,7 +89,7 @@ class Trainer:
                 "actor_rng": self.rng.bit_generator.state,
                 "torch_rng": torch.get_rng_state(),
                 "python_rng": random.getstate(),
-                "numpy_rng": np.random.get_state(),
+                "numpy_rng": numpy_rng_state(),
             },
             config=self.config.raw,
         )
@@ -100,7 +107,7 @@ class Trainer:
         self.rng.bit_generator.state = state["actor_rng"]
         torch.set_rng_state(state["torch_rng"])
         random.setstate(state["python_rng"])
-        np.random.set_state(state["numpy_rng"])
+        set_numpy_rng_state(state["numpy_rng"])
         self.replay.load(self.run_dir / state["replay_file"])
         self._env_seeded = True
         _truncate_log(self.run_dir / LOG_NAME, self.episode)
