@@ -11,7 +11,7 @@ PRESET ?= fast
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 
-.PHONY: install run test lint bench paper clean
+.PHONY: install run test browser lint bench paper clean
 
 install: $(STAMP)
 
@@ -32,8 +32,12 @@ run: $(STAMP)
 paper: PRESET = paper
 paper: run
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(BIN)/python -m pytest
+
+# Debian's chromium and chromedriver for the referee page's browser tests (installed when missing).
+browser:
+	@tools/ensure-browser.sh
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
