@@ -60,11 +60,70 @@ def test_primary_tables_equal_the_long_csv(tables: ReactionTables) -> None:
                     for a in PERCEIVED_ACTIONS for b in DISTANCE_BANDS}
 
 
+# SimDRLSR's enum InteractionType: the row order of every table file, which the simulator reads by position.
+INTERACTION_TYPE = ["WaitClose", "WaitMiddle", "WaitFar", "LookClose", "LookMiddle", "LookFar",
+                    "WaveClose", "WaveMiddle", "WaveFar", "HSClose", "HSMiddle", "HSFar"]
+
+
 def test_row_index_follows_the_simulator_enum() -> None:
-    labels = [ROW_PREFIX[a] + b.capitalize() for a in PERCEIVED_ACTIONS for b in DISTANCE_BANDS]
-    assert labels[:4] == ["WaitClose", "WaitMiddle", "WaitFar", "LookClose"]
-    for index, (action, band) in enumerate((a, b) for a in PERCEIVED_ACTIONS for b in DISTANCE_BANDS):
-        assert row_index(action, band) == index
+    assert row_index("wait", "close") == 0 and row_index("look", "close") == 3
+    assert row_index("wave", "far") == 8 and row_index("handshake", "middle") == 10
+    for action, prefix in ROW_PREFIX.items():
+        for band in ("close", "middle", "far"):
+            assert INTERACTION_TYPE[row_index(action, band)] == prefix + band.capitalize()
+
+
+def shipped_table_files() -> list[Path]:
+    return sorted((data_dir() / "tables").rglob("*.csv"))
+
+
+def test_every_shipped_table_lists_its_rows_in_enum_order() -> None:
+    """The loader ignores the labels (as the simulator does), so a file with moved rows would be misread."""
+    files = shipped_table_files()
+    assert len(files) == 10  # the nine tables and the ad04963 Neutral/engaged version
+    for path in files:
+        with open(path, newline="") as handle:
+            labels = [row[0] for row in csv.reader(handle, delimiter=";")][1:]
+        assert labels == INTERACTION_TYPE, path
+
+
+# The primary rows that do not sum to 100, copied from SimDRLSR's files, with the probabilities its
+# cumulative sampler gives them (worked out by hand: the first four columns as cumulative thresholds,
+# Handshake forced to the remainder).
+ROWS_NOT_SUMMING_TO_100 = {
+    ("neutral", "human_notengd", "look", "close"): ((40.0, 0.0, 30.0, 20.0, 0.0), (0.4, 0.0, 0.3, 0.2, 0.1)),
+    ("positive", "human_notengd", "look", "close"): ((40.0, 0.0, 30.0, 20.0, 0.0), (0.4, 0.0, 0.3, 0.2, 0.1)),
+    ("positive", "robot_notengd", "look", "close"): ((20.0, 20.0, 0.0, 0.0, 0.0), (0.2, 0.2, 0.0, 0.0, 0.6)),
+    ("positive", "robot_notengd", "handshake", "close"): ((20.0, 80.0, 20.0, 0.0, 0.0), (0.2, 0.8, 0.0, 0.0, 0.0)),
+    ("negative", "engaged", "look", "close"): ((40.0, 20.0, 30.0, 0.0, 0.0), (0.4, 0.2, 0.3, 0.0, 0.1)),
+}
+# A few ordinary rows, also copied from SimDRLSR's files.
+ORDINARY_ROWS = {
+    ("neutral", "engaged", "wave", "middle"): (15.0, 0.0, 5.0, 80.0, 0.0),
+    ("neutral", "engaged", "handshake", "close"): (25.0, 0.0, 0.0, 0.0, 75.0),
+    ("positive", "robot_notengd", "wait", "close"): (20.0, 80.0, 0.0, 0.0, 0.0),
+    ("positive", "robot_notengd", "wave", "close"): (20.0, 40.0, 40.0, 0.0, 0.0),
+}
+
+
+@pytest.mark.parametrize("key", list(ROWS_NOT_SUMMING_TO_100), ids="-".join)
+def test_rows_that_do_not_sum_to_100_and_their_sampled_probabilities(tables: ReactionTables, key) -> None:
+    percent, probabilities = ROWS_NOT_SUMMING_TO_100[key]
+    assert tables.row(*key) == percent
+    assert effective_probabilities(percent) == pytest.approx(probabilities, abs=1e-12)
+
+
+def test_only_those_primary_rows_do_not_sum_to_100(tables: ReactionTables) -> None:
+    off = {(g, m, a, b) for g in EMOTION_GROUPS for m in TABLE_MODES for a in PERCEIVED_ACTIONS
+           for b in DISTANCE_BANDS if sum(tables.row(g, m, a, b)) != 100.0}
+    assert off == set(ROWS_NOT_SUMMING_TO_100)
+
+
+@pytest.mark.parametrize("key", list(ORDINARY_ROWS), ids="-".join)
+def test_ordinary_rows_are_the_simulators(tables: ReactionTables, key) -> None:
+    assert tables.row(*key) == ORDINARY_ROWS[key]
+    assert effective_probabilities(ORDINARY_ROWS[key]) == pytest.approx(
+        tuple(v / 100 for v in ORDINARY_ROWS[key]), abs=1e-12)
 
 
 @pytest.mark.parametrize("status", ["primary", "alternate_version"])
@@ -89,19 +148,6 @@ def test_alternate_load_matches_the_alternate_csv_rows() -> None:
     for row in long_rows("alternate_version"):
         assert alternate.row("neutral", "engaged", row["robot_action"], row["distance_band"]) == values(
             row, PERCENT_COLUMNS)
-
-
-def test_row_under_100_gives_handshake_the_remainder(tables: ReactionTables) -> None:
-    row = tables.row("neutral", "human_notengd", "look", "close")
-    assert row == (40.0, 0.0, 30.0, 20.0, 0.0)
-    assert effective_probabilities(row) == pytest.approx((0.4, 0.0, 0.3, 0.2, 0.1))
-    assert effective_probabilities((20.0, 20.0, 0.0, 0.0, 0.0)) == pytest.approx((0.2, 0.2, 0.0, 0.0, 0.6))
-
-
-def test_row_over_100_truncates_later_columns(tables: ReactionTables) -> None:
-    row = tables.row("positive", "robot_notengd", "handshake", "close")
-    assert row == (20.0, 80.0, 20.0, 0.0, 0.0)
-    assert effective_probabilities(row) == pytest.approx((0.2, 0.8, 0.0, 0.0, 0.0))
 
 
 def test_handshake_file_value_is_ignored_by_the_sampler() -> None:
