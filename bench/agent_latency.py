@@ -23,7 +23,7 @@ from _common import machine
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals
+from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals
 from std_msgs.msg import String
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,7 +58,7 @@ def main() -> int:
         state["request"] = EpisodeRequest.from_json(msg.data).request
 
     def on_action(msg: String) -> None:
-        state["action"], state["t_action"] = msg.data, time.perf_counter()
+        state["action"], state["t_action"] = ActionCommand.from_json(msg.data), time.perf_counter()
 
     node.create_subscription(String, topics.EPISODE, on_episode, reliable)
     node.create_subscription(String, topics.ACTION, on_action, QoSProfile(depth=10))
@@ -103,9 +103,10 @@ def main() -> int:
         else:
             latencies.append((state["t_action"] - t_sent) * 1e3)
         counter += 1
-        status(state["action"], "started")
+        command = state["action"]
+        status(command.action, "started", request=command.id)
         now += 3 * S
-        status(state["action"], "finished")
+        status(command.action, "finished", request=command.id)
         spin_until(lambda: False, 0.02)  # as on the robot, frames come after the finish (topics are not ordered)
     node.destroy_node()
     rclpy.shutdown()

@@ -24,7 +24,7 @@ from _common import machine
 from pepper_bridge.standin import NaoqiStandIn
 from rclpy.qos import QoSProfile
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus
+from socialdqn_msgs.records import ActionCommand, ActionStatus
 from std_msgs.msg import String
 
 FIRST_CALL = {"look": ("ALBasicAwareness", "setEngagementMode"), "handshake": ("ALMotion", "angleInterpolation"),
@@ -79,7 +79,8 @@ def main() -> int:
                 seen = len(arrivals.get(key, []))
                 done = len(finished)
                 sent = time.monotonic()
-                action_pub.publish(String(data=name))
+                action_pub.publish(String(data=ActionCommand(id=f"bench-{done}", action=name,
+                                                             agent="bench").to_json()))
                 with arrived:
                     if not arrived.wait_for(lambda key=key, seen=seen: len(arrivals.get(key, [])) > seen, timeout=10):
                         raise RuntimeError(f"{name}: no {key} call within 10 s; statuses {finished[done:]}")

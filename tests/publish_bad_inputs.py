@@ -8,7 +8,7 @@ import time
 import rclpy
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
-from socialdqn_msgs import topics
+from socialdqn_msgs import qos, topics
 from std_msgs.msg import String
 
 
@@ -31,6 +31,7 @@ BAD = [
      3),
     (String, topics.SIM_COMMAND, String(data="{}"), 1),
     (String, topics.ACTION, String(data="dance"), 3),
+    (String, topics.ACTION, String(data=f'{{"id": "g-1", "action": "{"x" * 10_000}", "agent": "g"}}'), 3),
     (String, topics.EPISODE, String(data="[1, 2]"), 3),
 ]
 
@@ -38,7 +39,9 @@ BAD = [
 def main() -> int:
     rclpy.init()
     node = rclpy.create_node("bad_inputs")
-    publishers = [(node.create_publisher(kind, topic, QoSProfile(depth=10)), msg, n) for kind, topic, msg, n in BAD]
+    agent_topics = (topics.ACTION, topics.EPISODE)  # published as the agent does: the recorder expects its QoS
+    publishers = [(node.create_publisher(kind, topic, qos.agent_output() if topic in agent_topics else
+                                         QoSProfile(depth=10)), msg, n) for kind, topic, msg, n in BAD]
     deadline = time.monotonic() + 10.0
     while time.monotonic() < deadline and any(p.get_subscription_count() < n for p, _, n in publishers):
         rclpy.spin_once(node, timeout_sec=0.1)

@@ -8,7 +8,7 @@ import torch
 from sim_human.reward import RewardTable, step_outcome
 from socialdqn_agent.agent_loop import ACTING, COLLECTING, RESETTING, AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
-from socialdqn_msgs.records import ActionStatus, FrameSignals
+from socialdqn_msgs.records import ActionCommand, ActionStatus, FrameSignals
 
 S = 1_000_000_000
 
@@ -30,24 +30,30 @@ class ConstantNet(torch.nn.Module):
 class Harness:
     def __init__(self, q=(0.0, 0.0, 0.0, 1.0), **config) -> None:
         self.net = ConstantNet(list(q))
-        self.actions: list[str] = []
+        self.commands: list[ActionCommand] = []
         self.episodes: list = []
         self.steps: list = []
         self.logs: list[tuple[str, str]] = []
-        callbacks = Callbacks(lambda name, d: self.actions.append(name), self.episodes.append, self.steps.append,
-                              lambda level, text: self.logs.append((level, text)))
+        callbacks = Callbacks(lambda command, d: self.commands.append(command), self.episodes.append,
+                              self.steps.append, lambda level, text: self.logs.append((level, text)))
         self.loop = AgentLoop(LoopConfig(**config), Policy(self.net, EpsilonSchedule()), RewardTable(), callbacks,
                               token="atest")
         self.wall = 0.0
         self.now = 100 * S
         self.counter = 0
 
+    @property
+    def actions(self) -> list[str]:
+        return [command.action for command in self.commands]
+
     def status(self, command: str, state: str, **extra) -> None:
+        """A bridge status; an action's answers the agent's latest command unless ``request`` says otherwise."""
+        extra.setdefault("request", self.commands[-1].id if command != "reset" and self.commands else "")
         self.loop.on_status(ActionStatus(id=extra.pop("id", f"b-{self.counter}"), command=command, state=state,
                                          stamp_ns=self.now, **extra), self.wall)
 
     def reset(self) -> None:
-        self.status("reset", "finished", request=self.loop.request)
+        self.status("reset", "finished", request=self.loop.request.request)
 
     def frames(self, seconds: float, expression: str = "happy", step_s: float = 0.1) -> None:
         """Camera frames and their signals every ``step_s`` of sim time."""
@@ -69,7 +75,7 @@ class Harness:
 def test_state_is_eight_frames_one_second_apart_after_the_reset() -> None:
     h = Harness()
     h.loop.start(0.0)
-    assert h.loop.phase == RESETTING and h.episodes[0].request == "atest:1"
+    assert h.loop.phase == RESETTING and h.episodes[0].request == "atest:1" and h.episodes[0].agent == "atest"
     h.status("reset", "finished", request="someone-else:1")  # not ours: ignored
     assert h.loop.phase == RESETTING
     reset_at = h.now
@@ -179,15 +185,43 @@ def test_frames_older_than_the_action_end_are_ignored() -> None:
     assert h.actions == [] and h.loop.phase == COLLECTING
 
 
-def test_statuses_of_other_actions_are_ignored() -> None:
+def test_every_command_has_its_own_id_and_a_stale_status_is_ignored() -> None:
+    """Two handshakes in a row: the first one's statuses, delivered again late, must not end the second."""
     h = Harness()
     h.loop.start(0.0)
     h.reset()
     h.frames(8.0)
-    h.status("wave", "finished", id="old")
+    first = h.commands[0]
+    assert (first.action, first.agent) == ("handshake", "atest") and first.id.startswith("atest")
+    h.status("handshake", "started", id="b-1")
+    h.now += 3 * S
+    h.status("handshake", "finished", id="b-1")
+    h.frames(8.0)
+    second = h.commands[1]
+    assert second.action == "handshake" and second.id != first.id
+    for state in ("started", "finished"):  # the first command's statuses again, and another agent's
+        h.status("handshake", state, id="b-1", request=first.id)
+        h.status("handshake", state, id="x-9", request="aother-1")
     assert h.loop.phase == ACTING
-    h.run_action()
+    h.status("handshake", "started", id="b-2")
+    h.now += 3 * S
+    h.status("handshake", "finished", id="b-2")
     assert h.loop.phase == COLLECTING
+    h.frames(8.0)
+    assert [(r.step, r.action_id) for r in h.steps] == [(1, "b-1"), (2, "b-2")]
+
+
+def test_a_refused_reset_is_said_once_and_the_same_request_asked_again() -> None:
+    """Another agent drives the robot: the bridge rejects our reset; we neither spam nor skip episodes."""
+    h = Harness(reset_timeout_s=1.0)
+    h.loop.start(0.0)
+    for k in range(3):
+        h.status("reset", "rejected", request="atest:1", detail="agent aother drives this robot")
+        h.loop.watchdog(1.5 * (k + 1))
+    assert [e.request for e in h.episodes] == ["atest:1"] * 4
+    assert [level for level, _ in h.logs] == ["error"] and "aother drives this robot" in h.logs[0][1]
+    h.status("reset", "finished", request="atest:1")
+    assert h.loop.phase == COLLECTING and h.loop.episode == 1
 
 
 def test_epsilon_schedule_is_linear_and_validated() -> None:
@@ -225,7 +259,7 @@ def test_frames_that_arrive_before_the_finished_status_are_still_used() -> None:
     h = Harness()
     h.loop.start(0.0)
     reset_at = h.now
-    request = h.loop.request
+    request = h.loop.request.request
     h.frames(2.5)  # frames 1 s and 2 s after the reset arrive first ...
     h.loop.on_status(ActionStatus(id="r", command="reset", state="finished", stamp_ns=reset_at, request=request),
                      h.wall)  # ... then the reset's status

@@ -96,12 +96,14 @@ def test_bad_input_is_logged_and_survived(graph: Graph) -> None:
         "socialdqn_agent": ["unsupported encoding 'yuv422'", "image is 100x100, expected 320x240",
                             "do not fit", "frame_signals: not JSON", "unknown expression 'grumpy'"],
         "hri_perception": ["unsupported encoding", "dropping ground truth"],
-        "pepper_bridge": ["unknown action 'dance'", "ignoring episode request"],
+        "pepper_bridge": ["ignoring action: action_command: not JSON", "ignoring episode request",
+                          "characters in all)"],
         "sim_human": ["ignoring robot command"],
     }
     for name, needles in expected.items():
         wait_for(lambda name=name, needles=needles: all(n in graph.logs(name) for n in needles), 15,
                  f"{name} to log {needles}")
+    assert "x" * 400 not in graph.logs("pepper_bridge")  # the 10 KB garbage action is not repeated in full
     wait_for(lambda: graph.steps() >= before + 3, 60, "3 more steps after the bad input")
     assert all(node.process.poll() is None for node in graph.nodes.values())
 

@@ -24,7 +24,7 @@ from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from skimage import data
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, NaoqiExpression
+from socialdqn_msgs.records import ActionCommand, ActionStatus, NaoqiExpression
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 
@@ -72,19 +72,26 @@ class Ros(RosProbe):
         super().__init__("naoqi_bridge_test", domain)
         self.domain = domain
         self.action_pub = self.node.create_publisher(String, topics.ACTION, 10)
+        self.sent = 0
         self.statuses = self.collect(String, topics.ACTION_STATUS)
         self.touches = self.collect(Bool, topics.HAND_TOUCH)
         self.looking = self.collect(Bool, topics.LOOKING_AT_ROBOT)
 
+    def send(self, action: str) -> ActionCommand:
+        """Publish one action command as the agent does, with an id of its own."""
+        self.sent += 1
+        command = ActionCommand(id=f"test-{self.sent}", action=action, agent="test")
+        self.action_pub.publish(String(data=command.to_json()))
+        return command
+
     def act(self, action: str, timeout: float = 20.0) -> ActionStatus:
         """Send one action and return its final status (finished, rejected or aborted)."""
-        seen = len(self.statuses)
-        self.action_pub.publish(String(data=action))
+        command = self.send(action)
 
         def final():
-            for msg in self.statuses[seen:]:
+            for msg in self.statuses:
                 status = ActionStatus.from_json(msg.data)
-                if status.command == action and status.state != "started":
+                if status.request == command.id and status.state != "started":
                     return status
             return None
         return self.until(final, f"{action} to end", timeout)
@@ -154,7 +161,7 @@ def test_wave_success_is_someone_looking_at_the_robot(bridge, ros):
 
 def test_emergency_stop_stops_motion_and_refuses_actions_until_resume(bridge, ros):
     seen = len(ros.statuses)
-    ros.action_pub.publish(String(data="handshake"))
+    ros.send("handshake")
     ros.until(lambda: any(ActionStatus.from_json(m.data).state == "started" for m in ros.statuses[seen:]),
               "the handshake to start")
     kills_before = len(bridge.calls("ALMotion", "killAll"))
@@ -247,8 +254,9 @@ def test_safety_settings_are_opt_in_and_restored_on_exit(tmp_path):
 
 
 def test_unknown_action_and_backend_errors_are_reported(bridge, ros):
-    ros.action_pub.publish(String(data="dance"))
-    wait_for(lambda: "unknown action 'dance'" in bridge.process.text(), 10, "the bridge to log the bad action")
+    ros.action_pub.publish(String(data='{"id": "t-0", "action": "dance", "agent": "test"}'))
+    wait_for(lambda: "action_command.action must be one of" in bridge.process.text(), 10,
+             "the bridge to log the bad action")
     assert bridge.process.process.poll() is None
 
 

@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from socialdqn_msgs.runtime import StartupError, declare, declare_text
+from socialdqn_msgs.runtime import StartupError, declare, declare_text, leveled_log
 
 from pepper_bridge.naoqi_link import naoqi_url
 
@@ -16,17 +16,7 @@ PASSWORD_ENV = "NAOQI_PASSWORD"
 
 def link_log(node: Node) -> Callable[[str, str], None]:
     """The ``(level, message)`` log a :class:`NaoqiLink` writes to, as the node's logger."""
-    logger = node.get_logger()
-
-    def log(level: str, message: str) -> None:
-        # one call site per severity: rclpy refuses a severity change at the same site
-        if level == "error":
-            logger.error(message)
-        elif level == "warn":
-            logger.warning(message)
-        else:
-            logger.info(message)
-    return log
+    return leveled_log(node.get_logger())
 
 
 def declare_connection(node: Node) -> tuple[str, str, str, str]:

@@ -8,8 +8,8 @@ import time
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, EpisodeRequest, parse
-from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
+from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, parse
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
@@ -25,7 +25,9 @@ class BridgeNode(Node):
         timeout = declare(self, "action_timeout_s", 20.0, "wall seconds before an unfinished command is aborted")
         reliable = QoSProfile(depth=100)
         self.status_pub = self.create_publisher(String, topics.ACTION_STATUS, reliable)
-        self.core = BridgeCore(self.publish_status, lambda: self.get_clock().now().nanoseconds, timeout)
+        self.core = BridgeCore(self.publish_status, lambda: self.get_clock().now().nanoseconds, timeout,
+                               agents_on_graph=lambda: self.count_publishers(topics.EPISODE))
+        self.bad_input = BadInputLog(self.get_logger())
         if backend == "sim":
             from pepper_bridge.backends.sim import SimBackend
 
@@ -47,15 +49,19 @@ class BridgeNode(Node):
         self.status_pub.publish(String(data=status.to_json()))
 
     def on_action(self, msg: String) -> None:
-        error = self.core.on_action(msg.data, time.monotonic_ns())
-        if error:
-            self.get_logger().error(f"ignoring action: {error}")
+        action = parse(ActionCommand, msg.data, lambda error: self.bad_input("ignoring action", error))
+        if action is not None:
+            self.log_agent(self.core.on_action(action, time.monotonic_ns()))
 
     def on_episode(self, msg: String) -> None:
-        request = parse(EpisodeRequest, msg.data,
-                        lambda error: self.get_logger().error(f"ignoring episode request: {error}"))
+        request = parse(EpisodeRequest, msg.data, lambda error: self.bad_input("ignoring episode request", error))
         if request is not None:
-            self.core.on_episode(request, time.monotonic_ns())
+            self.log_agent(self.core.on_episode(request, time.monotonic_ns()))
+
+    def log_agent(self, note: str | None) -> None:
+        """The core's one line when another agent is refused or takes over."""
+        if note:
+            self.get_logger().warning(note)
 
     def on_watchdog(self) -> None:
         warning = self.core.check_timeout(time.monotonic_ns())
@@ -63,8 +69,8 @@ class BridgeNode(Node):
             self.get_logger().warning(warning)
 
     def on_emergency_stop(self, _: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        response.message = self.core.emergency_stop()
-        response.success = "could not" not in response.message
+        result = self.core.emergency_stop()
+        response.success, response.message = result.stopped, result.detail
         self.get_logger().error(f"EMERGENCY STOP: {response.message}; commands refused until {topics.RESUME}")
         return response
 

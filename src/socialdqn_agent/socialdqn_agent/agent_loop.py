@@ -21,7 +21,7 @@ from sim_human.camera import to_network_frame
 from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
 from sim_human.reward import RewardTable, step_outcome
 from sim_human.robot import ACTIONS
-from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, StateRecord, StepRecord
+from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StateRecord, StepRecord
 
 from socialdqn_agent.policy import SAFE_ACTION, Decision, Policy
 
@@ -56,14 +56,15 @@ class Pending:
     name: str
     decision: Decision
     state: StateRecord | None = None
-    action_id: str = ""
+    command_id: str = ""  # ours, echoed as ``request`` in the action's statuses
+    action_id: str = ""  # the bridge's
     started_ns: int = 0
     finished: ActionStatus | None = None
 
 
 @dataclass
 class Callbacks:
-    publish_action: Callable[[str, Decision], None]
+    publish_action: Callable[[ActionCommand, Decision], None]
     publish_episode: Callable[[EpisodeRequest], None]
     publish_step: Callable[[StepRecord], None]
     log: Callable[[str, str], None]  # (level, message)
@@ -92,7 +93,9 @@ class AgentLoop:
         self.step = 0
         self.phase = RESETTING
         self.phase_since = 0.0
-        self.request = ""
+        self.request: EpisodeRequest | None = None
+        self.refusal = ""  # why the bridge last refused our reset ("" = it did not)
+        self.commands = 0
         self.pending: Pending | None = None
         self.collection: _Collection | None = None
         self.recent: deque[tuple[int, np.ndarray]] = deque(maxlen=RECENT_FRAMES)
@@ -115,36 +118,44 @@ class AgentLoop:
         self.newest_frame_ns = -1
         self.recent.clear()
         self.phase, self.phase_since = RESETTING, wall
-        self.request = f"{self.token}:{self.episode}"
-        self.out.publish_episode(EpisodeRequest(request=self.request, episode=self.episode, reason=reason))
+        self.refusal = ""
+        self.request = EpisodeRequest(request=f"{self.token}:{self.episode}", episode=self.episode, reason=reason,
+                                      agent=self.token)
+        self.out.publish_episode(self.request)
 
     # --- inputs ---
     def on_status(self, status: ActionStatus, wall: float) -> None:
+        """Statuses are matched on the id of our own request, so an earlier command's late status, or
+        another agent's, is never taken for the current one's."""
         if self.phase == RESETTING:
-            if status.command == "reset" and status.request == self.request and status.state == "finished":
-                self._begin_collecting(status.stamp_ns, wall)
+            if self.request is not None and status.request == self.request.request:
+                self._on_reset_status(status, wall)
             return
         pending = self.pending
-        if self.phase != ACTING or pending is None or status.command != pending.name:
+        if self.phase != ACTING or pending is None or status.request != pending.command_id:
             return
-        if not pending.action_id:
-            if status.state == "started":
-                pending.action_id, pending.started_ns = status.id, status.stamp_ns
-            elif status.state == "rejected":
-                self.out.log("warn", f"{pending.name} rejected by the bridge ({status.detail}); new episode")
-                self.request_reset("action rejected", wall)
-            return
-        if status.id != pending.action_id:
-            return
-        if status.state == "finished":
+        if status.state == "started":
+            pending.action_id, pending.started_ns = status.id, status.stamp_ns
+        elif status.state == "finished":
             if pending.state is None:  # the stale-input wait is over: start afresh
                 self.request_reset("stale input", wall)
                 return
+            pending.action_id = pending.action_id or status.id  # its started status may have been lost
+            pending.started_ns = pending.started_ns or status.started_ns
             pending.finished = status
             self._begin_collecting(status.stamp_ns, wall)
-        elif status.state in ("aborted", "rejected"):
-            self.out.log("warn", f"{pending.name} {status.state} ({status.detail}); new episode")
+        else:
+            self.out.log("warn", f"{pending.name} {status.state} by the bridge ({status.detail}); new episode")
             self.request_reset(f"action {status.state}", wall)
+
+    def _on_reset_status(self, status: ActionStatus, wall: float) -> None:
+        if status.state == "finished":
+            self._begin_collecting(status.stamp_ns, wall)
+        elif status.state in ("rejected", "aborted") and status.detail != self.refusal:
+            # e.g. another agent drives the robot, or an emergency stop: said once, then asked again quietly
+            self.refusal = status.detail
+            self.out.log("error", f"the bridge refused our reset: {status.detail}; asking again every "
+                                  f"{self.config.reset_timeout_s:g} s")
 
     def wants_frame(self, stamp_ns: int) -> bool:
         c = self.collection
@@ -187,6 +198,10 @@ class AgentLoop:
     def watchdog(self, wall: float) -> None:
         waited = wall - self.phase_since
         if self.phase == RESETTING and waited > self.config.reset_timeout_s:
+            if self.refusal:  # the same request again: a refused episode never began
+                self.phase_since = wall
+                self.out.publish_episode(self.request)
+                return
             self.out.log("warn", f"no answer to the reset after {waited:.1f} s (bridge or simulator down?); retrying")
             self.request_reset("reset timed out", wall)
         elif self.phase == ACTING and waited > self.config.action_timeout_s:
@@ -241,9 +256,12 @@ class AgentLoop:
         self._publish(Pending(ACTIONS[decision.action], decision, state), wall)
 
     def _publish(self, pending: Pending, wall: float) -> None:
+        self.commands += 1
+        pending.command_id = f"{self.token}-{self.commands}"
         self.pending = pending
         self.phase, self.phase_since = ACTING, wall
-        self.out.publish_action(pending.name, pending.decision)
+        self.out.publish_action(ActionCommand(id=pending.command_id, action=pending.name, agent=self.token),
+                                pending.decision)
 
     def _report(self, pending: Pending, next_state: StateRecord) -> bool:
         """Publish the finished step; True when it ended the episode."""

@@ -14,11 +14,19 @@ import uuid
 import torch
 from hri_perception.images import ImageError, image_to_gray
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, EpisodeRequest, FrameSignals, StepRecord, parse, time_ns
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
+from socialdqn_msgs import qos, topics
+from socialdqn_msgs.records import (
+    ActionCommand,
+    ActionStatus,
+    EpisodeRequest,
+    FrameSignals,
+    StepRecord,
+    parse,
+    time_ns,
+)
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, leveled_log, run_node, steady_timer
 from std_msgs.msg import Float32MultiArray, String
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
@@ -76,33 +84,33 @@ class AgentNode(Node):
         except (CheckpointError, ConfigError, ValueError) as error:
             raise StartupError(f"socialdqn_agent cannot start: {error}") from error
         self.expect_size = (width, height) if width and height else None
-        reliable = QoSProfile(depth=100)
-        self.action_pub = self.create_publisher(String, topics.ACTION, QoSProfile(depth=10))
-        self.q_pub = self.create_publisher(Float32MultiArray, topics.Q_VALUES, QoSProfile(depth=10))
-        # latched, so a recorder that joins late (or restarts) still gets the recent steps
-        self.step_pub = self.create_publisher(String, topics.STEP, QoSProfile(
-            depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        self.episode_pub = self.create_publisher(String, topics.EPISODE, reliable)
+        # all transient local: a recorder that starts with the agent, or joins later, still gets the first ones
+        self.action_pub = self.create_publisher(String, topics.ACTION, qos.agent_output())
+        self.q_pub = self.create_publisher(Float32MultiArray, topics.Q_VALUES, qos.agent_output())
+        self.step_pub = self.create_publisher(String, topics.STEP, qos.agent_output())
+        self.episode_pub = self.create_publisher(String, topics.EPISODE, qos.agent_output())
         self.loop = AgentLoop(loop_config, policy, config.rewards,
-                              Callbacks(self.publish_action, self.publish_episode, self.publish_step, self.log),
+                              Callbacks(self.publish_action, self.publish_episode, self.publish_step,
+                                        leveled_log(self.get_logger())),
                               token=f"a{uuid.uuid4().hex[:6]}")
         image_qos = QoSProfile(depth=20)
         image_qos.reliability = (ReliabilityPolicy.RELIABLE if camera_qos == "reliable"
                                  else ReliabilityPolicy.BEST_EFFORT)
         self.create_subscription(Image, topics.CAMERA, self.on_image, image_qos)
         self.create_subscription(String, topics.FRAME_SIGNALS, self.on_signals, QoSProfile(depth=1000))
-        self.create_subscription(String, topics.ACTION_STATUS, self.on_status, reliable)
+        self.create_subscription(String, topics.ACTION_STATUS, self.on_status, QoSProfile(depth=100))
         self.started = False
         self.bad_input = BadInputLog(self.get_logger())
         steady_timer(self, 0.05, self.on_watchdog)
         self.get_logger().info(
-            f"acting with {source}: {type(policy.network).__name__}, {config.env.num_emotion_classes} emotion "
-            f"classes, max {loop_config.max_steps} steps, epsilon {schedule.start:g}->{schedule.end:g} over "
-            f"{schedule.decay_steps} decisions, frames every {interval:g} s")
+            f"agent {self.loop.token} acting with {source}: {type(policy.network).__name__}, "
+            f"{config.env.num_emotion_classes} emotion classes, max {loop_config.max_steps} steps, "
+            f"epsilon {schedule.start:g}->{schedule.end:g} over {schedule.decay_steps} decisions, "
+            f"frames every {interval:g} s")
 
     # --- outputs ---
-    def publish_action(self, name: str, decision: Decision) -> None:
-        self.action_pub.publish(String(data=name))
+    def publish_action(self, command: ActionCommand, decision: Decision) -> None:
+        self.action_pub.publish(String(data=command.to_json()))
         self.q_pub.publish(Float32MultiArray(data=[float(q) for q in decision.q_values]))
 
     def publish_episode(self, request: EpisodeRequest) -> None:
@@ -113,10 +121,6 @@ class AgentNode(Node):
         end = " (episode end)" if record.terminated or record.truncated else ""
         self.get_logger().info(f"episode {record.episode} step {record.step}: {record.action} "
                                f"reward {record.reward:+.2f}{end}")
-
-    def log(self, level: str, message: str) -> None:
-        logger = self.get_logger()
-        {"warn": logger.warning, "error": logger.error}.get(level, logger.info)(message)
 
     # --- inputs ---
     def on_image(self, msg: Image) -> None:

@@ -14,12 +14,21 @@ from functools import cache
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
 ROBOT_COMMANDS = ("wait", "look", "wave", "handshake", "reset")
+SOCIAL_ACTIONS = ROBOT_COMMANDS[:4]
 STATUS_STATES = ("started", "finished", "rejected", "aborted")
 UINT32_MAX = 2**32 - 1
 
 
+MAX_LOGGED_CHARS = 300  # of a bad message's own text: a 10 KB garbage string is not repeated in full
+
+
 class RecordError(ValueError):
     """A wire record that cannot be used, with the reason."""
+
+
+def capped(text: str, limit: int = MAX_LOGGED_CHARS) -> str:
+    """``text`` cut to ``limit`` characters, saying how long it was (for log lines about bad input)."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters in all)"
 
 
 R = TypeVar("R", bound="Record")
@@ -171,13 +180,31 @@ class ActionStatus(Record):
     eye_gaze: bool = False
     detail: str = ""
     backend: str = ""
-    request: str = ""  # echoed from the episode request that caused a reset, so its sender knows it
+    request: str = ""  # the id of the agent's action command or episode request this status answers
 
     def validate(self) -> None:
         if self.command not in ROBOT_COMMANDS:
             raise RecordError(f"action_status.command must be one of {ROBOT_COMMANDS}, not {self.command!r}")
         if self.state not in STATUS_STATES:
             raise RecordError(f"action_status.state must be one of {STATUS_STATES}, not {self.state!r}")
+
+
+@dataclass
+class ActionCommand(Record):
+    """agent -> pepper_bridge: run one social action. ``id`` is unique across agent restarts and comes
+    back as ``request`` in every status of that action, so the agent never takes another command's
+    status (an earlier one's, or another agent's) for its own."""
+
+    KIND: ClassVar[str] = "action_command"
+    id: str
+    action: str
+    agent: str  # the sending agent instance (its run token): the bridge obeys one agent at a time
+
+    def validate(self) -> None:
+        if self.action not in SOCIAL_ACTIONS:
+            raise RecordError(f"action_command.action must be one of {SOCIAL_ACTIONS}, not {self.action!r}")
+        if not self.id or not self.agent:
+            raise RecordError("action_command: id and agent must not be empty")
 
 
 @dataclass
@@ -188,6 +215,7 @@ class EpisodeRequest(Record):
     request: str  # unique per request (agent instance and episode): echoed in the reset's status
     episode: int
     reason: str = ""
+    agent: str = ""  # the sending agent instance ("" in bags recorded before commands carried it)
 
 
 NAOQI_EXPRESSIONS = ("neutral", "happy", "surprised", "angry", "sad")  # ALFaceCharacteristics' order
@@ -248,8 +276,8 @@ class StepRecord(Record):
     next_state: StateRecord
 
     def validate(self) -> None:
-        if self.action not in ROBOT_COMMANDS[:4]:
-            raise RecordError(f"step.action must be one of {ROBOT_COMMANDS[:4]}, not {self.action!r}")
+        if self.action not in SOCIAL_ACTIONS:
+            raise RecordError(f"step.action must be one of {SOCIAL_ACTIONS}, not {self.action!r}")
         for state in (self.state, self.next_state):
             if not 0 <= state.emotion < len(self.emotion_classes):
                 raise RecordError(f"step: emotion index {state.emotion} outside {self.emotion_classes}")
@@ -268,7 +296,7 @@ def parse(cls: type[R], text: str, on_error: Callable[[RecordError], None]) -> R
     try:
         return cls.from_json(text)
     except RecordError as error:
-        on_error(error)
+        on_error(RecordError(capped(str(error))))
         return None
 
 

@@ -11,6 +11,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from socialdqn_msgs.records import capped
+
 
 class StartupError(RuntimeError):
     """A node cannot start (bad parameter, unusable checkpoint); the message says why."""
@@ -92,9 +94,29 @@ def steady_timer(node: Any, period_s: float, callback: Callable[[], None]) -> An
     return node.create_timer(period_s, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
+def leveled_log(logger: Any) -> Callable[[str, str], None]:
+    """A ``log(level, message)`` for cores that choose the level at run time ("error", "warn", else info).
+
+    rclpy ties every logging call site to one severity and raises ``ValueError`` (inside whatever
+    callback is running, which ends the node) when the same line logs at another one; so each level
+    has its own call site here, and no node writes ``{...}.get(level)(message)``.
+    """
+
+    def log(level: str, message: str) -> None:
+        if level == "error":
+            logger.error(message)
+        elif level == "warn":
+            logger.warning(message)
+        else:
+            logger.info(message)
+
+    return log
+
+
 class BadInputLog:
     """Log each distinct kind of bad input at most once per ``period_s`` (rclpy throttles per call site,
-    which would hide a second, different problem)."""
+    which would hide a second, different problem), never repeating more than a few hundred
+    characters of what the bad message carried."""
 
     def __init__(self, logger: Any, period_s: float = 5.0) -> None:
         self.logger = logger
@@ -102,7 +124,7 @@ class BadInputLog:
         self.last: dict[str, float] = {}
 
     def __call__(self, what: str, error: Exception | str) -> None:
-        message = f"{what}: {error}"
+        message = f"{what}: {capped(str(error))}"
         key = message[:80]
         now = time.monotonic()
         if now - self.last.get(key, -self.period_s) >= self.period_s:

@@ -1,0 +1,115 @@
+"""The socialdqn_agent node as an OS process, driven by this test as bridge, camera and perception.
+
+The agent's core picks its log level at run time (a warning for stale input, an error for a network
+that gives non-finite Q-values); rclpy refuses a severity change at one call site with an exception
+that would end the node inside its callback. Here the real process logs both, in that order, and
+must keep acting.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+import torch
+from graph import NodeProcess, readme_commands, ros_env, with_params
+from ros_probe import RosProbe
+from sensor_msgs.msg import Image
+from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
+from socialdqn_msgs import qos, topics
+from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StepRecord, split_ns
+from std_msgs.msg import String
+
+DOMAIN = 10 + os.getpid() % 15
+S = 1_000_000_000
+FRAME_S = 0.1  # frame spacing the agent is started with, to keep the test short
+
+
+def nan_checkpoint(source: Path, target: Path) -> Path:
+    """The session's real checkpoint with every weight NaN: the network then gives non-finite Q-values."""
+    data = load_checkpoint(source)
+    model = {name: torch.full_like(value, float("nan")) if value.is_floating_point() else value
+             for name, value in data["model"].items()}
+    save_checkpoint(target, model_state=model, meta=data["network"], config=data["config"])
+    return target
+
+
+class FakeRobot(RosProbe):
+    """Bridge, camera and perception in one probe: answers the agent's commands as the bridge would."""
+
+    def __init__(self) -> None:
+        super().__init__("agent_node_test", DOMAIN)
+        self.status_pub = self.node.create_publisher(String, topics.ACTION_STATUS, 100)
+        self.image_pub = self.node.create_publisher(Image, topics.CAMERA, 20)
+        self.signals_pub = self.node.create_publisher(String, topics.FRAME_SIGNALS, 100)
+        self.episodes = self.collect(String, topics.EPISODE, qos.agent_output())
+        self.actions = self.collect(String, topics.ACTION, qos.agent_output())
+        self.steps = self.collect(String, topics.STEP, qos.agent_output())
+        self.now = 1000 * S
+        self.answered = 0
+
+    def answer(self, command: str, request: str, *states: str) -> None:
+        self.answered += 1
+        for state in states:
+            self.status_pub.publish(String(data=ActionStatus(
+                id=f"bridge-{self.answered}", command=command, state=state, stamp_ns=self.now,
+                request=request).to_json()))
+
+    def frames(self, count: int) -> None:
+        """``count`` camera frames, each with its face signals, ``FRAME_S`` apart."""
+        for _ in range(count):
+            self.now += round(FRAME_S * S)
+            image = Image(height=240, width=320, encoding="mono8", step=320, data=bytes(320 * 240))
+            image.header.stamp.sec, image.header.stamp.nanosec = split_ns(self.now)
+            self.image_pub.publish(image)
+            self.signals_pub.publish(String(data=FrameSignals(stamp_ns=self.now, face_id="f1",
+                                                              expression="happy").to_json()))
+            self.spin(0.02)
+
+    def episode(self, index: int) -> EpisodeRequest:
+        self.until(lambda: len(self.episodes) > index, f"episode request {index + 1}")
+        return EpisodeRequest.from_json(self.episodes[index].data)
+
+    def action(self, index: int) -> ActionCommand:
+        self.until(lambda: len(self.actions) > index, f"action {index + 1}")
+        return ActionCommand.from_json(self.actions[index].data)
+
+
+@pytest.fixture
+def robot() -> FakeRobot:
+    probe = FakeRobot()
+    yield probe
+    probe.close()
+
+
+def test_agent_survives_a_warning_then_an_error_and_keeps_acting(tmp_path: Path, checkpoint: Path,
+                                                                 robot: FakeRobot) -> None:
+    bad = nan_checkpoint(checkpoint, tmp_path / "nan.pt")
+    argv = with_params(readme_commands()["socialdqn_agent"], checkpoint=bad, use_sim_time="false",
+                       frame_interval_s=FRAME_S, stale_timeout_s=1.0, reset_timeout_s=30.0)
+    agent = NodeProcess("socialdqn_agent", argv, ros_env(DOMAIN, tmp_path / "roslog"), tmp_path)
+    try:
+        first = robot.episode(0)
+        robot.answer("reset", first.request, "finished")  # then no frames: stale input, a warning
+        stale_wait = robot.action(0)
+        assert stale_wait.action == "wait" and "stale input" in agent.text()
+        robot.answer("wait", stale_wait.id, "started", "finished")
+        second = robot.episode(1)
+        robot.answer("reset", second.request, "finished")
+        robot.frames(8)  # a full state: the NaN network's Q-values are refused, an error
+        fallback = robot.action(1)
+        assert fallback.action == "wait"
+        robot.until(lambda: "non-finite Q-values from the network" in agent.text(), "the error line", 10)
+        robot.answer("wait", fallback.id, "started", "finished")
+        robot.frames(8)  # the step is reported and the next action chosen: the node lives on
+        (step,) = [StepRecord.from_json(m.data) for m in robot.until(lambda: robot.steps, "step 1")]
+        assert (step.step, step.action, step.fallback, step.action_id) == (1, "wait", "non-finite Q-values",
+                                                                           "bridge-4")
+        assert robot.action(2).id not in {stale_wait.id, fallback.id}
+        assert agent.process.poll() is None
+    finally:
+        code = agent.stop()
+    log = agent.text()
+    assert "Logger severity cannot be changed" not in log and "Traceback" not in log, log
+    assert code == 0, log
