@@ -53,24 +53,6 @@ def test_draw_matches_every_primary_row() -> None:
         assert_frequencies(counts, n, expected, key)
 
 
-# Rows reached through the human's decision path: every mode and every band, several groups and
-# actions, and the quirk rows (remainder to Handshake, truncation above 100).
-DECISION_PATH_CASES: list[Key] = [
-    ("positive", "engaged", "wave", "close"),
-    ("neutral", "engaged", "handshake", "close"),
-    ("negative", "engaged", "wave", "middle"),
-    ("neutral", "engaged", "look", "far"),
-    ("neutral", "human_notengd", "look", "close"),
-    ("positive", "human_notengd", "wave", "middle"),
-    ("positive", "human_notengd", "wave", "far"),
-    ("negative", "human_notengd", "handshake", "close"),
-    ("positive", "robot_notengd", "look", "close"),
-    ("positive", "robot_notengd", "handshake", "close"),
-    ("neutral", "robot_notengd", "wait", "middle"),
-    ("positive", "robot_notengd", "wait", "far"),
-]
-
-
 def decision_path_counts(key: Key, n: int, seed: int) -> Counter[str]:
     """``n`` first decisions of a fresh human placed so that ``key`` selects the table row."""
     group, mode, action, band = key
@@ -93,15 +75,9 @@ def decision_path_counts(key: Key, n: int, seed: int) -> Counter[str]:
     return counts
 
 
-def test_decision_path_covers_every_mode_and_band() -> None:
-    assert {m for _, m, _, _ in DECISION_PATH_CASES} == {"engaged", "human_notengd", "robot_notengd"}
-    assert {b for _, _, _, b in DECISION_PATH_CASES} == {"close", "middle", "far"}
-    assert {a for _, _, a, _ in DECISION_PATH_CASES} == {"wait", "look", "wave", "handshake"}
-
-
-@pytest.mark.parametrize("index, key", list(enumerate(DECISION_PATH_CASES)),
-                         ids=["-".join(k) for k in DECISION_PATH_CASES])
-def test_decision_path_frequencies_match_the_table(index: int, key: Key) -> None:
+@pytest.mark.parametrize("index, key", list(enumerate(effective_rows())), ids=["-".join(k) for k in effective_rows()])
+def test_decision_path_frequencies_match_every_primary_row(index: int, key: Key) -> None:
+    """Every primary row, reached by placing a human so that the human's own rules select it."""
     n = 3000
     counts = decision_path_counts(key, n, seed=1000 + index)
     assert_frequencies(counts, n, effective_rows()[key], key)
