@@ -12,7 +12,7 @@ import pytest
 from sim_human.config import SimConfig
 from sim_human.emotions import CLASS_NAMES, majority_class
 from sim_human.env import SocialEnv
-from sim_human.reward import RewardTable, action_reward
+from sim_human.reward import RewardTable, step_outcome
 from sim_human.robot import ACTIONS
 
 Policy = Callable[[dict[str, np.ndarray], dict[str, Any]], int]
@@ -105,8 +105,8 @@ def test_episode_is_truncated_not_terminated_after_25_steps() -> None:
     assert all(not term and not trunc for _, _, term, trunc, _ in steps[:-1])
     _, reward, terminated, truncated, info = steps[-1]
     assert truncated and not terminated
-    assert reward == env.rewards.neutral + env.rewards.ep_fail and info["timeout_penalty"] == env.rewards.ep_fail
-    assert all(r == env.rewards.neutral for _, r, _, _, _ in steps[:-1])
+    assert reward == -1.0 and info["timeout_penalty"] == -1.0 and info["action_reward"] == 0.0  # Table 1
+    assert all(r == 0.0 for _, r, _, _, _ in steps[:-1])
 
 
 def test_a_successful_handshake_terminates_the_episode() -> None:
@@ -120,7 +120,7 @@ def test_a_successful_handshake_terminates_the_episode() -> None:
     _, reward, terminated, truncated, info = steps[-1]
     assert terminated and not truncated and len(steps) < 25
     assert info["action"] == "handshake" and info["hand_touch"]
-    assert reward == env.rewards.hs_success and info["timeout_penalty"] == 0.0
+    assert reward == 1.0 and info["timeout_penalty"] == 0.0
     assert not any(step[4]["hand_touch"] for step in steps[:-1])
 
 
@@ -164,6 +164,11 @@ def test_invalid_action_raises_value_error(action: object) -> None:
         env.step(action)  # type: ignore[arg-type]
 
 
+# (action, its success event) -> the reward of the table below
+CUSTOM_REWARD = {("handshake", True): 2.0, ("handshake", False): -0.3, ("wave", True): 0.4, ("wave", False): -0.15,
+                 ("wait", False): 0.05, ("wait", True): 0.05, ("look", False): 0.05, ("look", True): 0.05}
+
+
 def test_reward_is_the_action_reward_plus_the_timeout_penalty() -> None:
     rewards = RewardTable(hs_success=2.0, hs_fail=-0.3, eg_success=0.4, eg_fail=-0.15, neutral=0.05, ep_fail=-1.5)
     env = SocialEnv(SimConfig(emotion_override="positive"), rewards)
@@ -173,8 +178,10 @@ def test_reward_is_the_action_reward_plus_the_timeout_penalty() -> None:
         for _, reward, terminated, truncated, info in run_episode(
                 env, seed, lambda obs, info: scripted_action(obs, info) if policy_rng.random() < 0.7
                 else policy_rng.randrange(4)):
-            base = action_reward(rewards, info["action"], info["hand_touch"], info["eye_gaze"])
-            penalty = rewards.ep_fail if truncated and not terminated else 0.0
+            event = info["hand_touch"] if info["action"] == "handshake" else info["eye_gaze"]
+            base = CUSTOM_REWARD[(info["action"], event)]
+            penalty = -1.5 if truncated else 0.0
+            assert not (truncated and terminated)
             assert info["action_reward"] == base and info["timeout_penalty"] == penalty
             assert reward == pytest.approx(base + penalty)
             seen[(info["action"], info["hand_touch"] or info["eye_gaze"], truncated)] += 1
@@ -185,3 +192,27 @@ def test_passes_gymnasiums_env_checker() -> None:
     from gymnasium.utils.env_checker import check_env
 
     check_env(SocialEnv(), skip_render_check=True)
+
+
+@pytest.mark.parametrize(
+    "action, touch, gaze, step, expected",
+    [
+        ("handshake", True, False, 25, (1.0, 0.0, True, False)),  # success on the last step: no penalty (flaw 3)
+        ("handshake", False, True, 25, (-0.2, -1.0, False, True)),
+        ("handshake", True, False, 3, (1.0, 0.0, True, False)),
+        ("wave", False, True, 25, (0.0, -1.0, False, True)),
+        ("wave", False, False, 3, (-0.1, 0.0, False, False)),
+        ("look", True, True, 24, (0.0, 0.0, False, False)),  # a touch or gaze during look earns nothing
+        ("wait", False, False, 26, (0.0, -1.0, False, True)),
+    ],
+)
+def test_step_outcome_by_hand(action: str, touch: bool, gaze: bool, step: int, expected: tuple) -> None:
+    """Table 1's rewards, the -1 time-out penalty added to the last reward, and the episode ends."""
+    outcome = step_outcome(RewardTable(), action, touch, gaze, step, 25)
+    assert (outcome.action_reward, outcome.timeout_penalty, outcome.terminated, outcome.truncated) == expected
+    assert outcome.reward == pytest.approx(expected[0] + expected[1])
+
+
+def test_step_outcome_refuses_an_unknown_action() -> None:
+    with pytest.raises(ValueError, match="dance"):
+        step_outcome(RewardTable(), "dance", False, False, 1, 25)
