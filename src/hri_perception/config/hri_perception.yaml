@@ -5,6 +5,7 @@ hri_perception:
     detector: groundtruth      # simulation: relay the sim_human node's ground truth; haar_fer: from the image
     image_width: 320
     image_height: 240
+    drop_report_s: 10.0        # wall s between warnings about camera frames never received (gaps in stamps)
     use_sim_time: true
     # Only read with detector haar_fer (defaults shown):
     # expression_source: fer   # fer (the fer TFLite model on the face crop) | naoqi (ALFaceCharacteristics

@@ -7,6 +7,7 @@ hri_perception:
     use_sim_time: false
     image_width: 320
     image_height: 240
+    drop_report_s: 10.0        # wall s between warnings about camera frames never received (gaps in stamps)
     expression_source: fer     # naoqi: ALFaceCharacteristics through pepper_bridge (backend naoqi)
     gaze_source: frontal       # naoqi: ALGazeAnalysis through pepper_bridge (backend naoqi)
     naoqi_max_age_s: 1.0

@@ -14,8 +14,9 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, RegionOfInterest
 from socialdqn_msgs import topics
+from socialdqn_msgs.camera import DroppedFrames
 from socialdqn_msgs.records import FrameSignals, GroundTruth, NaoqiExpression, RecordError, time_ns
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, report_dropped_frames, run_node, steady_timer
 from std_msgs.msg import Bool, String, UInt8
 
 from hri_perception.expressions import UnknownExpression
@@ -31,6 +32,7 @@ class PerceptionNode(Node):
         self.detector = declare(self, "detector", "groundtruth", f"one of {DETECTORS}")
         width = declare(self, "image_width", 320, "expected camera width (0 = any)")
         height = declare(self, "image_height", 240, "expected camera height (0 = any)")
+        drop_report = declare(self, "drop_report_s", 10.0, "wall seconds between reports of dropped camera frames")
         if self.detector not in DETECTORS:
             raise StartupError(f"hri_perception: detector {self.detector!r} is not available; choose {DETECTORS}")
         self.expect_size = (width, height) if width and height else None
@@ -48,6 +50,10 @@ class PerceptionNode(Node):
             self.create_subscription(String, topics.SIM_GROUND_TRUTH, self.on_truth, reliable)
         # sensor-data QoS (best effort) matches both reliable and best-effort camera publishers
         self.create_subscription(Image, topics.CAMERA, self.on_image, qos_profile_sensor_data)
+        self.dropped = DroppedFrames()
+        report_dropped_frames(self, self.dropped, drop_report)
+        self.get_logger().info(f"perception ready, detector {self.detector}: {topics.CAMERA} in, "
+                               f"{topics.FRAME_SIGNALS} and the REP-155 topics out")
 
     def _start_haar_fer(self, reliable: QoSProfile) -> None:
         from hri_perception.detector import EXPRESSION_SOURCES, GAZE_SOURCES, HaarFerDetector
@@ -87,6 +93,7 @@ class PerceptionNode(Node):
                                f"model {classifier.path}")
 
     def on_image(self, msg: Image) -> None:
+        self.dropped.add(time_ns(msg.header.stamp))
         try:
             gray = image_to_gray(msg, self.expect_size)
         except ImageError as error:

@@ -17,4 +17,5 @@ socialdqn_agent:
     image_width: 320
     image_height: 240
     camera_reliability: best_effort
+    drop_report_s: 10.0        # wall s between warnings about camera frames never received (gaps in stamps)
     use_sim_time: true         # false on the robot

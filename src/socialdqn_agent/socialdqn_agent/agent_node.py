@@ -17,6 +17,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from socialdqn_msgs import qos, topics
+from socialdqn_msgs.camera import DroppedFrames
 from socialdqn_msgs.records import (
     ActionCommand,
     ActionStatus,
@@ -26,7 +27,15 @@ from socialdqn_msgs.records import (
     parse,
     time_ns,
 )
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, leveled_log, run_node, steady_timer
+from socialdqn_msgs.runtime import (
+    BadInputLog,
+    StartupError,
+    declare,
+    leveled_log,
+    report_dropped_frames,
+    run_node,
+    steady_timer,
+)
 from std_msgs.msg import Float32MultiArray, String
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
@@ -73,6 +82,7 @@ class AgentNode(Node):
         threads = declare(self, "torch_threads", 1, "CPU threads for the network (1 leaves cores to the other nodes)")
         camera_qos = declare(self, "camera_reliability", "best_effort",
                              "best_effort accepts reliable and best-effort cameras")
+        drop_report = declare(self, "drop_report_s", 10.0, "wall seconds between reports of dropped camera frames")
         torch.set_num_threads(max(1, threads))
         try:
             schedule = EpsilonSchedule(epsilon, epsilon if epsilon_end < 0 else epsilon_end, decay)
@@ -101,6 +111,8 @@ class AgentNode(Node):
         self.create_subscription(String, topics.ACTION_STATUS, self.on_status, QoSProfile(depth=100))
         self.started = False
         self.bad_input = BadInputLog(self.get_logger())
+        self.dropped = DroppedFrames()
+        report_dropped_frames(self, self.dropped, drop_report)
         steady_timer(self, 0.05, self.on_watchdog)
         self.get_logger().info(
             f"agent {self.loop.token} acting with {source}: {type(policy.network).__name__}, "
@@ -125,6 +137,7 @@ class AgentNode(Node):
     # --- inputs ---
     def on_image(self, msg: Image) -> None:
         stamp = time_ns(msg.header.stamp)
+        self.dropped.add(stamp)
         try:
             gray = image_to_gray(msg, self.expect_size)
         except ImageError as error:

@@ -1,8 +1,10 @@
 """The camera topic's image conventions, shared by every publisher of it (simulator, desk camera,
-ALVideoDevice) and by its readers: frame id, encodings, and the Image fields of a pixel array."""
+ALVideoDevice) and by its readers: frame id, encodings, the Image fields of a pixel array, and the
+count of frames a reader expected but never got."""
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Any
 
 FRAME_ID = "CameraTop_optical_frame"  # naoqi_driver2's frame for Pepper's top camera
@@ -19,3 +21,44 @@ def image_fields(pixels: Any, encoding: str) -> dict[str, Any]:
         raise ValueError(f"{encoding} needs {ENCODING_CHANNELS[encoding]} channel(s), the array has {channels}")
     return {"height": height, "width": width, "encoding": encoding, "is_bigendian": 0, "step": width * channels,
             "data": pixels.tobytes()}
+
+
+class DroppedFrames:
+    """Camera frames a consumer expected but never got, judged from the gaps in their header stamps.
+
+    The camera's period is the smallest stamp step among the last ``window`` ones (frames that did
+    arrive back to back); a step of k periods means k - 1 frames were lost on the way (a full DDS
+    queue, a best-effort drop, a callback that fell behind), which nothing else would show. A step
+    rounds to a whole number of periods, so stamp jitter below half a period is not counted. A stamp
+    that goes backwards (a restarted simulator) starts the period afresh; repeated stamps are ignored.
+    """
+
+    def __init__(self, window: int = 50) -> None:
+        self.steps: deque[int] = deque(maxlen=window)
+        self.last_ns: int | None = None
+        self.frames = 0
+        self.dropped = 0
+        self.reported = 0
+
+    def add(self, stamp_ns: int) -> None:
+        self.frames += 1
+        if self.last_ns is not None:
+            step = stamp_ns - self.last_ns
+            if step == 0:
+                return
+            if step < 0:
+                self.steps.clear()
+            else:
+                self.steps.append(step)
+                self.dropped += max(0, round(step / min(self.steps)) - 1)
+        self.last_ns = stamp_ns
+
+    def report(self) -> str | None:
+        """A log line about the frames dropped since the last report, or None when there were none."""
+        new, self.reported = self.dropped - self.reported, self.dropped
+        if new == 0:
+            return None
+        period_ms = min(self.steps) / 1e6
+        return (f"{new} camera frames dropped since the last report ({self.dropped} of "
+                f"{self.frames + self.dropped} since start), judged from gaps in the image stamps "
+                f"(one frame every {period_ms:.0f} ms)")

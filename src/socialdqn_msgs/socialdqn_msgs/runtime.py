@@ -130,3 +130,17 @@ class BadInputLog:
         if now - self.last.get(key, -self.period_s) >= self.period_s:
             self.last[key] = now
             self.logger.error(message)
+
+
+def report_dropped_frames(node: Any, counter: Any, period_s: float) -> None:
+    """Warn every ``period_s`` wall seconds about camera frames ``counter`` (a
+    :class:`socialdqn_msgs.camera.DroppedFrames`) found missing; silent while none are."""
+    if period_s <= 0:
+        return
+
+    def report() -> None:
+        line = counter.report()
+        if line:
+            node.get_logger().warning(line)
+
+    steady_timer(node, period_s, report)

@@ -1,0 +1,76 @@
+"""Camera frames a node expected but never got are counted from the gaps in their stamps, and said.
+
+Under CPU load perception once published 1,755 fewer frame signals than the simulator's frames
+without a word; every camera consumer now counts the gaps and warns.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from graph import NodeProcess, ros_env
+from ros_probe import RosProbe
+from sensor_msgs.msg import Image
+from socialdqn_msgs import topics
+from socialdqn_msgs.camera import DroppedFrames
+from socialdqn_msgs.records import split_ns
+
+MS = 1_000_000
+BIN = Path(sys.executable).parent
+DOMAIN = 25 + os.getpid() % 5
+
+
+def counted(stamps_ms: list[int]) -> DroppedFrames:
+    counter = DroppedFrames()
+    for stamp in stamps_ms:
+        counter.add(stamp * MS)
+    return counter
+
+
+def test_a_gap_of_k_periods_is_k_minus_one_dropped_frames() -> None:
+    assert counted([0, 100, 200, 500, 600]).dropped == 2  # 300 and 400 never came
+    assert counted([0, 100, 200, 300]).dropped == 0
+    assert counted([1000, 1100, 2100]).dropped == 9
+
+
+def test_jitter_is_not_a_drop_and_repeats_are_ignored() -> None:
+    assert counted([0, 95, 205, 300, 390, 510]).dropped == 0
+    assert counted([0, 100, 100, 200, 200]).dropped == 0
+
+
+def test_a_clock_that_restarts_earlier_starts_afresh() -> None:
+    """A restarted simulator's stamps go back: neither a drop nor a reason to miss later ones."""
+    counter = counted([5000, 5100, 5200, 0, 100, 400])
+    assert counter.dropped == 2
+
+
+def test_report_says_what_is_new_and_the_totals_once() -> None:
+    counter = counted([0, 100, 400])
+    assert counter.report() == ("2 camera frames dropped since the last report (2 of 5 since start), judged "
+                                "from gaps in the image stamps (one frame every 100 ms)")
+    assert counter.report() is None
+    for stamp in (500, 800):
+        counter.add(stamp * MS)
+    assert counter.report().startswith("2 camera frames dropped since the last report (4 of 9 since start)")
+
+
+def test_perception_warns_about_frames_it_never_got(tmp_path: Path) -> None:
+    """The real node, fed 20 frames of a 10 Hz camera with 7 of them missing, says so, and has said it is ready."""
+    argv = [str(BIN / "hri_perception"), "--ros-args", "-p", "use_sim_time:=false", "-p", "drop_report_s:=0.5"]
+    node = NodeProcess("hri_perception", argv, ros_env(DOMAIN, tmp_path / "roslog"), tmp_path)
+    probe = RosProbe("dropped_frames_test", DOMAIN)
+    try:
+        publisher = probe.node.create_publisher(Image, topics.CAMERA, 50)
+        probe.until(lambda: publisher.get_subscription_count() > 0 and "perception ready" in node.text(),
+                    "perception to subscribe and say it is ready")
+        for index in [*range(10), *range(17, 20)]:  # frames 10..16 are lost on the way
+            image = Image(height=240, width=320, encoding="mono8", step=320, data=bytes(320 * 240))
+            image.header.stamp.sec, image.header.stamp.nanosec = split_ns(1000 * 10**9 + index * 100 * MS)
+            publisher.publish(image)
+            probe.spin(0.05)
+        probe.until(lambda: "7 camera frames dropped" in node.text(), "the dropped-frames warning", 10)
+    finally:
+        probe.close()
+        assert node.stop() == 0
