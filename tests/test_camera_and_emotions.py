@@ -106,7 +106,20 @@ def test_to_network_frame_is_198x198(camera: Camera) -> None:
     small = to_network_frame(frame)
     assert small.shape == (198, 198) and small.dtype == np.uint8
     assert to_network_frame(frame, 84).shape == (84, 84)
-    assert np.array_equal(small, to_network_frame(frame))
+
+
+def test_to_network_frame_squeezes_both_axes_bilinearly() -> None:
+    """Quadrants of 0/50/100/150 in 240x320: output pixel (i, j) samples row (i + 0.5) * 240/198 - 0.5 and
+    column (j + 0.5) * 320/198 - 0.5, so rows 0-98 fall on 0-118.9 and 99-197 on 120.1-239, and columns
+    0-98 on 0-158.7 and 99-197 on 160.3-319: four 99x99 quadrants with no blended pixel."""
+    frame = np.zeros((240, 320), np.uint8)
+    frame[120:, :] += 100
+    frame[:, 160:] += 50
+    small = to_network_frame(frame)
+    expected = np.zeros((198, 198), np.uint8)
+    expected[99:, :] += 100
+    expected[:, 99:] += 50
+    np.testing.assert_array_equal(small, expected)
 
 
 # --- emotions ----------------------------------------------------------------------------------
