@@ -60,10 +60,23 @@ def test_mapping_tables_only_use_known_expressions() -> None:
     assert set(EKMAN_TO_EXPRESSION.values()) <= set(EXPRESSIONS)
 
 
-@pytest.mark.parametrize("ekman", sorted(set(GROUP_TO_EKMAN.values())))
-def test_simulator_faces_have_expressions(ekman: str) -> None:
-    """Every face the simulator shows can be published as an Expression."""
-    assert expression_for(ekman) in EXPRESSIONS
+@pytest.mark.parametrize(("group", "expression"), [("neutral", "neutral"), ("positive", "happy"), ("negative", "sad")])
+def test_simulator_faces_are_published_as_their_rep155_expression(group: str, expression: str) -> None:
+    """Each group's face (enjoyment for positive, sadness for negative) is the matching REP-155 constant,
+    and the agent reads it back into the same group."""
+    assert expression_for(GROUP_TO_EKMAN[group]) == expression
+    assert group_label(label_for(expression), 4) == group
+
+
+# msg_defs/README.md's expression -> label table (REP-155 constant, Ekman label)
+CONTRACT_LABELS = [("happy", "happiness"), ("surprised", "surprise"), ("sad", "sadness"), ("angry", "anger"),
+                   ("disgusted", "disgust"), ("scared", "fear"), ("neutral", "neutral")]
+
+
+@pytest.mark.parametrize(("expression", "label"), CONTRACT_LABELS)
+def test_expressions_and_ekman_labels_map_as_the_contract_says(expression: str, label: str) -> None:
+    assert label_for(expression) == label
+    assert expression_for(label) == expression
 
 
 @pytest.mark.parametrize("label", sorted(EKMAN_TO_EXPRESSION))
