@@ -23,7 +23,6 @@ from hri_perception.faces import CascadeError, FaceDetector, crop, iou
 from hri_perception.fer_model import (
     FER_CLASSES,
     FER_INSTALL,
-    NAOQI_TO_EXPRESSION,
     ExpressionClassifier,
     ModelUnavailable,
     expression_from_probabilities,
@@ -35,7 +34,7 @@ from sim_human.camera import HEAD_RADIUS_M, PERSON_HEIGHT_M, Camera
 from sim_human.config import SimConfig
 from sim_human.emotions import group_label
 from skimage import data
-from socialdqn_msgs.records import NAOQI_EXPRESSIONS, FrameSignals, NaoqiExpression
+from socialdqn_msgs.records import FrameSignals, NaoqiExpression
 
 ID = re.compile(r"^f[0-9a-f]{5}$")
 SIM_DISTANCE_M = 2.0
@@ -154,14 +153,12 @@ def test_confidence_is_clamped_to_one() -> None:
     assert expression_from_probabilities([0, 0, 0, 1.0000001, 0, 0, 0]) == ("happy", 1.0)
 
 
-@pytest.mark.parametrize("naoqi", NAOQI_EXPRESSIONS)
-def test_naoqi_expressions_map_one_to_one(naoqi: str) -> None:
-    properties = [0.05] * len(NAOQI_EXPRESSIONS)
-    properties[NAOQI_EXPRESSIONS.index(naoqi)] = 0.8
-    expression, confidence = naoqi_expression(properties)
-    assert expression == naoqi and confidence == pytest.approx(0.8)
-    assert expression in EXPRESSIONS
-    assert sorted(NAOQI_TO_EXPRESSION.values()) == sorted(set(NAOQI_TO_EXPRESSION.values()))  # one to one
+# ALFaceCharacteristics' ExpressionProperties order, as NAOqi documents it
+@pytest.mark.parametrize(("index", "expression"), enumerate(["neutral", "happy", "surprised", "angry", "sad"]))
+def test_naoqi_expression_properties_are_read_in_naoqis_order(index: int, expression: str) -> None:
+    properties = [0.05] * 5
+    properties[index] = 0.8
+    assert naoqi_expression(properties) == (expression, pytest.approx(0.8))
 
 
 def test_naoqi_expression_needs_five_properties() -> None:
@@ -253,9 +250,13 @@ def test_iou() -> None:
 
 
 def test_crop_grows_the_box_and_repeats_edges_past_the_frame() -> None:
-    frame = np.arange(100 * 100, dtype=np.uint32).reshape(100, 100).astype(np.uint8)
-    assert crop(frame, (0, 0, 50, 50), 0.1).shape == (60, 60)
-    assert crop(frame, (60, 60, 40, 40), 0.0).shape == (40, 40)
+    frame = (np.arange(100)[:, None] + 2 * np.arange(100)[None, :]).astype(np.uint8)  # pixel (y, x) = y + 2x
+    grown = crop(frame, (0, 0, 50, 50), 0.1)  # 5 px each side; rows and columns -5..-1 repeat row/column 0
+    assert grown.shape == (60, 60)
+    assert grown[0, 0] == 0 and grown[5, 5] == 0 and grown[5, 6] == 2 and grown[6, 5] == 1
+    assert grown[59, 59] == 54 + 2 * 54  # the box's far corner (49, 49) plus the 5 px margin
+    assert grown[0, 30] == 2 * 25  # above the frame: row 0, column 25
+    np.testing.assert_array_equal(crop(frame, (60, 60, 40, 40), 0.0), frame[60:100, 60:100])
 
 
 # --- NAOqi sources ---
