@@ -233,7 +233,7 @@ def test_write_results(study: Path, tmp_path: Path) -> None:
 
     data = json.loads((out / "scores.json").read_text())
     assert data["tied"] == ["s003"] and data["unanswered"] == ["s006"]
-    assert data["policies"]["recorded"]["confusion"] == scores["policies"]["recorded"]["confusion"]
+    assert data["policies"]["recorded"]["confusion"] == [[1, 0, 0, 0], [0, 1, 1, 0], [0, 0, 1, 1], [0, 0, 0, 0]]
     assert data["confusion_png"] == {"recorded": "confusion-recorded.png", ORACLE: "confusion-oracle_v2.png"}
     assert data["fleiss_kappa"] == pytest.approx(11 / 53)
 
