@@ -28,7 +28,7 @@ from socialdqn_msgs.records import FrameSignals, NaoqiExpression
 from std_msgs.msg import Bool, String
 
 BIN = Path(sys.executable).parent
-DOMAIN = 60 + os.getpid() % 20
+DOMAIN = int(os.environ["ROS_DOMAIN_ID"])  # the caller's (make test's) domain; conftest sets one otherwise
 TIMEOUT = 20.0
 HAAR_FER = ["--ros-args", "-p", "detector:=haar_fer", "-p", "use_sim_time:=false"]
 
