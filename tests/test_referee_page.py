@@ -294,6 +294,7 @@ def test_api_referees(client: Any, study: Path) -> None:
         assert response.get_json()["error"]
     started = client.post("/api/referees", json={"name": "carol"}).get_json()
     assert started["order"] == referee_order(load_study(study), "carol")
+    assert sorted(started["order"]) == ["s001", "s002", "s003", "s004", "s005"]  # every scenario once
     assert (started["next"], started["total"], started["answers"], started["resumed"]) == (0, 5, {}, False)
     assert client.post("/api/referees", json={"name": "carol"}).get_json()["order"] == started["order"]
     assert referee_order(load_study(study), "carol") != referee_order(load_study(study), "dave")
