@@ -154,7 +154,7 @@ def test_confidence_is_clamped_to_one() -> None:
 
 
 # ALFaceCharacteristics' ExpressionProperties order, as NAOqi documents it
-@pytest.mark.parametrize(("index", "expression"), enumerate(["neutral", "happy", "surprised", "angry", "sad"]))
+@pytest.mark.parametrize(("index", "expression"), list(enumerate(["neutral", "happy", "surprised", "angry", "sad"])))
 def test_naoqi_expression_properties_are_read_in_naoqis_order(index: int, expression: str) -> None:
     properties = [0.05] * 5
     properties[index] = 0.8
