@@ -10,13 +10,15 @@ import os
 import signal
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import pytest
 from graph import NodeProcess, ros_env, wait_for
 from pepper_bridge.body import JointLimits
 from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS
-from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn
+from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn, is_offer
 from photos import qvga
 from rcl_interfaces.srv import GetParameters
 from rclpy.qos import qos_profile_sensor_data
@@ -24,15 +26,16 @@ from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from skimage import data
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionCommand, ActionStatus, NaoqiExpression
+from socialdqn_msgs.records import ActionCommand, ActionStatus, FrameSignals, NaoqiExpression
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 
 BIN = Path(sys.executable).parent
-DOMAIN = 80 + os.getpid() % 20
-OTHER_DOMAIN = DOMAIN + 20  # bridges started by one test, away from the module's bridge
+DOMAIN = int(os.environ["ROS_DOMAIN_ID"])  # the session's own (conftest sets one when none is given)
+OTHER_DOMAIN = (DOMAIN + 100) % 200  # bridges started by one test, away from the module's bridge
 PASSWORD = "hunter2-not-for-logs"
 LIMITS = {**JointLimits.shipped().limits, "HeadYaw": (-0.3, 0.3)}  # the robot reports a narrower range
+MOVES = {"angleInterpolation", "setAngles", "run", "say", "track", "setEnabled", "wakeUp", "rest"}  # move or speak
 
 
 def bridge_argv(url: str, **params: object) -> list[str]:
@@ -46,9 +49,9 @@ def bridge_argv(url: str, **params: object) -> list[str]:
 class Bridge:
     """One stand-in robot, one bridge process, and the test's ROS side."""
 
-    def __init__(self, tmp: Path, ros: RosProbe, name: str, **params: object) -> None:
+    def __init__(self, tmp: Path, ros: RosProbe, name: str, version: str = "2.5", **params: object) -> None:
         self.tmp = tmp
-        self.standin = NaoqiStandIn(limits=LIMITS)
+        self.standin = NaoqiStandIn(version, limits=LIMITS)
         self.url = self.standin.serve()
         env = {**ros_env(ros.domain, tmp / "roslog"), "NAOQI_PASSWORD": PASSWORD}
         self.process = NodeProcess(name, bridge_argv(self.url, **params), env, tmp)
@@ -57,7 +60,8 @@ class Bridge:
                  "the bridge to start")
         assert self.process.process.poll() is None, self.process.text()
         ros.until(lambda: self.action_pub.get_subscription_count() > 0, "the bridge's action subscription")
-        wait_for(lambda: self.standin.log.of("ALMotion", "wakeUp"), 20, "the bridge to connect and wake the robot")
+        wait_for(lambda: "connected to NAOqi" in self.process.text(), 20, "the bridge to connect and set up")
+        assert self.standin.log.of("ALMotion", "wakeUp"), "the bridge did not wake the robot"
 
     def calls(self, service: str, method: str | None = None) -> list[dict]:
         return self.standin.log.of(service, method)
@@ -166,11 +170,12 @@ def test_emergency_stop_stops_motion_and_refuses_actions_until_resume(bridge, ro
               "the handshake to start")
     kills_before = len(bridge.calls("ALMotion", "killAll"))
     answer = ros.call(Trigger, topics.EMERGENCY_STOP)
-    assert answer.success and "stopped" in answer.message
+    assert answer.success and answer.message == "all motion stopped, arms to rest"
     ros.until(lambda: any(ActionStatus.from_json(m.data).state == "aborted" for m in ros.statuses[seen:]),
               "the handshake to be aborted")
-    assert len(bridge.calls("ALMotion", "killAll")) == kills_before + 1
+    kills = bridge.calls("ALMotion", "killAll")[kills_before:]
     rest = bridge.calls("ALMotion", "setAngles")[-1]
+    assert kills and rest["t"] > kills[-1]["t"]  # killed, then the stop's own rest pose
     assert "RShoulderPitch" in rest["args"][0] and "LShoulderPitch" in rest["args"][0]
     refused = ros.act("wave")
     assert refused.state == "rejected" and "emergency stop" in refused.detail
@@ -180,15 +185,74 @@ def test_emergency_stop_stops_motion_and_refuses_actions_until_resume(bridge, ro
     assert ros.act("look").state == "finished"
 
 
+def test_after_the_emergency_stop_returned_nothing_moves_until_resume(bridge, ros):
+    """The stand-in starts motion commands 1 s after they arrive (a busy robot, a slow link), so the stop's
+    first killAll comes before the handshake's offer has started. By the time the service answers the
+    offer must be killed all the same, and no motion command may reach NAOqi afterwards."""
+    offered = threading.Event()
+
+    def on_call(call: dict) -> None:
+        if is_offer(call):
+            offered.set()
+    bridge.standin.log.listeners.append(on_call)
+    motion = bridge.standin.motion
+    motion.delay_s = 1.0
+    try:
+        ros.send("handshake")
+        assert offered.wait(20), "the handshake's offer never reached NAOqi"
+        answer = ros.call(Trigger, topics.EMERGENCY_STOP)
+        answered = time.monotonic()
+        moving = motion.moving()
+        assert answer.success, answer.message
+        assert not moving, "the offer NAOqi started after the stop's first killAll was still moving"
+        time.sleep(1.5)  # long enough for anything the bridge still sent to arrive and start
+        after = [c for c in bridge.standin.log.calls if c["t"] > answered and c["method"] in MOVES]
+        assert not after and not motion.moving(), after
+    finally:
+        motion.delay_s = 0.0
+        bridge.standin.log.listeners.remove(on_call)
+        assert ros.call(Trigger, topics.RESUME).success
+    assert ros.act("wait").state == "finished"
+
+
+def test_a_robot_without_altracker_looks_by_pointing_the_head_at_perceptions_face(tmp_path):
+    """NAOqi 2.5 settings (look_mode tracker) on a robot that serves no ALTracker: the fallback found at
+    connection time must point the head at the face perception reports."""
+    ros = Ros(OTHER_DOMAIN)
+    bridge = Bridge(tmp_path, ros, "notracker", version="2.9")
+    try:
+        assert "ALTracker is not served" in bridge.process.text()
+        signals = ros.node.create_publisher(String, topics.FRAME_SIGNALS, 50)
+        ros.until(lambda: signals.get_subscription_count() > 0, "the bridge's frame-signals subscription")
+        face = FrameSignals(stamp_ns=1, face_id="f1", expression="neutral", roi=[40, 60, 40, 40], image_width=320,
+                            image_height=240)  # left of the image centre and above it
+        timer = ros.node.create_timer(0.05, lambda: signals.publish(String(data=face.to_json())))
+        status = ros.act("look")
+        ros.node.destroy_timer(timer)
+        assert status.state == "finished" and "head pointing" in status.detail, status
+        heads = [c for c in bridge.calls("ALMotion", "setAngles") if c["args"][0] == ["HeadYaw", "HeadPitch"]]
+        # yaw 0.3125 x 56.3 deg = 0.307 rad, clamped to the robot's 0.3; pitch -0.1667 x 43.7 deg = -0.127 rad
+        assert heads and heads[0]["args"][1] == [pytest.approx(0.3), pytest.approx(-0.1271, abs=1e-3)]
+        assert not bridge.calls("ALTracker")
+    finally:
+        bridge.process.stop()
+        bridge.standin.close()
+        ros.close()
+
+
 def test_a_dropped_naoqi_connection_is_survived(bridge, ros):
     bridge.standin.close()
     wait_for(lambda: "connection lost" in bridge.process.text(), 20, "the bridge to notice the drop")
     refused = ros.act("wait")
     assert refused.state == "rejected" and "not connected" in refused.detail
+    unreachable = ros.call(Trigger, topics.EMERGENCY_STOP)  # an honest answer: the bridge could not stop it
+    assert not unreachable.success and "not connected" in unreachable.message, unreachable
+    assert ros.call(Trigger, topics.RESUME).success
     wait_for(lambda: bridge.process.text().count("unreachable") >= 2, 20, "reconnection attempts")
     bridge.standin = NaoqiStandIn(limits=LIMITS)
     bridge.standin.serve(bridge.url)
-    wait_for(lambda: bridge.standin.log.of("ALMotion", "wakeUp"), 30, "the bridge to reconnect")
+    wait_for(lambda: bridge.process.text().count("connected to NAOqi") == 2, 30, "the bridge to reconnect")
+    assert bridge.standin.log.of("ALMotion", "wakeUp")  # the robot woken again on the new session
     assert ros.act("wait").state == "finished"
     assert bridge.process.process.poll() is None
 
@@ -236,9 +300,12 @@ def test_safety_settings_are_opt_in_and_restored_on_exit(tmp_path):
         (off,) = bridge.calls("ALMotion", "setExternalCollisionProtectionEnabled")
         assert off["args"] == ["Arms", False]
         assert bridge.calls("ALAutonomousLife", "setState")[0]["args"] == ["disabled"]
-        wait_for(lambda: "watchdog" in bridge.process.text(), 10, "the watchdog's rest pose after 1.5 s idle")
-        rest = bridge.calls("ALMotion", "setAngles")[-1]["args"][0]
-        assert {"HeadYaw", "LShoulderPitch", "RShoulderPitch"} <= set(rest)
+        # the wave ends with the left arm's rest; the whole rest pose after it can only be the watchdog's (it
+        # may also have rested the robot before the wave, while the test set up)
+        wait_for(lambda: {"HeadYaw", "LShoulderPitch", "RShoulderPitch"}
+                 <= set(bridge.calls("ALMotion", "setAngles")[-1]["args"][0]), 10,
+                 "the watchdog's rest pose after 1.5 s idle")
+        assert "watchdog" in bridge.process.text()
         assert ros.act("handshake").state == "finished"
         limited = ros.act("handshake")
         assert limited.state == "rejected" and "rate limit" in limited.detail

@@ -1,7 +1,8 @@
 """The naoqi backend's core against NAOqi stand-in services served by the real ``qi`` on 127.0.0.1.
 
 No ROS here: the qi link (reconnection, 2.9 authentication, redaction), the body's safety layer
-(joint clamping, the robot's own limits, cancellation) and the four actions' NAOqi calls.
+(joint clamping, the robot's own limits, cancellation, the motion gate the emergency stop closes),
+the hand-overs between the qi and worker threads, and the four actions' NAOqi calls.
 """
 
 from __future__ import annotations
@@ -11,10 +12,10 @@ import threading
 import time
 
 import pytest
-from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody, choreography
+from pepper_bridge.body import Cancelled, JointLimits, MotionGate, NaoqiBody, Stopped, choreography, halt
 from pepper_bridge.choreography import Choreographer, Options, face_bearing
 from pepper_bridge.naoqi_link import AuthenticatorFactory, Backoff, NaoqiLink, NotConnected, naoqi_url
-from pepper_bridge.social_events import HAND_KEYS, TOUCH_CHANGED, SocialEvents, is_right_hand_touch
+from pepper_bridge.social_events import HAND_KEYS, TOUCH_CHANGED, SocialEvents, TouchReport, is_right_hand_touch
 from pepper_bridge.standin import BASE_MOTION, AnimationPlayer, NaoqiStandIn
 
 
@@ -37,13 +38,13 @@ class Rig:
                               lambda level, message: self.logs.append((level, message)), Backoff(0.1, 0.5))
         self.link.start()
         assert self.link.connected.wait(10), self.logs
-        self.limits = JointLimits.shipped()
+        shipped = JointLimits.shipped()
         motion = self.link.service("ALMotion")
-        for joint in self.limits.limits:
-            self.limits.narrowed(joint, *motion.getLimits(joint)[0][:2])
+        self.limits = shipped.narrowed({joint: motion.getLimits(joint)[0][:2] for joint in shipped.limits})
+        self.gate = MotionGate()
         self.cancel = threading.Event()
         self.warnings: list[str] = []
-        self.body = NaoqiBody(self.link.service, self.limits, self.cancel, warn=self.warnings.append)
+        self.body = NaoqiBody(self.link.service, self.limits, self.gate, 0, self.cancel, warn=self.warnings.append)
         self.choreographer = Choreographer(self.body, self.events, Options(offer_window_s=1.0), rng=random.Random(3))
 
     def on_event(self, key: str, value) -> None:
@@ -170,6 +171,82 @@ def test_a_cancel_cuts_a_blocking_motion_short(rig):
         rig.choreographer.run("wave")
     assert time.monotonic() - start < 1.0
     assert rig.calls("ALMotion", "killTasksUsingResources")
+
+
+def test_a_stop_between_the_cancel_check_and_the_call_keeps_the_call_from_naoqi(rig):
+    """The stop lands while ``set_angles`` prepares its call (inside its clamp warning, after the cancel
+    check has passed); the job's cancel is never set, as for a job taken off the queue just as the stop
+    came. The gate alone must keep the call from the robot."""
+    body = NaoqiBody(rig.link.service, rig.limits, rig.gate, 0, threading.Event(), warn=lambda _: rig.gate.close())
+    with pytest.raises(Stopped):
+        body.set_angles({"RHand": 1.5}, 0.1)  # beyond RHand's 0.98: clamped, so warned
+    assert not rig.calls("ALMotion", "setAngles")
+
+
+def test_work_queued_before_a_stop_never_moves_the_robot_after_the_resume(rig):
+    rig.gate.close()
+    rig.gate.open()  # the resume: epoch 1
+    rig.gate.open()  # a resume without a stop starts no new epoch
+    with pytest.raises(Stopped):
+        rig.body.set_angles({"HeadYaw": 0.1}, 0.1)  # the rig's body is of epoch 0
+    NaoqiBody(rig.link.service, rig.limits, rig.gate, 1, threading.Event()).set_angles({"HeadYaw": 0.1}, 0.1)
+    (call,) = rig.calls("ALMotion", "setAngles")
+    assert call["args"][0] == ["HeadYaw"] and call["args"][1] == [pytest.approx(0.1)]
+
+
+def test_halt_also_kills_a_motion_naoqi_starts_after_the_first_kill(rig):
+    """The stand-in starts motions 0.5 s after they arrive: a ``killAll`` sent meanwhile finds nothing to
+    kill, and the interpolation would then run its 2 s to HeadYaw 0.25."""
+    rig.standin.motion.delay_s = 0.5
+    worker = threading.Thread(target=rig.body.interpolate, args=({"HeadYaw": ([2.0], [0.25])},))
+    worker.start()
+    deadline = time.monotonic() + 5
+    while not rig.calls("ALMotion", "angleInterpolation") and time.monotonic() < deadline:
+        time.sleep(0.01)
+    unanswered = rig.gate.close()
+    assert len(unanswered) == 1  # the interpolation: sent, not answered
+    assert halt(rig.link.service("ALMotion"), unanswered) == []
+    assert not rig.standin.motion.moving()
+    (arrived,) = rig.calls("ALMotion", "angleInterpolation")
+    kills = rig.calls("ALMotion", "killAll")
+    assert kills[0]["t"] < arrived["t"] + 0.5 < kills[-1]["t"]  # one kill before it started, one after
+    worker.join(5)
+    assert rig.link.service("ALMotion").getAngles(["HeadYaw"], True) == [0.0]  # never reached 0.25
+
+
+def test_halt_reports_a_motion_call_naoqi_never_answered(rig):
+    rig.standin.motion.delay_s = 1.0
+    motion = rig.link.service("ALMotion")
+    future = rig.gate.send(0, motion.setAngles, ["HeadYaw"], [0.2], 0.1)
+    start = time.monotonic()
+    (late,) = halt(motion, rig.gate.close(), timeout_s=0.3)
+    assert late is future and 0.3 <= time.monotonic() - start < 0.9
+
+
+def test_a_touch_as_the_action_ends_is_announced_before_the_release_or_not_at_all():
+    announced: list[bool] = []
+    report = TouchReport(announced.append)
+    report.touch()
+    report.touch()  # the same touch seen by two sensors: one announcement
+    report.end()
+    report.touch()  # after the end: the topic stays at False
+    report.end()
+    assert announced == [True, False]
+    untouched: list[bool] = []
+    quiet = TouchReport(untouched.append)
+    quiet.end()
+    quiet.touch()
+    assert untouched == []
+
+
+def test_narrowed_limits_are_a_new_table_and_the_one_in_use_never_changes():
+    """A reconnection hands the worker a whole new table; the one a running job clamps with stays as it was."""
+    in_use = JointLimits({"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.7069, 0.637)})
+    robot = in_use.narrowed({"HeadYaw": (-0.3, 0.3), "HeadPitch": (-1.0, 1.0)})
+    assert dict(robot.limits) == {"HeadYaw": (-0.3, 0.3), "HeadPitch": (-0.7069, 0.637)}
+    assert dict(in_use.limits) == {"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.7069, 0.637)}
+    with pytest.raises(TypeError):
+        in_use.limits["HeadYaw"] = (0.0, 0.0)
 
 
 def test_look_on_naoqi_29_points_the_head_at_perceptions_face():

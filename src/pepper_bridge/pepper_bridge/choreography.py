@@ -20,8 +20,10 @@ from pepper_bridge.social_events import SocialEvents
 MAX_OFFER_WINDOW_S = 10.0  # the offer is time-boxed (pepper-naoqi.md §6: 5 s is the reference)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Options:
+    """Frozen: a change (ALTracker missing after a reconnection) is a new object handed to the worker whole."""
+
     look_mode: str = "tracker"  # tracker (ALTracker, NAOqi 2.5) | head_pointing (NAOqi 2.9, from perception)
     wave_style: str = "keyframes"  # keyframes (the reference's arm motion) | animation (stock Hey_1)
     greeting: str = "Hello"  # said while waving; "" = silent
@@ -49,10 +51,17 @@ def _keyframes(spec: dict[str, Any]) -> dict[str, tuple[list[float], list[float]
     return {joint: (times, angles) for joint, (times, angles) in spec.items()}
 
 
-def rest_pose(body: NaoqiBody, speed: float = 0.2) -> None:
+REST_SPEED = 0.2
+
+
+def rest_targets() -> dict[str, float]:
     """Head neutral and both arms at their rest pose (not ``ALMotion.rest``, which crouches)."""
     poses = choreography()["poses"]
-    body.set_angles({**poses["head_neutral"], **poses["left_arm_rest"], **poses["right_arm_rest"]}, speed)
+    return {**poses["head_neutral"], **poses["left_arm_rest"], **poses["right_arm_rest"]}
+
+
+def rest_pose(body: NaoqiBody, speed: float = REST_SPEED) -> None:
+    body.set_angles(rest_targets(), speed)
 
 
 def face_bearing(roi: list[int], width: int, height: int, hfov_deg: float, vfov_deg: float) -> tuple[float, float]:
@@ -95,8 +104,8 @@ class Choreographer:
     def look(self) -> Outcome:
         spec = self.spec["look"]
         if self.options.look_mode == "tracker":
-            self.body.start_face_tracking(spec["face_size"])
-            try:
+            try:  # a stop or reset can cut the start itself short, after awareness is on
+                self.body.start_face_tracking(spec["face_size"])
                 self.body.pause(spec["duration_s"])
             finally:
                 self.body.stop_face_tracking()

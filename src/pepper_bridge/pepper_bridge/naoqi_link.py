@@ -83,7 +83,8 @@ class NaoqiLink:
         self.subscribers: list[Any] = []
         self.lock = threading.Lock()
         self.stopping = threading.Event()
-        self.connected = threading.Event()
+        self.connected = threading.Event()  # a session is up: service() works
+        self.ready = threading.Event()  # ... and on_connected has finished with it: the robot may be used
         self.thread: threading.Thread | None = None
         self.drops = 0
 
@@ -126,20 +127,27 @@ class NaoqiLink:
         with self.lock:
             self.session, self.subscribers = session, subscribers
         self.connected.set()
-        self.log("info", f"connected to NAOqi at {self.url}")
         try:
             self.on_connected()
         except Exception as error:  # noqa: BLE001
             self.mark_broken(f"setup after connecting failed: {error}")
+            return
+        with self.lock:  # unless it was lost while being set up
+            if not self.connected.is_set():
+                return
+            self.ready.set()
+        self.log("info", f"connected to NAOqi at {self.url}")  # and set up: commands are accepted from now on
 
     def _on_disconnected(self, reason: Any = "") -> None:
         self.mark_broken(f"disconnected ({reason})")
 
     def mark_broken(self, why: str) -> None:
         """Called on a failed call or a disconnection: the keeper thread reconnects with backoff."""
-        if not self.connected.is_set():
-            return
-        self.connected.clear()
+        with self.lock:
+            if not self.connected.is_set():
+                return
+            self.ready.clear()
+            self.connected.clear()
         self.drops += 1
         self.log("error", self.redact(f"NAOqi connection lost: {why}; reconnecting"))
 
@@ -181,6 +189,7 @@ class NaoqiLink:
             self.thread.join(5)
         with self.lock:
             session, self.session, self.subscribers = self.session, None, []
+        self.ready.clear()
         self.connected.clear()
         if session is not None:
             with contextlib.suppress(RuntimeError):

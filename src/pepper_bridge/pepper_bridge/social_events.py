@@ -1,7 +1,8 @@
 """Touch and gaze events with their times, fed from qi callbacks and read by the running action.
 
 qi delivers ALMemory events on its own threads; this log is the lock-protected hand-off, so an
-action can ask "was the hand touched inside the offer window?" without racing the callback.
+action can ask "was the hand touched inside the offer window?" without racing the callback, and
+:class:`TouchReport` is the same for the touch topic of the action that runs.
 """
 
 from __future__ import annotations
@@ -30,6 +31,33 @@ def is_right_hand_touch(key: str, value: Any) -> bool:
         return any(isinstance(item, list | tuple) and len(item) == 2 and item[0] in RIGHT_HAND_PARTS and bool(item[1])
                    for item in value)
     return False
+
+
+class TouchReport:
+    """``/pepper/hand_touch`` for one action: True at its first touch, False when it ends, in that order.
+
+    Touches arrive on qi threads and the end on the action worker; both announce under one lock, so
+    a touch landing as the action ends is announced before the release or not at all, never after it
+    (which would leave the topic at True).
+    """
+
+    def __init__(self, announce: Callable[[bool], None]) -> None:
+        self.announce = announce  # must not block: it runs under the lock
+        self.lock = threading.Lock()
+        self.touched = False
+        self.ended = False
+
+    def touch(self) -> None:
+        with self.lock:
+            if not self.touched and not self.ended:
+                self.touched = True
+                self.announce(True)
+
+    def end(self) -> None:
+        with self.lock:
+            if self.touched and not self.ended:
+                self.announce(False)
+            self.ended = True
 
 
 class SocialEvents:

@@ -4,7 +4,9 @@ There is no robot here, so the NAOqi side is the only thing imitated: the servic
 (ALMotion, ALMemory, ALTextToSpeech, ALAnimationPlayer, ALTracker, ALBasicAwareness,
 ALAutonomousLife, ALGazeAnalysis, ALFaceCharacteristics, ALVideoDevice) with NAOqi's method names, served over
 real qi RPC, so the bridge connects to it exactly as to a Pepper. Every call is recorded (with
-its arguments and time) and blocking motions take their real duration unless killed. Touch and
+its arguments and the time it arrived) and blocking motions take their real duration unless killed;
+``motion.delay_s`` makes motion commands take effect that much later, as a busy robot or a slow
+link would, which is when a stop has to kill a command that arrived after its ``killAll``. Touch and
 gaze events are raised with :meth:`NaoqiStandIn.raise_event`, or automatically for a rehearsal.
 
     naoqi_standin --port 9559 --touch-probability 0.7 --calls calls.jsonl
@@ -83,21 +85,38 @@ class Motion(_Service):
         self.limits = limits
         self.angles = {name: 0.0 for name in limits}
         self.killed = threading.Event()
+        self.delay_s = 0.0  # how late motion commands take effect after they arrive
+        self.lock = threading.Lock()
+        self.running = 0  # interpolations moving the robot now
         self.collision_protection = {"Arms": True}
         self.awake = False
 
     @qi.bind(qi.Void, [qi.Dynamic, qi.Dynamic, qi.Dynamic, qi.Bool])
     def angleInterpolation(self, names, angles, times, is_absolute):  # noqa: N802 - NAOqi's names
         self._record("angleInterpolation", names, angles, times, is_absolute)
+        time.sleep(self.delay_s)  # a kill that comes meanwhile finds nothing to kill yet
         self.killed.clear()
         duration = max((max(t) if isinstance(t, list) else t) for t in times) if times else 0.0
-        if not self.killed.wait(float(duration)):
-            for name, value in zip(names, angles, strict=False):
-                self.angles[name] = float(value[-1] if isinstance(value, list) else value)
+        with self.lock:
+            self.running += 1
+        try:
+            if not self.killed.wait(float(duration)):
+                for name, value in zip(names, angles, strict=False):
+                    self.angles[name] = float(value[-1] if isinstance(value, list) else value)
+        finally:
+            with self.lock:
+                self.running -= 1
+
+    @qi.nobind
+    def moving(self) -> bool:
+        """Whether an interpolation is moving the robot right now (for the tests, not served over qi)."""
+        with self.lock:
+            return self.running > 0
 
     @qi.bind(qi.Void, [qi.Dynamic, qi.Dynamic, qi.Float])
     def setAngles(self, names, angles, speed):  # noqa: N802
         self._record("setAngles", names, angles, speed)
+        time.sleep(self.delay_s)
         for name, value in zip(names, angles, strict=False):
             self.angles[name] = float(value)
 
@@ -222,10 +241,15 @@ class AnimationPlayer(_Service):
     NAME = "ALAnimationPlayer"
     DURATION_S = 3.0
 
+    def __init__(self, log: CallLog, motion: Motion) -> None:
+        super().__init__(log)
+        self.motion = motion
+
     @qi.bind(qi.Void, [qi.String])
     def run(self, name):
         self._record("run", name)
-        time.sleep(self.DURATION_S)
+        self.motion.killed.clear()
+        self.motion.killed.wait(self.DURATION_S)  # an animation is ALMotion's: killAll ends it
 
 
 class Tracker(_Service):
@@ -389,8 +413,9 @@ class NaoqiStandIn:
         self.memory = Memory(self.log)
         self.video = VideoDevice(self.log)
         services: list[_Service] = [
-            self.motion, self.memory, TextToSpeech(self.log), AnimationPlayer(self.log), BasicAwareness(self.log),
-            AutonomousLife(self.log), GazeAnalysis(self.log), FaceCharacteristics(self.log, self.memory), self.video,
+            self.motion, self.memory, TextToSpeech(self.log), AnimationPlayer(self.log, self.motion),
+            BasicAwareness(self.log), AutonomousLife(self.log), GazeAnalysis(self.log),
+            FaceCharacteristics(self.log, self.memory), self.video,
         ]
         if self.version == "2.5":  # ALTracker is gone on NAOqi 2.9
             services.append(Tracker(self.log))

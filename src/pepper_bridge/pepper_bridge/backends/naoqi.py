@@ -4,6 +4,10 @@ Actions block for seconds, so they run on one worker thread; qi delivers touch a
 its own threads. Both hand their results to the rclpy executor through a guard condition, so the
 bridge's bookkeeping and every publisher stay on the executor thread. The agent and the recorder
 see the same topics as with the ``sim`` backend.
+
+What the threads share is handed over explicitly: the link thread publishes each connection's
+:class:`Setup` as one new object that a job reads once; a job's touch topic is a
+:class:`TouchReport`; every motion call passes the :class:`MotionGate` that the emergency stop closes.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ import random
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from rclpy.node import Node
@@ -24,8 +28,9 @@ from socialdqn_msgs.records import FrameSignals, NaoqiExpression, RecordError, R
 from socialdqn_msgs.runtime import StartupError, declare, steady_timer
 from std_msgs.msg import Bool, String
 
-from pepper_bridge.body import Cancelled, JointLimits, NaoqiBody
-from pepper_bridge.choreography import Choreographer, Options, rest_pose
+from pepper_bridge.body import Cancelled, JointLimits, MotionGate, NaoqiBody, Stopped, halt, stop_face_tracking
+from pepper_bridge.choreography import REST_SPEED, Choreographer, Options, rest_pose, rest_targets
+from pepper_bridge.core import StopResult
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
 from pepper_bridge.naoqi_params import declare_connection, link_log
 from pepper_bridge.social_events import (
@@ -34,17 +39,29 @@ from pepper_bridge.social_events import (
     HAND_KEYS,
     TOUCH_CHANGED,
     SocialEvents,
+    TouchReport,
     is_right_hand_touch,
 )
 
 FACE_FRESH_S = 0.5
+HALT_TIMEOUT_S = 2.0  # how long the emergency stop waits for NAOqi to answer the motion calls sent before it
 
 
 @dataclass
 class Job:
     command: RobotCommand | None  # None: the watchdog's rest, reported to nobody
+    epoch: int  # the motion gate's when queued: a job queued before an emergency stop never moves the robot
+    touch: TouchReport | None = None  # the action's /pepper/hand_touch (None for the watchdog's rest)
     cancel: threading.Event = field(default_factory=threading.Event)
-    touched: bool = False
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What one connection found out about the robot (its joint limits, whether ALTracker is served),
+    built whole on the link thread and handed over as one reference that each job reads once."""
+
+    limits: JointLimits
+    options: Options
 
 
 class NaoqiBackend:
@@ -56,7 +73,9 @@ class NaoqiBackend:
         self.log = node.get_logger()
         p = self._params(node)
         self.events = SocialEvents()
-        self.limits = JointLimits.shipped()
+        self.gate = MotionGate()
+        self.setup = Setup(JointLimits.shipped(), self.options)
+        self.wake_pending = threading.Event()  # wakeUp was refused by an emergency stop: the next job does it
         self.rng = random.Random(None if p["seed"] < 0 else p["seed"])
         self.max_speed = p["max_speed"]
         self.jobs: queue.Queue[Job | None] = queue.Queue()
@@ -74,8 +93,8 @@ class NaoqiBackend:
             else None
         if p["gaze_source"] == "perception":
             node.create_subscription(String, topics.GAZING, lambda _: self.events.gaze_seen(), QoSProfile(depth=50))
-        if self.options.look_mode == "head_pointing":
-            node.create_subscription(String, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
+        # also with the tracker: a robot without ALTracker falls back to head pointing when it connects
+        node.create_subscription(String, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
         keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS] if p["gaze_source"] == "naoqi" else [])
         self.log_any = link_log(node)  # usable from the action, link and poll threads alike
         self.link = NaoqiLink(self.url, p["user"], self._password, keys, self._on_event, self._on_connected,
@@ -165,9 +184,11 @@ class NaoqiBackend:
             return
         self.events.touch()
         job = self.current
-        if job is not None and job.command is not None and not job.touched:
-            job.touched = True
-            self._post(lambda: self.touch_pub.publish(Bool(data=True)))
+        if job is not None and job.touch is not None:
+            job.touch.touch()
+
+    def _announce_touch(self, touched: bool) -> None:
+        self._post(lambda: self.touch_pub.publish(Bool(data=touched)))
 
     def _on_signals(self, msg: String) -> None:
         try:
@@ -184,30 +205,42 @@ class NaoqiBackend:
         return face[0], face[1], face[2]
 
     def _on_connected(self) -> None:
-        """Runs after every (re)connection: the robot's own limits and the session's safety settings."""
+        """Runs after every (re)connection, before the link is ready: the robot's own limits, whether it
+        serves ALTracker, and the session's safety settings."""
         motion = self.link.service("ALMotion")
-        for joint in list(self.limits.limits):
-            low, high = motion.getLimits(joint)[0][:2]
-            self.limits.narrowed(joint, low, high)
+        shipped = JointLimits.shipped()
+        limits = shipped.narrowed({joint: motion.getLimits(joint)[0][:2] for joint in shipped.limits})
+        options = self.options
+        if options.look_mode == "tracker" and not self.link.has_service("ALTracker"):
+            self.log_any("error", "ALTracker is not served (NAOqi 2.9?): look falls back to head pointing")
+            options = replace(options, look_mode="head_pointing")
+        self.setup = Setup(limits, options)  # one reference swap: a job sees the old setup or this one
         if self.autonomous_life:
             life = self.link.service("ALAutonomousLife")
             if not self.previous_life:
                 self.previous_life = life.getState()
             life.setState(self.autonomous_life)
-        motion.wakeUp()
+        self._wake_up(None)
         if self.disable_protection:
             motion.setExternalCollisionProtectionEnabled("Arms", False)
-            self.log.warning("arm external-collision protection DISABLED (disable_arm_collision_protection)")
-        if self.options.look_mode == "tracker" and not self.link.has_service("ALTracker"):
-            self.log.error("ALTracker is not served (NAOqi 2.9?): look falls back to head pointing")
-            self.options.look_mode = "head_pointing"
+            self.log_any("warn", "arm external-collision protection DISABLED (disable_arm_collision_protection)")
+
+    def _wake_up(self, epoch: int | None) -> None:
+        """``ALMotion.wakeUp`` (the robot stands up) through the gate; while an emergency stop holds, it is
+        left to the first action after the resume."""
+        try:
+            self.gate.send(epoch, self.link.service("ALMotion").wakeUp).value()
+            self.wake_pending.clear()
+        except Stopped:
+            self.wake_pending.set()
+            self.log_any("warn", "emergency stop active: the robot is woken up by the first action after the resume")
 
     # --- the action worker ----------------------------------------------------------------------
 
     def execute(self, command: RobotCommand) -> None:
         """Executor thread: queue the command, or reject it at once."""
         self.last_command = time.monotonic()
-        if not self.link.connected.is_set():
+        if not self.link.ready.is_set():
             self._status(command, "rejected", detail=f"NAOqi not connected (reconnecting to {self.url})")
             return
         since = time.monotonic() - self.last_handshake_end
@@ -215,9 +248,10 @@ class NaoqiBackend:
             self._status(command, "rejected", detail=f"handshake rate limit: {since:.1f} s since the last one, "
                                                      f"minimum {self.handshake_interval_s:g} s")
             return
-        if command.command == "reset" and self.current is not None:
-            self.current.cancel.set()  # a reset preempts the running action
-        self.jobs.put(Job(command))
+        running = self.current
+        if command.command == "reset" and running is not None:
+            running.cancel.set()  # a reset preempts the running action
+        self.jobs.put(Job(command, self.gate.epoch, TouchReport(self._announce_touch)))
 
     def _work(self) -> None:
         while True:
@@ -231,7 +265,9 @@ class NaoqiBackend:
                 self.current = None
 
     def _run(self, job: Job) -> None:
-        body = NaoqiBody(self.link.service, self.limits, job.cancel, self.max_speed, self.log.warning)
+        setup = self.setup  # read once: a reconnection during the job does not change its limits
+        body = NaoqiBody(self.link.service, setup.limits, self.gate, job.epoch, job.cancel, self.max_speed,
+                         self.log.warning)
         if job.command is None:
             self._rest(body, f"watchdog: no action for {self.idle_rest_s:g} s, rest pose")
             return
@@ -241,7 +277,9 @@ class NaoqiBackend:
         self.at_rest = False
         action = "reset" if command.command == "reset" else command.command
         try:
-            outcome = Choreographer(body, self.events, self.options, self._fresh_face, self.rng).run(action)
+            if self.wake_pending.is_set():
+                self._wake_up(job.epoch)
+            outcome = Choreographer(body, self.events, setup.options, self._fresh_face, self.rng).run(action)
         except Cancelled:
             self._status(command, "aborted", started, detail="cut short (emergency stop or reset)")
             return
@@ -252,8 +290,7 @@ class NaoqiBackend:
         finally:
             if command.command == "handshake":
                 self.last_handshake_end = time.monotonic()
-            if job.touched:
-                self._post(lambda: self.touch_pub.publish(Bool(data=False)))
+            job.touch.end()
         self.at_rest = action == "reset"
         self.log_any("info", f"{command.command}: {outcome.detail}")
         self._status(command, "finished", started, hand_touch=outcome.hand_touch, eye_gaze=outcome.eye_gaze,
@@ -270,9 +307,9 @@ class NaoqiBackend:
     def _watchdog(self) -> None:
         idle = time.monotonic() - self.last_command
         if (idle > self.idle_rest_s and not self.at_rest and self.current is None and self.jobs.empty()
-                and self.link.connected.is_set()):
+                and self.link.ready.is_set()):
             self.at_rest = True  # one rest per idle period
-            self.jobs.put(Job(None))
+            self.jobs.put(Job(None, self.gate.epoch))
 
     def _poll_expressions(self, period_s: float) -> None:
         while not self.link.stopping.wait(period_s):
@@ -296,43 +333,73 @@ class NaoqiBackend:
 
     # --- safety -----------------------------------------------------------------------------------
 
-    def stop(self) -> str:
-        """Emergency stop (executor thread): cut the action short, end all motion, arms to rest."""
-        if self.current is not None:
-            self.current.cancel.set()
+    def stop(self) -> StopResult:
+        """Emergency stop (executor thread): close the motion gate, end what already moves, arms to rest.
+
+        Once the gate is closed nothing the worker or the link thread sends reaches NAOqi until
+        :meth:`resume`; calls sent before it are killed by :func:`halt` even when NAOqi runs them
+        after the first ``killAll``. The rest pose is the stop's own, last motion command.
+        """
+        unanswered = self.gate.close()
+        job = self.current
+        if job is not None:
+            job.cancel.set()  # the worker leaves its action at once
         while not self.jobs.empty():
             try:
                 self.jobs.get_nowait()
             except queue.Empty:
                 break
+        setup = self.setup
         try:
-            body = NaoqiBody(self.link.service, self.limits, threading.Event(), self.max_speed, self.log.warning)
-            body.stop_all_motion()
-            rest_pose(body)
+            motion = self.link.service("ALMotion")
+            motion.killAll()
+            self.link.service("ALTextToSpeech").stopAll()  # killAll does not end speech
+            if setup.options.look_mode == "tracker":
+                stop_face_tracking(self.link.service)  # the tracker would move the head again
+            late = halt(motion, unanswered, HALT_TIMEOUT_S)
+            motion.stopMove()
+            if late:
+                return StopResult(False, f"{len(late)} motion call(s) sent before the stop still unanswered after "
+                                         f"{HALT_TIMEOUT_S:g} s: the robot may move; use its emergency button")
+            rest = rest_targets()
+            motion.setAngles(list(rest), [setup.limits.clamp(name, value) for name, value in rest.items()],
+                             REST_SPEED)
             self.at_rest = True
-            return "all motion stopped, arms to rest"
+            return StopResult(True, "all motion stopped, arms to rest")
         except (NotConnected, RuntimeError) as error:
-            return self.link.redact(f"motion could not be stopped through NAOqi: {error}")
+            return StopResult(False, self.link.redact(f"motion could not be stopped through NAOqi: {error}"))
+
+    def resume(self) -> None:
+        """Open the gate again, for work queued from now on."""
+        self.gate.open()
 
     def close(self) -> None:
-        """Restore what the bridge changed: tracking, collision protection, rest, autonomous life."""
-        if self.current is not None:
-            self.current.cancel.set()
+        """Restore what the bridge changed: tracking, collision protection, rest, autonomous life; while an
+        emergency stop holds, neither rest nor Autonomous Life (both move the robot)."""
+        stopped = not self.gate.is_open
+        self.gate.close()  # the worker's last action ends here; the calls below are the bridge's own
+        job = self.current
+        if job is not None:
+            job.cancel.set()
         self.jobs.put(None)
         self.worker.join(5)
         if self.link.connected.is_set():
             try:
-                if self.options.look_mode == "tracker":
+                if self.setup.options.look_mode == "tracker":
                     self.link.service("ALTracker").stopTracker()
                 motion = self.link.service("ALMotion")
                 if self.disable_protection:
                     motion.setExternalCollisionProtectionEnabled("Arms", True)
-                if self.rest_on_exit:
-                    motion.rest()
-                if self.autonomous_life and self.previous_life:
-                    self.link.service("ALAutonomousLife").setState(self.previous_life)
-                self.log.info("robot restored: tracking stopped, collision protection on, rest, autonomous life "
-                              f"{self.previous_life or 'unchanged'}")
+                if stopped:
+                    self.log.warning("emergency stop active: the robot is left as the stop left it "
+                                     "(no rest, Autonomous Life not restored)")
+                else:
+                    if self.rest_on_exit:
+                        motion.rest()
+                    if self.autonomous_life and self.previous_life:
+                        self.link.service("ALAutonomousLife").setState(self.previous_life)
+                self.log.info("robot restored: tracking stopped, collision protection on"
+                              + ("" if stopped else f", rest, autonomous life {self.previous_life or 'unchanged'}"))
             except (NotConnected, RuntimeError) as error:
                 self.log.error(self.link.redact(f"could not restore the robot on exit: {error}"))
         self.link.close()

@@ -10,6 +10,8 @@ from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, RobotCommand, parse
 from std_msgs.msg import String
 
+from pepper_bridge.core import StopResult
+
 
 class SimBackend:
     name = "sim"
@@ -30,8 +32,11 @@ class SimBackend:
         if status is not None:
             self.report(status)
 
-    def stop(self) -> str:
-        return "the simulated robot has no motors; commands are refused until resume"
+    def stop(self) -> StopResult:
+        return StopResult(True, "the simulated robot has no motors; commands are refused until resume")
+
+    def resume(self) -> None:
+        """Nothing to reopen: the core's refusal is the whole stop of a simulated robot."""
 
     def close(self) -> None:
         pass
