@@ -72,6 +72,19 @@ def main() -> int:
         while (action_pub.get_subscription_count() == 0 or not standin.log.of("ALMotion", "wakeUp")) \
                 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.1)
+        def final(done: int) -> ActionStatus | None:
+            return next((s for s in finished[done:] if s.state in ("finished", "aborted", "rejected")), None)
+
+        while True:  # the bridge accepts commands once it has set the robot up, a moment after wakeUp
+            done = len(finished)
+            action_pub.publish(String(data=ActionCommand(id=f"warmup-{done}", action="wait", agent="bench").to_json()))
+            while final(done) is None and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            if final(done) is not None and final(done).state == "finished":
+                break
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"the bridge accepted no command within 30 s; statuses {finished}")
+            time.sleep(0.2)
         latencies: dict[str, list[float]] = {name: [] for name in FIRST_CALL}
         for name in ("look", "wave", "handshake"):
             key = FIRST_CALL[name]
@@ -85,7 +98,7 @@ def main() -> int:
                     if not arrived.wait_for(lambda key=key, seen=seen: len(arrivals.get(key, [])) > seen, timeout=10):
                         raise RuntimeError(f"{name}: no {key} call within 10 s; statuses {finished[done:]}")
                 latencies[name].append((arrivals[key][seen] - sent) * 1e3)
-                while not any(s.state in ("finished", "aborted", "rejected") for s in finished[done:]):
+                while final(done) is None:
                     rclpy.spin_once(node, timeout_sec=0.05)
         print(f"naoqi backend, action published -> first NAOqi call ({machine()}):")
         for name, values in latencies.items():
