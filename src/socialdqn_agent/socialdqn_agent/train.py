@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
+    CheckpointError,
     load_checkpoint,
     network_meta,
     numpy_rng_state,
@@ -30,7 +31,7 @@ from socialdqn_agent.checkpoint import (
 from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.metrics import EVENT_KEYS, new_event_counts, record_events
-from socialdqn_agent.replay import ReplayBuffer
+from socialdqn_agent.replay import ReplayBuffer, ReplayFileError, saved_files
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_PATTERN, atomic_write_text, git_commit, link_latest
 
 LOG_FIELDS = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss",
@@ -93,8 +94,9 @@ class Trainer:
             },
             config=self.config.raw,
         )
-        for old in self.run_dir.glob(REPLAY_PATTERN.split("{")[0] + "*.pkl"):
-            if old.name != replay_name:
+        keep = saved_files(self.run_dir / replay_name)
+        for old in self.run_dir.glob(REPLAY_PATTERN.split("{")[0] + "*"):
+            if old not in keep:
                 old.unlink()
 
     def restore(self) -> None:
@@ -108,7 +110,10 @@ class Trainer:
         torch.set_rng_state(state["torch_rng"])
         random.setstate(state["python_rng"])
         set_numpy_rng_state(state["numpy_rng"])
-        self.replay.load(self.run_dir / state["replay_file"])
+        try:
+            self.replay.load(self.run_dir / state["replay_file"])
+        except ReplayFileError as error:
+            raise CheckpointError(f"cannot resume from {self.run_dir}: {error}") from error
         self._env_seeded = True
         _truncate_log(self.run_dir / LOG_NAME, self.episode)
 
