@@ -12,7 +12,7 @@ from typing import Any
 CONFIG_NAME = "config.yaml"
 LOG_NAME = "train_log.csv"
 METRICS_NAME = "metrics.json"
-REPLAY_PATTERN = "replay-{episode:06d}.pkl"  # one per checkpoint, so a kill between writes loses nothing
+REPLAY_PATTERN = "replay-{episode:06d}.npz"  # one per checkpoint, so a kill between writes loses nothing
 PLOTS_DIR = "plots"
 
 
