@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from sim_human.reward import RewardTable, step_outcome
+from sim_human.reward import RewardTable
 from socialdqn_agent.agent_loop import ACTING, COLLECTING, RESETTING, AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
 from socialdqn_msgs.records import ActionCommand, ActionStatus, FrameSignals
@@ -103,8 +103,7 @@ def test_successful_handshake_ends_the_episode_with_the_shared_reward() -> None:
     h.run_action(hand_touch=True)
     h.frames(8.0)
     (record,) = h.steps
-    expected = step_outcome(RewardTable(), "handshake", True, False, 1, 25)
-    assert (record.reward, record.terminated, record.truncated) == (expected.reward, True, False)
+    assert (record.reward, record.terminated, record.truncated) == (1.0, True, False)  # Table 1: touched
     assert h.loop.phase == RESETTING and len(h.episodes) == 2  # next episode requested
 
 
