@@ -1,4 +1,4 @@
-"""Recorder write throughput: BagWriter (rosbags MCAP) with the graph's real message mix.
+"""Recorder write throughput: BagWriter (mcap's writer, zstd chunks with CRCs) with the graph's real message mix.
 
 Per simulated second the graph carries 10 camera images (320x240 mono8) and about 35 small
 messages (ground truth, frame signals, tracked, gazing, statuses). Measured in process, without

@@ -2,17 +2,30 @@
 
 from __future__ import annotations
 
+import json
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from bagfactory import CLASSES, S, chain, image, step_record, write_bag
+from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
+from rosbags.interfaces import QosReliability
 from sim_human.reward import RewardTable
-from socialdqn_agent.bag import BagError, BagWriter, bag_summary, find_mcap, recover_bag, typestore
+from socialdqn_agent.bag import (
+    BagError,
+    BagWriter,
+    bag_summary,
+    find_mcap,
+    message_definition,
+    recover_bag,
+    typestore,
+)
 from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_msgs import topics
 from socialdqn_msgs.records import StateRecord
@@ -116,3 +129,65 @@ def test_a_frame_the_agent_had_no_signals_for_is_accepted(tmp_path: Path) -> Non
     record = step_record(1, 1, 0, state=StateRecord([k * S for k in range(8)], labels, 2))
     steps, _, report = load_steps([write_bag(tmp_path / "bag", [record])], 4, RewardTable(), progress=False)
     assert report.used == 1 and steps[0].state_labels == labels
+
+
+QOS = {"history": "keep_last", "depth": 20, "reliability": "best_effort", "durability": "volatile",
+       "deadline": {"sec": 0, "nsec": 0}, "lifespan": {"sec": 9223372036, "nsec": 854775807},
+       "liveliness": "automatic", "liveliness_lease_duration": {"sec": 1, "nsec": 500},
+       "avoid_ros_namespace_conventions": False}
+
+
+def shipped_hash(msgtype: str) -> str:
+    """The RIHS01 hash in the type description the installed message package ships."""
+    package, _, name = msgtype.split("/")
+    description = json.loads((Path(sys.prefix) / "share" / package / "msg" / f"{name}.json").read_text())
+    return next(h["hash_string"] for h in description["type_hashes"] if h["type_name"] == msgtype)
+
+
+def test_metadata_is_written_as_rosbag2_on_jazzy_writes_it(tmp_path: Path) -> None:
+    writer = BagWriter(tmp_path / "bag")
+    writer.add_topic(topics.CAMERA, "sensor_msgs/msg/Image", [QOS])
+    writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", 7 * S, image(7 * S, 1))
+    writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", 5 * S, image(5 * S, 2))
+    writer.write_raw(topics.ACTION, "std_msgs/msg/String", 9 * S + 4, serialize_message(String(data="wait")))
+    writer.close()
+    info = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert (info["version"], info["storage_identifier"], info["ros_distro"]) == (9, "mcap", "jazzy")
+    assert info["starting_time"] == {"nanoseconds_since_epoch": 5 * S} and info["duration"] == {
+        "nanoseconds": 4 * S + 4}
+    assert info["message_count"] == 3 and info["relative_file_paths"] == ["bag_0.mcap"]
+    assert info["files"] == [{"path": "bag_0.mcap", "starting_time": {"nanoseconds_since_epoch": 5 * S},
+                              "duration": {"nanoseconds": 4 * S + 4}, "message_count": 3}]
+    camera, action = info["topics_with_message_count"]
+    assert camera == {"topic_metadata": {"name": topics.CAMERA, "type": "sensor_msgs/msg/Image",
+                                         "serialization_format": "cdr", "offered_qos_profiles": [QOS],
+                                         "type_description_hash": shipped_hash("sensor_msgs/msg/Image")},
+                      "message_count": 2}
+    assert action["topic_metadata"]["offered_qos_profiles"] == [] and action["message_count"] == 1
+    with open(find_mcap(tmp_path / "bag"), "rb") as handle:
+        mcap = make_reader(handle)
+        channels = {c.topic: c.metadata for c in mcap.get_summary().channels.values()}
+        embedded = {m.name: m.metadata for m in mcap.iter_metadata()}
+    assert yaml.safe_load(channels[topics.CAMERA]["offered_qos_profiles"]) == [QOS]
+    assert channels[topics.ACTION]["topic_type_hash"] == shipped_hash("std_msgs/msg/String")
+    assert yaml.safe_load(embedded["rosbag2"]["serialized_metadata"]) == info
+    with AnyReader([tmp_path / "bag"], default_typestore=typestore()) as reader:
+        offered = next(c for c in reader.connections if c.topic == topics.CAMERA).ext.offered_qos_profiles
+    assert offered[0].reliability == QosReliability.BEST_EFFORT and offered[0].depth == 20
+
+
+def test_recovery_keeps_what_the_publishers_offered(tmp_path: Path) -> None:
+    writer = BagWriter(tmp_path / "killed")
+    writer.add_topic(topics.ACTION, "std_msgs/msg/String", [QOS])
+    for k in range(3):
+        writer.write_raw(topics.ACTION, "std_msgs/msg/String", k * S, serialize_message(String(data=f"a{k}")))
+    writer.flush()  # then SIGKILL: no summary, no metadata.yaml
+    output, counts = recover_bag(tmp_path / "killed")
+    assert counts[topics.ACTION] == 3
+    info = yaml.safe_load((output / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"] == [QOS]
+
+
+def test_a_type_the_bag_cannot_describe_is_refused_by_name() -> None:
+    with pytest.raises(BagError, match="my_msgs/msg/Thing: not a ROS 2 Jazzy or socialdqn_msgs type"):
+        message_definition("my_msgs/msg/Thing")

@@ -13,6 +13,7 @@ import contextlib
 import json
 import struct
 from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,7 @@ from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus, FrameSignals, RecordError, stamp_ns, time_ns
 from tqdm import tqdm
 
-from socialdqn_agent.bag import BagError, typestore
+from socialdqn_agent.bag import BagError, decode_cdr, encapsulation, typestore
 from socialdqn_agent.replay import ReplayBuffer
 
 
@@ -83,11 +84,12 @@ class DatasetReport:
 def _cdr_stamp(raw: bytes | memoryview) -> int:
     """The header stamp of a serialised stamped message, read without deserialising it.
 
-    CDR: a 4-byte encapsulation header (byte 1 = 1 for little endian), then header.stamp's int32
-    sec and uint32 nanosec. Reading 431,000 camera images in full only to learn their stamps
-    would take most of an offline run's loading time.
+    After the 4-byte encapsulation header come header.stamp's int32 sec and uint32 nanosec, at the
+    same offset in CDR and XCDR2, in the byte order the header names. Reading 431,000 camera images
+    in full only to learn their stamps would take most of an offline run's loading time.
     """
-    return stamp_ns(*struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4))
+    _, little = encapsulation(raw)
+    return stamp_ns(*struct.unpack_from("<iI" if little else ">iI", raw, 4))
 
 
 class _BagScan:
@@ -106,7 +108,7 @@ class _BagScan:
         self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
         signal_texts: dict[int, str] = {}
         for connection, _, raw in reader.messages(connections=connections):
-            message = reader.deserialize(raw, connection.msgtype)
+            message = decode_cdr(reader.typestore, raw, connection.msgtype)
             if connection.topic == topics.FRAME_SIGNALS:
                 # only the stamp now (the frames transitions use are validated below); a bad record
                 # is skipped, as the agent skipped it and gave the frame the empty label
@@ -181,11 +183,20 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
         stamp = _cdr_stamp(raw)
         if stamp in wanted and stamp not in frames:
             try:
-                gray = image_to_gray(reader.deserialize(raw, connection.msgtype))
+                gray = image_to_gray(decode_cdr(reader.typestore, raw, connection.msgtype))
                 frames[stamp] = gray if frame_size is None else to_network_frame(gray, frame_size)
             except ImageError:
                 report.bad_images += 1
     return frames
+
+
+@contextlib.contextmanager
+def _in_bag(bag: Path) -> Iterator[None]:
+    """A BagError from reading a bag names the bag."""
+    try:
+        yield
+    except BagError as error:
+        raise BagError(f"{bag}: {error}") from error
 
 
 def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int | None = 198,
@@ -201,7 +212,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
         if not (Path(bag) / "metadata.yaml").is_file():
             raise BagError(f"{bag}: not a bag folder with metadata.yaml (recover a killed recording with "
                            f"`socialdqn bag-recover {bag}`)")
-        with AnyReader([Path(bag)], default_typestore=store) as reader:
+        with AnyReader([Path(bag)], default_typestore=store) as reader, _in_bag(bag):
             scan = _BagScan(reader)
             report.records += len(scan.transitions)
             candidates = []

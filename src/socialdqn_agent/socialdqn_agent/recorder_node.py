@@ -1,8 +1,11 @@
 """Experience recorder node: every contract topic, byte for byte, plus one Transition per step.
 
-Subscribes with KEEP_ALL so nothing is dropped silently, writes the serialised messages as they
-arrive (no re-encoding), turns each agent step record into a ``socialdqn_msgs/msg/Transition``,
-and flushes the bag every ``flush_every_s`` so a SIGKILL loses at most that much.
+Subscribes with KEEP_ALL so nothing is dropped silently, and to the agent's outputs transient-local
+so what the agent published before this recorder was discovered still arrives; writes the serialised
+messages as they arrive (no re-encoding), each topic with the QoS its publishers offered (as
+``ros2 bag record`` does, so ``ros2 bag play`` offers it again); turns each agent step record into a
+``socialdqn_msgs/msg/Transition``, and flushes the bag every ``flush_every_s`` so a SIGKILL loses at
+most that much.
 Ctrl-C or SIGTERM closes the bag (metadata.yaml written).
 """
 
@@ -13,9 +16,9 @@ import time
 from pathlib import Path
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from socialdqn_msgs import topics
+from socialdqn_msgs import qos, topics
 from socialdqn_msgs.records import StepRecord, parse
 from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
@@ -25,6 +28,8 @@ from socialdqn_agent.bag import (
     TRANSITION_TYPE,
     BagError,
     BagWriter,
+    message_definition,
+    offered_qos,
     ros_message_class,
     transition_message,
 )
@@ -54,22 +59,22 @@ class RecorderNode(Node):
                 topic, _, msgtype = item.partition("=")
                 wanted[topic] = msgtype
         try:
-            self.bag = BagWriter(self.path, compression)
             classes = {topic: ros_message_class(msgtype) for topic, msgtype in wanted.items()}
+            for msgtype in {*wanted.values(), TRANSITION_TYPE}:
+                message_definition(msgtype)  # a type the bag cannot describe fails here, not at its first message
+            self.bag = BagWriter(self.path, compression)
         except (BagError, ImportError, AttributeError, ValueError) as error:
             raise StartupError(f"recorder cannot start: {error}") from error
         reliable = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-        latched = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.classes, self.image_subs = classes, {}
         for topic, msgtype in wanted.items():
             if msgtype == IMAGE_TYPE:  # best effort until the publishers are known (see match_image_qos)
                 self._subscribe_image(topic, ReliabilityPolicy.BEST_EFFORT)
                 continue
-            # everything else must arrive; step records published before this recorder was
+            # everything else must arrive; the agent's outputs published before this recorder was
             # discovered are delivered late (transient local)
-            qos = latched if topic == topics.STEP else reliable
-            self.create_subscription(classes[topic], topic, self._writer_for(topic, msgtype), qos, raw=True)
+            profile = qos.agent_output_recording() if topic in qos.AGENT_OUTPUTS else reliable
+            self.create_subscription(classes[topic], topic, self._writer_for(topic, msgtype), profile, raw=True)
         self.last_step: dict[tuple[str, int], int] = {}
         self.transitions = 0
         self.gaps = 0
@@ -105,6 +110,9 @@ class RecorderNode(Node):
             if len(data) < CDR_HEADER:  # seen once from a subscription replaced in the same spin: no message
                 self.invalid += 1
                 return
+            if topic not in self.bag.topics:  # what its publishers offered, as ros2 bag record keeps it
+                self.bag.add_topic(topic, msgtype, [offered_qos(info.qos_profile)
+                                                    for info in self.get_publishers_info_by_topic(topic)])
             self.bag.write_raw(topic, msgtype, self.get_clock().now().nanoseconds, data)
             if topic == topics.STEP:
                 self.on_step(deserialize_message(data, String))

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from socialdqn_msgs import topics
+
 AGENT_HISTORY = 100  # the agent's recent outputs kept for late joiners: minutes of steps at real time
+# what the agent publishes with agent_output()
+AGENT_OUTPUTS = (topics.ACTION, topics.Q_VALUES, topics.EPISODE, topics.STEP)
 
 
 def agent_output() -> Any:
@@ -15,3 +19,14 @@ def agent_output() -> Any:
 
     return QoSProfile(depth=AGENT_HISTORY, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def agent_output_recording() -> Any:
+    """How a recorder subscribes to the agent's outputs: :func:`agent_output`'s reliability and
+    durability, so the history the agent keeps reaches a recorder that starts after it, and keep-all,
+    so the recorder drops nothing that arrives faster than it writes."""
+    from rclpy.qos import HistoryPolicy
+
+    profile = agent_output()
+    profile.history = HistoryPolicy.KEEP_ALL
+    return profile

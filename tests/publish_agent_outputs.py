@@ -1,0 +1,44 @@
+"""Publishes a few agent outputs with the agent's QoS at once, then stays up keeping them for late
+joiners (run as its own process by test_recorder_late.py); prints ``published`` when they are out."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+
+import rclpy
+from bagfactory import step_record
+from rclpy.executors import ExternalShutdownException
+from socialdqn_msgs import qos, topics
+from std_msgs.msg import Float32MultiArray, String
+
+COUNT = 3
+
+
+def outputs() -> dict[str, list]:
+    """What is published on each agent output topic, in order."""
+    return {
+        topics.EPISODE: [String(data=f'{{"episode": {k + 1}}}') for k in range(COUNT)],
+        topics.ACTION: [String(data=f"action {k + 1}") for k in range(COUNT)],
+        topics.Q_VALUES: [Float32MultiArray(data=[k, k + 0.25, k + 0.5, -k]) for k in range(COUNT)],
+        topics.STEP: [String(data=step_record(1, k + 1, 12 * k).to_json()) for k in range(COUNT)],
+    }
+
+
+def main() -> int:
+    rclpy.init()
+    node = rclpy.create_node("agent_outputs")
+    for topic, messages in outputs().items():
+        publisher = node.create_publisher(type(messages[0]), topic, qos.agent_output())
+        for message in messages:
+            publisher.publish(message)
+    print("published", flush=True)
+    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+        rclpy.spin(node)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
