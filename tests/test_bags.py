@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 import sys
@@ -30,6 +31,8 @@ from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_msgs import topics
 from socialdqn_msgs.records import StateRecord
 from std_msgs.msg import String
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_transitions_round_trip_through_both_readers(tmp_path: Path) -> None:
@@ -191,3 +194,51 @@ def test_recovery_keeps_what_the_publishers_offered(tmp_path: Path) -> None:
 def test_a_type_the_bag_cannot_describe_is_refused_by_name() -> None:
     with pytest.raises(BagError, match="my_msgs/msg/Thing: not a ROS 2 Jazzy or socialdqn_msgs type"):
         message_definition("my_msgs/msg/Thing")
+
+
+FIELD_TYPE_IDS = {"int8": 2, "uint8": 3, "int16": 4, "uint16": 5, "int32": 6, "uint32": 7, "int64": 8, "uint64": 9,
+                  "float32": 10, "float64": 11, "char": 13, "bool": 15, "byte": 16, "string": 17}  # rosidl FieldType
+NESTED_TYPE, UNBOUNDED_SEQUENCE = 1, 144  # a nested type's id, and what a trailing [] adds to an id
+
+
+def rihs01(description: dict) -> str:
+    """REP-2011's RIHS01: sha256 of the type description as one-line JSON, default values left out."""
+    def hashable(entry: dict) -> dict:
+        return {"type_name": entry["type_name"],
+                "fields": [{"name": f["name"], "type": f["type"]} for f in entry["fields"]]}
+
+    text = json.dumps({"type_description": hashable(description["type_description"]),
+                       "referenced_type_descriptions": [hashable(e) for e in
+                                                        description["referenced_type_descriptions"]]},
+                      separators=(", ", ": "))
+    return "RIHS01_" + hashlib.sha256(text.encode()).hexdigest()
+
+
+def msg_description(name: str) -> dict:
+    """A msg_defs/ type's description, from its .msg file."""
+    fields = []
+    for line in (ROOT / "msg_defs" / f"{name}.msg").read_text().splitlines():
+        if not (line := line.split("#")[0].strip()):
+            continue
+        field_type, field_name = line.split()
+        base = field_type.removesuffix("[]")
+        nested = "" if base in FIELD_TYPE_IDS else (base.replace("/", "/msg/") if "/" in base
+                                                     else f"socialdqn_msgs/msg/{base}")
+        type_id = FIELD_TYPE_IDS.get(base, NESTED_TYPE) + (UNBOUNDED_SEQUENCE if field_type.endswith("[]") else 0)
+        fields.append({"name": field_name, "type": {"type_id": type_id, "capacity": 0, "string_capacity": 0,
+                                                    "nested_type_name": nested}})
+    return {"type_name": f"socialdqn_msgs/msg/{name}", "fields": fields}
+
+
+def test_the_bag_only_types_hash_is_their_rihs01(tmp_path: Path) -> None:
+    shipped = json.loads((Path(sys.prefix) / "share/sensor_msgs/msg/Image.json").read_text())
+    assert rihs01(shipped["type_description_msg"]) == shipped_hash("sensor_msgs/msg/Image")  # the method holds
+    time = json.loads((Path(sys.prefix) / "share/builtin_interfaces/msg/Time.json").read_text())
+    transition = {"type_description": msg_description("Transition"),
+                  "referenced_type_descriptions": [time["type_description_msg"]["type_description"],
+                                                   msg_description("StateRef")]}  # sorted by type name
+    bag = write_bag(tmp_path / "bag", chain(steps=1))
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    hashes = {t["topic_metadata"]["name"]: t["topic_metadata"]["type_description_hash"]
+              for t in info["topics_with_message_count"]}
+    assert hashes[topics.TRANSITIONS] == rihs01(transition)
