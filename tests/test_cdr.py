@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from bagfactory import S, chain, write_bag
 from sim_human.reward import RewardTable
-from socialdqn_agent.bag import BagError, decode_cdr, encapsulation, typestore
-from socialdqn_agent.dataset import _cdr_stamp, load_steps
+from socialdqn_agent.bag import BagError, cdr_stamp_ns, decode_cdr, encapsulation, typestore
+from socialdqn_agent.dataset import load_steps
 
 KINDS = {"CDR_BE": 0x00, "CDR_LE": 0x01, "CDR2_BE": 0x06, "CDR2_LE": 0x07}
 
@@ -47,7 +47,7 @@ def packed_image(kind: int, stamp_ns: int, value: int, width: int = 320, height:
 def test_each_encapsulation_ros2_writes_is_decoded(name: str) -> None:
     raw = packed_image(KINDS[name], 1_700_000_012 * S + 345, 7, width=3, height=2)
     assert encapsulation(raw) == ("XCDR2" if "2" in name else "CDR", name.endswith("LE"))
-    assert _cdr_stamp(raw) == 1_700_000_012 * S + 345
+    assert cdr_stamp_ns(raw) == 1_700_000_012 * S + 345
     image = decode_cdr(typestore(), raw, "sensor_msgs/msg/Image")
     assert (image.header.stamp.sec, image.header.stamp.nanosec) == (1_700_000_012, 345)
     assert (image.header.frame_id, image.width, image.height, image.step) == ("CameraTop_optical_frame", 3, 2, 3)
@@ -67,7 +67,7 @@ def test_big_endian_eight_byte_values_decode_and_xcdr2_ones_are_refused() -> Non
                                             (0x0B, "PL_CDR2_LE"), (0x0101, "unknown")])
 def test_other_encapsulations_are_refused_by_name(kind: int, name: str) -> None:
     raw = bytes((kind >> 8, kind & 0xFF, 0, 0)) + bytes(40)
-    for read in (encapsulation, _cdr_stamp, lambda r: decode_cdr(typestore(), r, "sensor_msgs/msg/Image")):
+    for read in (encapsulation, cdr_stamp_ns, lambda r: decode_cdr(typestore(), r, "sensor_msgs/msg/Image")):
         with pytest.raises(BagError, match=rf"encapsulation 0x{kind:04x} \({name}\) is not one ROS 2 writes"):
             read(raw)
 

@@ -61,3 +61,18 @@ def test_numpy_rng_state_round_trips_as_plain_values() -> None:
     np.random.seed(0)
     set_numpy_rng_state(state)
     np.testing.assert_array_equal(np.random.random(4), expected)
+
+
+def test_an_older_checkpoint_with_numpys_rng_array_still_loads_but_other_numpy_objects_do_not(tmp_path) -> None:
+    """Runs made before weights-only loading kept np.random.get_state() (a uint32 array): still usable."""
+    np.random.seed(3)
+    state = np.random.get_state()
+    torch.save({"format": FORMAT, "version": VERSION, "train_state": {"numpy_rng": state}}, tmp_path / "old.pt")
+    loaded = load_checkpoint(tmp_path / "old.pt")["train_state"]["numpy_rng"]
+    np.testing.assert_array_equal(loaded[1], state[1])
+    expected = np.random.random(3)
+    set_numpy_rng_state(loaded)
+    np.testing.assert_array_equal(np.random.random(3), expected)
+    torch.save({"format": FORMAT, "version": VERSION, "x": np.random.default_rng(0)}, tmp_path / "other.pt")
+    with pytest.raises(CheckpointError, match="refused: it holds numpy"):
+        load_checkpoint(tmp_path / "other.pt")

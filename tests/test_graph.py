@@ -17,11 +17,12 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from graph import ROOT, NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params
+from graph import ROOT, STEP_LINE, NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 from socialdqn_agent.bag import find_mcap, typestore
 from socialdqn_msgs import topics
+from socialdqn_msgs.records import ActionCommand, EpisodeRequest, parse
 
 BIN = Path(sys.executable).parent
 RATE = 20.0
@@ -119,6 +120,23 @@ def test_restarted_node_rejoins_the_loop(graph: Graph, name: str, sig: int, extr
     wait_for(lambda: graph.steps() >= before + 3, 90, f"3 steps after restarting {name}")
 
 
+def test_a_second_agent_is_refused_and_the_first_goes_on(graph: Graph) -> None:
+    """The README's agent line started twice: the bridge obeys one agent, and both say so once."""
+    (first,) = [p for p in graph.nodes.values() if p.name == "socialdqn_agent"]
+    seen = len(first.text())
+    second = graph.start("socialdqn_agent", key="second_agent")
+    wait_for(lambda: "the bridge refused our reset" in second.text(), 60, "the second agent to be refused")
+    before = graph.steps()
+    wait_for(lambda: graph.steps() >= before + 5, 90, "5 more steps of the first agent")
+    token = re.search(r"agent (a[0-9a-f]{6}) acting with", second.text()).group(1)
+    assert graph.logs("pepper_bridge").count(f"refusing the commands of agent {token}") == 1
+    assert second.text().count("the bridge refused our reset") == 1 and not STEP_LINE.search(second.text())
+    since = first.text()[seen:]
+    assert "rejected" not in since and "aborted" not in since and "preempted" not in since, since
+    assert second.stop() == 0
+    del graph.nodes["second_agent"]
+
+
 def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> None:
     wait_for(lambda: graph.steps() >= 90, 180, "90 steps in all for the offline dataset")
     killed = graph.nodes.pop("killed_recorder")
@@ -135,6 +153,14 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
     decoded = Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(bag))))
     assert decoded[topics.TRANSITIONS] == len(transitions) and decoded[topics.CAMERA] == counts[topics.CAMERA]
     assert " 0 gaps" in graph.logs("socialdqn_recorder")  # KEEP_ALL: no step record was lost
+    # the start of the run is in the bag: the first agent's first episode request, action and Q-values
+    token = re.search(r"agent (a[0-9a-f]{6}) acting with", graph.agents()[0].text()).group(1)
+    records = {topic: [parse(kind, m.ros_msg.data, lambda _: None)  # the bad-input test's garbage is there too
+                       for m in read_ros2_messages(str(find_mcap(bag)), topics=[topic])]
+               for topic, kind in ((topics.EPISODE, EpisodeRequest), (topics.ACTION, ActionCommand))}
+    assert f"{token}:1" in [request.request for request in records[topics.EPISODE] if request]
+    assert f"{token}-1" in [action.id for action in records[topics.ACTION] if action]
+    assert counts[topics.Q_VALUES] == counts[topics.ACTION]
 
 
 def test_sigkilled_recording_is_recovered(graph: Graph) -> None:

@@ -30,7 +30,7 @@ from rosbags.typesys.store import Typestore
 from sim_human.robot import ACTIONS
 from socialdqn_msgs import topics
 from socialdqn_msgs.definitions import definitions, type_name
-from socialdqn_msgs.records import StateRecord, StepRecord, split_ns
+from socialdqn_msgs.records import StateRecord, StepRecord, split_ns, stamp_ns
 
 from socialdqn_agent.runs import atomic_write_text
 
@@ -92,6 +92,18 @@ def encapsulation(raw: bytes | memoryview) -> tuple[str, bool]:
         raise BagError(f"encapsulation 0x{kind:04x} ({_OTHER_ENCAPSULATIONS.get(kind, 'unknown')}) is not one "
                        f"ROS 2 writes: plain CDR or XCDR2, little or big endian")
     return ENCAPSULATIONS[kind]
+
+
+def cdr_stamp_ns(raw: bytes | memoryview) -> int:
+    """The header stamp of a serialised stamped message, read without deserialising it.
+
+    After the 4-byte encapsulation header come header.stamp's int32 sec and uint32 nanosec, at the
+    same offset in CDR and XCDR2, in the byte order the header names. Reading 431,000 camera images
+    in full only to learn their stamps would take most of an offline run's loading time, and the
+    recorder counts dropped camera frames from these stamps without decoding each image.
+    """
+    _, little = encapsulation(raw)
+    return stamp_ns(*struct.unpack_from("<iI" if little else ">iI", raw, 4))
 
 
 def _has_eight_byte_values(store: Typestore, msgtype: str) -> bool:

@@ -2,7 +2,9 @@
 
 A checkpoint holds only tensors and plain values (dicts, lists, tuples, numbers, strings), so it is
 loaded with ``torch.load(weights_only=True)``: a file that would run code when unpickled, or that
-holds any other object, is refused instead of executed.
+holds any other object, is refused instead of executed. Checkpoints written before that rule kept
+numpy's RNG key as a uint32 array; rebuilding a numpy array runs no code, so that one type (and
+nothing else) is allowed too, and older runs still evaluate and resume.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from socialdqn_agent.network import FRAME_SIZE, FRAMES, build_network
 FORMAT = "socialdqn-checkpoint"
 VERSION = 1
 CHECKPOINT_NAME = "checkpoint.pt"
+# numpy's uint32 arrays, as older checkpoints hold them: the only globals beyond torch's own safe set
+_NUMPY_ARRAY = [np.ndarray, np.dtype, np._core.multiarray._reconstruct, type(np.dtype(np.uint32))]
 # how torch's weights-only unpickler names what it refused: a global (a function or class), or a type to build
 _FORBIDDEN = re.compile(r"GLOBAL (\S+)|got <class '([^']+)'>")
 
@@ -73,7 +77,8 @@ def resolve_checkpoint(run_or_checkpoint: str | Path) -> Path:
 def load_checkpoint(path: str | Path, device: str = "cpu") -> dict[str, Any]:
     path = resolve_checkpoint(path)
     try:
-        data = torch.load(path, map_location=device, weights_only=True)
+        with torch.serialization.safe_globals(_NUMPY_ARRAY):
+            data = torch.load(path, map_location=device, weights_only=True)
     except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
         forbidden = _FORBIDDEN.search(str(error)) if isinstance(error, pickle.UnpicklingError) else None
         if forbidden:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import struct
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -27,10 +26,10 @@ from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
 from sim_human.reward import RewardTable, action_reward, timeout_penalty
 from sim_human.robot import ACTIONS
 from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, FrameSignals, RecordError, stamp_ns, time_ns
+from socialdqn_msgs.records import ActionStatus, FrameSignals, RecordError, time_ns
 from tqdm import tqdm
 
-from socialdqn_agent.bag import BagError, decode_cdr, encapsulation, typestore
+from socialdqn_agent.bag import BagError, cdr_stamp_ns, decode_cdr, typestore
 from socialdqn_agent.replay import ReplayBuffer
 
 
@@ -79,17 +78,6 @@ class DatasetReport:
         return (f"{self.used} of {self.records} transitions from {len(self.bags)} bag(s) in {self.episodes} "
                 f"episode chains; dropped: {dropped}; reward recomputed differently for {self.reward_differs}"
                 + (f"; {self.bad_images} undecodable camera messages" if self.bad_images else ""))
-
-
-def _cdr_stamp(raw: bytes | memoryview) -> int:
-    """The header stamp of a serialised stamped message, read without deserialising it.
-
-    After the 4-byte encapsulation header come header.stamp's int32 sec and uint32 nanosec, at the
-    same offset in CDR and XCDR2, in the byte order the header names. Reading 431,000 camera images
-    in full only to learn their stamps would take most of an offline run's loading time.
-    """
-    _, little = encapsulation(raw)
-    return stamp_ns(*struct.unpack_from("<iI" if little else ">iI", raw, 4))
 
 
 class _BagScan:
@@ -180,7 +168,7 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
         if len(raw) < 12:  # not a serialised image (no header stamp)
             report.bad_images += 1
             continue
-        stamp = _cdr_stamp(raw)
+        stamp = cdr_stamp_ns(raw)
         if stamp in wanted and stamp not in frames:
             try:
                 gray = image_to_gray(decode_cdr(reader.typestore, raw, connection.msgtype))
@@ -252,7 +240,7 @@ def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions:
         starts.append(start)
         chains += start
         previous = step
-    replay = ReplayBuffer(max(1, len(steps) + 4 * chains), num_emotions, storage="lz4", seed=seed)
+    replay = ReplayBuffer(max(1, len(steps)), num_emotions, storage="lz4", seed=seed)  # capacity transitions fit
 
     def state(stamps: tuple[int, ...]) -> np.ndarray:
         return np.stack([frames[s] for s in stamps])

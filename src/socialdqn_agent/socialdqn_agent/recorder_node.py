@@ -11,6 +11,7 @@ Ctrl-C or SIGTERM closes the bag (metadata.yaml written).
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -19,8 +20,9 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from socialdqn_msgs import qos, topics
+from socialdqn_msgs.camera import DroppedFrames
 from socialdqn_msgs.records import StepRecord, parse
-from socialdqn_msgs.runtime import StartupError, declare, run_node, steady_timer
+from socialdqn_msgs.runtime import StartupError, declare, report_dropped_frames, run_node, steady_timer
 from std_msgs.msg import String
 
 from socialdqn_agent.bag import (
@@ -28,6 +30,7 @@ from socialdqn_agent.bag import (
     TRANSITION_TYPE,
     BagError,
     BagWriter,
+    cdr_stamp_ns,
     message_definition,
     offered_qos,
     ros_message_class,
@@ -52,6 +55,7 @@ class RecorderNode(Node):
         if flush_every <= 0:
             raise StartupError(f"recorder: flush_every_s must be > 0, not {flush_every}")
         extra = declare(self, "extra_topics", [""], "more topics as topic=pkg/msg/Type")
+        drop_report = declare(self, "drop_report_s", 10.0, "wall seconds between reports of dropped camera frames")
         self.path = Path(output_dir) / (name or default_bag_name())
         wanted = dict(RECORDED_TOPICS)
         for item in extra:
@@ -81,6 +85,8 @@ class RecorderNode(Node):
         self.invalid = 0
         steady_timer(self, flush_every, self.bag.flush)
         steady_timer(self, 1.0, self.match_image_qos)
+        self.dropped = DroppedFrames()  # of the contract's camera; extra image topics are recorded, not counted
+        report_dropped_frames(self, self.dropped, drop_report)
         self.get_logger().info(f"recording {len(wanted)} topics to {self.path}")
 
     def _subscribe_image(self, topic: str, reliability: ReliabilityPolicy) -> None:
@@ -114,7 +120,10 @@ class RecorderNode(Node):
                 self.bag.add_topic(topic, msgtype, [offered_qos(info.qos_profile)
                                                     for info in self.get_publishers_info_by_topic(topic)])
             self.bag.write_raw(topic, msgtype, self.get_clock().now().nanoseconds, data)
-            if topic == topics.STEP:
+            if topic == topics.CAMERA:
+                with contextlib.suppress(BagError):  # an encapsulation we cannot read is still recorded
+                    self.dropped.add(cdr_stamp_ns(data))
+            elif topic == topics.STEP:
                 self.on_step(deserialize_message(data, String))
 
         return write
@@ -145,7 +154,8 @@ class RecorderNode(Node):
         self.bag.close()
         total = sum(self.bag.counts.values())
         print(f"[recorder] closed {self.path}: {total} messages, {self.transitions} transitions, "
-              f"{self.gaps} gaps, {self.invalid} empty deliveries skipped", file=sys.stderr, flush=True)
+              f"{self.gaps} gaps, {self.invalid} empty deliveries skipped, {self.dropped.dropped} camera frames "
+              f"never received", file=sys.stderr, flush=True)
 
 
 def main(args: list[str] | None = None) -> int:
