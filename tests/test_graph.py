@@ -160,7 +160,7 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
                for topic, kind in ((topics.EPISODE, EpisodeRequest), (topics.ACTION, ActionCommand))}
     assert f"{token}:1" in [request.request for request in records[topics.EPISODE] if request]
     assert f"{token}-1" in [action.id for action in records[topics.ACTION] if action]
-    assert counts[topics.Q_VALUES] == counts[topics.ACTION]
+    assert counts[topics.Q_VALUES] == len([action for action in records[topics.ACTION] if action])
 
 
 def test_sigkilled_recording_is_recovered(graph: Graph) -> None:
