@@ -20,6 +20,7 @@ from hri_perception.faces import FaceDetector, crop
 from hri_perception.fer_model import ExpressionClassifier
 from sim_human.camera import Camera
 from sim_human.config import SimConfig
+from sim_human.styles import Scene
 from skimage import data
 
 
@@ -33,7 +34,7 @@ def astronaut_frame() -> np.ndarray:
 
 def sim_frame() -> np.ndarray:
     """The simulated person 2 m ahead, facing the robot (no real face for Haar to find)."""
-    return Camera(SimConfig()).render(0.0, (0.0, 0.0), 0.0, (2.0, 0.0), math.pi, math.pi)
+    return Camera(SimConfig()).render(Scene(0.0, (0.0, 0.0), 0.0, (2.0, 0.0), math.pi, math.pi, "neutral"))
 
 
 def measure(pipeline: HaarFerDetector, frame: np.ndarray, frames: int) -> tuple[np.ndarray, object]:

@@ -9,6 +9,7 @@ import pytest
 from sim_human.camera import Camera, to_network_frame
 from sim_human.config import SimConfig
 from sim_human.emotions import CLASS_NAMES, NO_FACE, group_label, majority_class, one_hot, override_group
+from sim_human.styles import Scene
 
 ROBOT = (0.0, 0.0)
 FACING = math.pi  # a person on the +x axis facing the robot at the origin
@@ -23,7 +24,7 @@ def camera() -> Camera:
 def render(camera: Camera, human_xy: tuple[float, float], human_yaw: float = FACING,
            head_yaw: float | None = None, robot_head_yaw: float = 0.0) -> np.ndarray:
     head = human_yaw if head_yaw is None else head_yaw
-    return camera.render(robot_head_yaw, ROBOT, 0.0, human_xy, human_yaw, head)
+    return camera.render(Scene(robot_head_yaw, ROBOT, 0.0, human_xy, human_yaw, head, "neutral"))
 
 
 def person_mask(camera: Camera, frame: np.ndarray, robot_head_yaw: float = 0.0) -> np.ndarray:

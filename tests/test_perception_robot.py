@@ -33,6 +33,7 @@ from photos import qvga
 from sim_human.camera import HEAD_RADIUS_M, PERSON_HEIGHT_M, Camera
 from sim_human.config import SimConfig
 from sim_human.emotions import group_label
+from sim_human.styles import Scene
 from skimage import data
 from socialdqn_msgs.records import FrameSignals, NaoqiExpression
 
@@ -67,7 +68,7 @@ def camera() -> Camera:
 
 def sim_frame(camera: Camera, distance: float = SIM_DISTANCE_M, yaw: float = math.pi) -> np.ndarray:
     """The simulated person ``distance`` m ahead, body and head at ``yaw`` (pi = facing the robot)."""
-    return camera.render(0.0, (0.0, 0.0), 0.0, (distance, 0.0), yaw, yaw)
+    return camera.render(Scene(0.0, (0.0, 0.0), 0.0, (distance, 0.0), yaw, yaw, "neutral"))
 
 
 def sim_head(camera: Camera, distance: float = SIM_DISTANCE_M) -> tuple[int, int]:

@@ -16,6 +16,7 @@ import numpy as np
 from socialdqn_msgs.camera import image_fields as camera_image_fields
 
 from sim_human.config import SimConfig
+from sim_human.styles import Scene
 from sim_human.world import wrap_angle
 
 PERSON_HEIGHT_M = 1.7
@@ -59,21 +60,20 @@ class Camera:
             x += span + int(rng.integers(8, 40))
         return pano
 
-    def render(
-        self,
-        head_yaw: float,
-        robot_xy: tuple[float, float],
-        robot_yaw: float,
-        human_xy: tuple[float, float],
-        human_yaw: float,
-        human_head_yaw: float,
-    ) -> np.ndarray:
-        """One 320x240 uint8 frame. Yaws are world angles (radians) except ``head_yaw`` (robot-relative)."""
-        shift = int(round(self.focal * head_yaw))
+    def seed(self, seed: int) -> None:
+        """The flat style draws nothing at random."""
+
+    def new_episode(self) -> None:
+        """The flat style is the same in every episode."""
+
+    def render(self, scene: Scene) -> np.ndarray:
+        """One 320x240 uint8 frame (the flat style draws no expressions: ``scene.group`` is unused)."""
+        shift = int(round(self.focal * scene.head_yaw))
         shift = max(-self.max_shift, min(self.max_shift, shift))
         start = self.max_shift - shift
         frame = self.panorama[:, start:start + self.width].copy()
-        self._draw_person(frame, robot_xy, robot_yaw + head_yaw, human_xy, human_yaw, human_head_yaw)
+        self._draw_person(frame, scene.robot_xy, scene.robot_yaw + scene.head_yaw, scene.human_xy, scene.human_yaw,
+                          scene.human_head_yaw)
         return frame
 
     def _draw_person(self, frame, cam_xy, cam_yaw, human_xy, human_yaw, human_head_yaw) -> None:

@@ -11,6 +11,7 @@ from functools import cache
 from typing import Any, TypeVar
 
 from sim_human.emotions import override_group
+from sim_human.styles import STYLES
 from sim_human.tables import data_dir
 
 
@@ -107,6 +108,7 @@ class SimConfig:
     tick_s: float = 0.1  # (choice) simulated-time resolution of the world update
     alternate_neutral_hsclose: bool = False  # use the ad04963 Neutral HSClose row (10/0/0/0/90)
     emotion_override: str | None = None  # fix the group for every episode (group or Ekman name)
+    camera_style: str = "flat"  # how frames are drawn (sim_human.styles); training may not use "heldout"
 
     # --- the agent-facing episode ---
     max_steps: int = 25  # SocialDQN's t_steps: truncation (not termination) after this many steps
@@ -118,6 +120,8 @@ class SimConfig:
             raise ValueError(f"num_emotion_classes must be 2, 4 or 8, not {self.num_emotion_classes}")
         if self.emotion_override is not None:
             override_group(self.emotion_override)  # validates, with the accepted names in the error
+        if self.camera_style not in STYLES:
+            raise ValueError(f"camera_style must be one of {STYLES}, not {self.camera_style!r}")
         if not 0 < self.tick_s <= 0.5:
             raise ValueError("tick_s must be in (0, 0.5] s")
         self.offer_window_s = tuple(float(v) for v in self.offer_window_s)  # type: ignore[assignment]

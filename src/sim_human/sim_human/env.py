@@ -21,6 +21,7 @@ from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot,
 from sim_human.human import SimHuman
 from sim_human.reward import RewardTable, step_outcome
 from sim_human.robot import ACTIONS, SimRobot
+from sim_human.styles import Scene, make_renderer
 from sim_human.tables import EMOTION_GROUPS, ReactionTables
 from sim_human.world import SPAWN_POINTS, bearing_to, distance, wrap_angle
 
@@ -37,7 +38,8 @@ class SocialEnv(gym.Env):
         self.rng = random.Random()
         self.robot = SimRobot(self.config, self.rng)
         self.human = SimHuman(self.config, self.tables, self.rng)
-        self.camera = Camera(self.config)
+        self.camera = Camera(self.config)  # the frustum face labels use, whatever the style
+        self.renderer = make_renderer(self.config, self.camera)
         size, frames = self.config.frame_size, self.config.frames_per_state
         self.observation_space = spaces.Dict(
             {
@@ -79,6 +81,7 @@ class SocialEnv(gym.Env):
         """A new human (random group unless overridden) at a random spawn point; the robot at rest."""
         if seed is not None:
             self.rng.seed(seed)
+            self.renderer.seed(seed)
         override = self.config.emotion_override
         group = override_group(override) if override else self.rng.choice(EMOTION_GROUPS)
         spawn = self.rng.choice(SPAWN_POINTS)
@@ -86,6 +89,7 @@ class SocialEnv(gym.Env):
         heading = toward + self.rng.choice((0.0, math.pi, math.pi / 2, -math.pi / 2)) + self.rng.uniform(-0.4, 0.4)
         self.robot.reset()
         self.human.reset(spawn, wrap_angle(heading), group)
+        self.renderer.new_episode()
         self.now = 0.0
         self.steps = 0
 
@@ -138,9 +142,9 @@ class SocialEnv(gym.Env):
         return {"frames": frames, "emotion": emotion}
 
     def render_frame(self) -> np.ndarray:
-        human = self.human
-        return self.camera.render(self.robot.head_yaw, self.robot.xy, self.robot.yaw, human.xy, human.yaw,
-                                  human.head_forward(self.robot))
+        human, robot = self.human, self.robot
+        return self.renderer.render(Scene(robot.head_yaw, robot.xy, robot.yaw, human.xy, human.yaw,
+                                          human.head_forward(robot), human.group))
 
     def face_label(self) -> str:
         """§6: the group's Ekman label if the face is turned to the robot, in view and under 12 m."""

@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 from sim_human.config import SimConfig, dataclass_from_dict
 from sim_human.reward import RewardTable
+from sim_human.styles import TRAINING_STYLES
 
 from socialdqn_agent.learner import LearnerConfig, default_device
 
@@ -163,6 +164,10 @@ class TrainConfig:
     def validate(self) -> None:
         if self.episodes < 1:
             raise ConfigError("episodes must be >= 1")
+        if self.env.camera_style not in TRAINING_STYLES:  # the held-out style measures transfer: never trained on
+            raise ConfigError(f"env.camera_style {self.env.camera_style!r} is for evaluation only "
+                              f"(socialdqn evaluate RUN --style {self.env.camera_style}); train with one of "
+                              f"{TRAINING_STYLES}")
         if self.updates.every not in ("episode", "step") or self.updates.interval < 1 or self.updates.count < 0:
             raise ConfigError("updates: every must be episode|step, interval >= 1, count >= 0")
         if self.exploration.kind not in ("exponential_per_episode", "linear_per_step"):
