@@ -3,13 +3,17 @@
 A person is recognisable the way the Q-network needs: horizontal position (bearing within the
 field of view), apparent size (distance), and orientation (a light shirt front and a face when they
 face the robot, dark back and hair when turned away; the torso narrows when seen side-on). Head yaw
-shifts the view. Expressions are not drawn: emotion reaches the agent only through the face labels,
-which keeps the "without social signals" ablation honest. Rendering is deterministic (no noise).
+shifts the view. Where the person lands and how big (:class:`Projection`, :class:`Figure`) is shared
+by every camera style, so styles differ in looks only. The flat style (:class:`Camera`) draws no
+expressions: emotion reaches the agent only through the face labels, which keeps the "without
+social signals" ablation honest. Its rendering is deterministic (no noise).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -23,16 +27,124 @@ PERSON_HEIGHT_M = 1.7
 HEAD_RADIUS_M = 0.11
 SHOULDER_HEIGHT_M = 1.45
 HIP_HEIGHT_M = 0.9
+FACING_COS = 0.15  # a chest or face turned further than this from the camera shows its back
+MIN_DEPTH_M = 0.3  # nearer than this (or behind) the person is not drawn
+
+
+@dataclass(frozen=True)
+class Body:
+    """A person's proportions in metres; the flat style's person is the default."""
+
+    height_m: float = PERSON_HEIGHT_M
+    head_radius_m: float = HEAD_RADIUS_M
+    shoulder_m: float = SHOULDER_HEIGHT_M
+    hip_m: float = HIP_HEIGHT_M
+    front_half_width_m: float = 0.225  # torso half-width seen from the front ...
+    side_half_width_m: float = 0.13  # ... and side-on
+
+    def scaled(self, height_m: float, build: float) -> Body:
+        """The same figure ``height_m`` tall, ``build`` times as broad."""
+        k = height_m / self.height_m
+        return replace(self, height_m=height_m, head_radius_m=self.head_radius_m * k, shoulder_m=self.shoulder_m * k,
+                       hip_m=self.hip_m * k, front_half_width_m=self.front_half_width_m * k * build,
+                       side_half_width_m=self.side_half_width_m * k * build)
+
+
+class Face(NamedTuple):
+    """Pixel layout of a face turned to the camera: features shift sideways with the head turn."""
+
+    x: int  # column of the face's centre line
+    eye_y: int
+    eye_dx: int  # eye centres at x +- eye_dx
+    eye_r: int
+    mouth_y: int
+    line: int  # stroke width of mouth (and brows)
+
+
+class Figure(NamedTuple):
+    """Where a person lands in one frame: body in pixel rows/columns, head centre and radius."""
+
+    u: float  # column of the person's centre line
+    scale: float  # pixels per metre at their depth
+    front: float  # cos of the chest's angle from the camera (1: chest on, < 0: back)
+    face: float  # the same for the head
+    head_turn: float  # the head's angle from the camera (radians)
+    half_w: float
+    left_x: int
+    right_x: int
+    leg_w: int
+    feet: int
+    hip: int
+    shoulder: int
+    head_c: tuple[int, int]
+    radius: int
+
+    def face_layout(self) -> Face:
+        radius = self.radius
+        offset = -math.sin(self.head_turn) * radius * 0.5
+        return Face(x=int(round(self.head_c[0] + offset)), eye_y=self.head_c[1] + radius // 6,
+                    eye_dx=max(1, int(radius * 0.38 * self.face)), eye_r=max(1, radius // 6),
+                    mouth_y=self.head_c[1] + radius * 2 // 3, line=max(1, radius // 8))
+
+
+class Projection:
+    """A pinhole camera ``height_m`` above the floor, pitched up by ``tilt_rad``: one for every style."""
+
+    def __init__(self, width: int, height: int, hfov_deg: float, height_m: float, tilt_rad: float = 0.0) -> None:
+        self.width, self.height = width, height
+        self.cx, self.cy = width / 2, height / 2
+        self.half_fov = math.radians(hfov_deg) / 2
+        self.focal = self.cx / math.tan(self.half_fov)
+        self.height_m = height_m
+        self.horizon = self.cy + self.focal * math.tan(tilt_rad)  # the row of points at the camera's height
+
+    def max_shift(self, yaw_deg: float) -> int:
+        """Columns the view moves when the head turns ``yaw_deg`` (the background strip's margin)."""
+        return int(math.ceil(self.focal * math.radians(yaw_deg)))
+
+    def shift(self, head_yaw: float, max_shift: int) -> int:
+        shift = int(round(self.focal * head_yaw))
+        return max(-max_shift, min(max_shift, shift))
+
+    def figure(self, scene: Scene, body: Body) -> Figure | None:
+        """The person of ``scene`` with proportions ``body``, or None when they are behind the camera."""
+        cam_yaw = scene.robot_yaw + scene.head_yaw
+        dx, dy = scene.human_xy[0] - scene.robot_xy[0], scene.human_xy[1] - scene.robot_xy[1]
+        forward = dx * math.cos(cam_yaw) + dy * math.sin(cam_yaw)
+        left = -dx * math.sin(cam_yaw) + dy * math.cos(cam_yaw)
+        if forward < MIN_DEPTH_M:
+            return None
+        scale = self.focal / forward
+        u = self.cx - scale * left
+        to_camera = math.atan2(-dy, -dx)
+        body_rel = wrap_angle(to_camera - scene.human_yaw)  # 0 = chest towards the camera
+        head_rel = wrap_angle(to_camera - scene.human_head_yaw)
+
+        def row(height_m: float) -> int:
+            return int(round(self.horizon + scale * (self.height_m - height_m)))
+
+        front = math.cos(body_rel)
+        half_w = scale * (body.front_half_width_m * abs(front) + body.side_half_width_m * abs(math.sin(body_rel)))
+        return Figure(u=u, scale=scale, front=front, face=math.cos(head_rel), head_turn=head_rel, half_w=half_w,
+                      left_x=int(round(u - half_w)), right_x=int(round(u + half_w)),
+                      leg_w=max(1, int(round(half_w * 0.45))), feet=row(0.0), hip=row(body.hip_m),
+                      shoulder=row(body.shoulder_m), head_c=(int(round(u)), row(body.height_m - body.head_radius_m)),
+                      radius=max(1, int(round(scale * body.head_radius_m))))
 
 
 class Camera:
+    """The flat style: one fixed room and a flat-shaded person; also the geometry face labels use."""
+
     def __init__(self, config: SimConfig, room_seed: int = 7) -> None:
-        self.width, self.height = config.camera_width, config.camera_height
-        self.cx, self.cy = self.width / 2, self.height / 2
-        self.focal = self.cx / math.tan(math.radians(config.camera_hfov_deg) / 2)
-        self.camera_height = config.camera_height_m
-        self.half_fov = math.radians(config.camera_hfov_deg) / 2
-        self.max_shift = int(math.ceil(self.focal * math.radians(config.robot_focus_yaw_deg + 2)))
+        self.projection = Projection(config.camera_width, config.camera_height, config.camera_hfov_deg,
+                                     config.camera_height_m)
+        self.width, self.height = self.projection.width, self.projection.height
+        self.cx, self.cy = self.projection.cx, self.projection.cy
+        self.focal = self.projection.focal
+        self.camera_height = self.projection.height_m
+        self.half_fov = self.projection.half_fov
+        self.max_shift = self.projection.max_shift(config.robot_focus_yaw_deg + 2)
+        self.body = Body()
         self.panorama = self._room_panorama(room_seed)
 
     def _room_panorama(self, seed: int) -> np.ndarray:
@@ -68,57 +180,32 @@ class Camera:
 
     def render(self, scene: Scene) -> np.ndarray:
         """One 320x240 uint8 frame (the flat style draws no expressions: ``scene.group`` is unused)."""
-        shift = int(round(self.focal * scene.head_yaw))
-        shift = max(-self.max_shift, min(self.max_shift, shift))
-        start = self.max_shift - shift
+        start = self.max_shift - self.projection.shift(scene.head_yaw, self.max_shift)
         frame = self.panorama[:, start:start + self.width].copy()
-        self._draw_person(frame, scene.robot_xy, scene.robot_yaw + scene.head_yaw, scene.human_xy, scene.human_yaw,
-                          scene.human_head_yaw)
+        figure = self.projection.figure(scene, self.body)
+        if figure is not None:
+            self._draw_person(frame, figure)
         return frame
 
-    def _draw_person(self, frame, cam_xy, cam_yaw, human_xy, human_yaw, human_head_yaw) -> None:
-        dx, dy = human_xy[0] - cam_xy[0], human_xy[1] - cam_xy[1]
-        forward = dx * math.cos(cam_yaw) + dy * math.sin(cam_yaw)
-        left = -dx * math.sin(cam_yaw) + dy * math.cos(cam_yaw)
-        if forward < 0.3:
-            return
-        scale = self.focal / forward  # pixels per metre at the person's depth
-        u = self.cx - scale * left
-        to_camera = math.atan2(-dy, -dx)
-        body_rel = wrap_angle(to_camera - human_yaw)  # 0 = chest towards the camera
-        head_rel = wrap_angle(to_camera - human_head_yaw)
-
-        def row(height_m: float) -> int:
-            return int(round(self.cy + scale * (self.camera_height - height_m)))
-
-        front = math.cos(body_rel)
-        half_w = scale * (0.225 * abs(front) + 0.13 * abs(math.sin(body_rel)))
-        left_x, right_x = int(round(u - half_w)), int(round(u + half_w))
-        feet, hip, shoulder = row(0.0), row(HIP_HEIGHT_M), row(SHOULDER_HEIGHT_M)
-        leg_w = max(1, int(round(half_w * 0.45)))
-        cv2.rectangle(frame, (left_x, hip), (left_x + leg_w, feet), 40, -1)
-        cv2.rectangle(frame, (right_x - leg_w, hip), (right_x, feet), 40, -1)
+    @staticmethod
+    def _draw_person(frame: np.ndarray, fig: Figure) -> None:
+        left_x, right_x, hip, shoulder = fig.left_x, fig.right_x, fig.hip, fig.shoulder
+        cv2.rectangle(frame, (left_x, hip), (left_x + fig.leg_w, fig.feet), 40, -1)
+        cv2.rectangle(frame, (right_x - fig.leg_w, hip), (right_x, fig.feet), 40, -1)
         cv2.rectangle(frame, (left_x, shoulder), (right_x, hip), 55, -1)
-        if front > 0.15:  # shirt front: visible only from the front
-            inner = max(1, int(round(half_w * 0.4 * front)))
-            cv2.rectangle(frame, (int(u) - inner, shoulder), (int(u) + inner, (shoulder + hip) // 2), 175, -1)
-        head_c = (int(round(u)), row(PERSON_HEIGHT_M - HEAD_RADIUS_M))
-        radius = max(1, int(round(scale * HEAD_RADIUS_M)))
-        face = math.cos(head_rel)
-        if face > 0.15:  # a face: skin oval with eyes and mouth shifted by the head turn
-            cv2.circle(frame, head_c, radius, 190, -1)
-            cv2.ellipse(frame, head_c, (radius, max(1, radius // 3)), 0, 180, 360, 35, -1)  # hair line
-            offset = -math.sin(head_rel) * radius * 0.5
-            eye_y = head_c[1] + radius // 6
-            eye_dx = max(1, int(radius * 0.38 * face))
-            eye_r = max(1, radius // 6)
-            cx = int(round(head_c[0] + offset))
-            cv2.circle(frame, (cx - eye_dx, eye_y), eye_r, 30, -1)
-            cv2.circle(frame, (cx + eye_dx, eye_y), eye_r, 30, -1)
-            cv2.line(frame, (cx - eye_dx, head_c[1] + radius * 2 // 3), (cx + eye_dx, head_c[1] + radius * 2 // 3),
-                     80, max(1, radius // 8))
+        if fig.front > FACING_COS:  # shirt front: visible only from the front
+            inner = max(1, int(round(fig.half_w * 0.4 * fig.front)))
+            cv2.rectangle(frame, (int(fig.u) - inner, shoulder), (int(fig.u) + inner, (shoulder + hip) // 2), 175, -1)
+        radius = fig.radius
+        if fig.face > FACING_COS:  # a face: skin oval with eyes and mouth shifted by the head turn
+            face = fig.face_layout()
+            cv2.circle(frame, fig.head_c, radius, 190, -1)
+            cv2.ellipse(frame, fig.head_c, (radius, max(1, radius // 3)), 0, 180, 360, 35, -1)  # hair line
+            cv2.circle(frame, (face.x - face.eye_dx, face.eye_y), face.eye_r, 30, -1)
+            cv2.circle(frame, (face.x + face.eye_dx, face.eye_y), face.eye_r, 30, -1)
+            cv2.line(frame, (face.x - face.eye_dx, face.mouth_y), (face.x + face.eye_dx, face.mouth_y), 80, face.line)
         else:  # back of the head: hair only
-            cv2.circle(frame, head_c, radius, 35, -1)
+            cv2.circle(frame, fig.head_c, radius, 35, -1)
 
     def in_view(self, head_yaw: float, robot_xy, robot_yaw: float, target_xy) -> bool:
         """Whether a point lies inside the horizontal frustum (nothing in the room occludes)."""
