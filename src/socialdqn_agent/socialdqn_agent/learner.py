@@ -4,6 +4,11 @@ Fixes the reference's flaws (``socialdqn-reference.md`` §5): the target starts 
 online network (1); BatchNorm is consistent (2): the target and acting passes run in eval mode and
 the target's running statistics are synced with every target update; only true terminals stop
 bootstrapping (4), since the replay stores truncation separately.
+
+``augment: shift`` is DrQ's random shift (RAD's "translate"): each sampled state is padded by
+``augment_pad`` pixels with its edges repeated and cropped back at a random offset, the same
+offset for its 8 frames, independently for s and s'. It applies to gradient updates only, so
+acting and evaluation see the frames as rendered.
 """
 
 from __future__ import annotations
@@ -17,8 +22,10 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from socialdqn_agent.network import build_network
+from socialdqn_agent.network import FRAME_SIZE, build_network
 from socialdqn_agent.replay import Batch
+
+AUGMENTS = ("none", "shift")
 
 
 @dataclass
@@ -33,6 +40,9 @@ class LearnerConfig:
     target_update: str = "soft"  # soft | hard
     tau: float = 1e-3  # soft update rate
     target_update_every: int = 1  # learn calls between target updates
+    # the defaults are the behaviour before augmentation existed, so older runs' config.yaml still resume
+    augment: str = "none"  # none | shift (gradient updates only)
+    augment_pad: int = 9  # largest shift in pixels: DrQ's 4 of 84 scaled to 198 (9.4)
 
     def __post_init__(self) -> None:
         if self.optimizer not in ("adam", "rmsprop"):
@@ -43,6 +53,38 @@ class LearnerConfig:
             raise ValueError(f"target_update must be soft or hard, not {self.target_update!r}")
         if not 0 < self.tau <= 1 or self.target_update_every < 1 or self.batch_size < 1:
             raise ValueError("tau must be in (0, 1], target_update_every and batch_size >= 1")
+        if self.augment not in AUGMENTS:
+            raise ValueError(f"augment must be one of {', '.join(AUGMENTS)}, not {self.augment!r}")
+        if not 1 <= self.augment_pad < FRAME_SIZE // 2:
+            raise ValueError(f"augment_pad must be between 1 and {FRAME_SIZE // 2 - 1} pixels, "
+                             f"not {self.augment_pad}")
+
+
+def shift_frames(frames: torch.Tensor, shifts: torch.Tensor) -> torch.Tensor:
+    """Each sample's frames moved by its own integer (dy, dx), the edge rows and columns repeated into the gap.
+
+    ``frames`` (B, C, H, W) of any dtype, ``shifts`` (B, 2) integers on its device: out[b, :, i, j] =
+    frames[b, :, clamp(i - dy), clamp(j - dx)], which is replicate-padding by p and cropping at offset
+    (p - dy, p - dx). One gather for the whole batch (uint8 stays uint8, no padded copy); the result
+    is already in the channels_last layout the network runs in.
+    """
+    batch, _, height, width = frames.shape
+    if shifts.shape != (batch, 2):
+        raise ValueError(f"shifts must be ({batch}, 2), got {tuple(shifts.shape)}")
+    device = frames.device
+    rows = (torch.arange(height, device=device) - shifts[:, :1]).clamp_(0, height - 1)
+    cols = (torch.arange(width, device=device) - shifts[:, 1:]).clamp_(0, width - 1)
+    samples = torch.arange(batch, device=device)[:, None, None]
+    return frames[samples, :, rows[:, :, None], cols[:, None, :]].permute(0, 3, 1, 2)
+
+
+def random_shifts(count: int, pad: int) -> torch.Tensor:
+    """(count, 2) shifts, uniform in [-pad, pad], from torch's global CPU generator.
+
+    That generator is the one ``seed_everything`` seeds and the trainer's checkpoints save, so a
+    seeded run draws the same shifts on any device and a resumed run continues the same sequence.
+    """
+    return torch.randint(-pad, pad + 1, (count, 2))
 
 
 def default_device() -> torch.device:
@@ -96,9 +138,16 @@ class DQNLearner:
     def _frames_tensor(self, frames: np.ndarray) -> torch.Tensor:
         return torch.from_numpy(frames).to(self.device).contiguous(memory_format=torch.channels_last)
 
+    def _update_frames(self, frames: np.ndarray) -> torch.Tensor:
+        """A sampled batch of states as the gradient update sees them (shifted when ``augment`` is shift)."""
+        if self.config.augment == "none":
+            return self._frames_tensor(frames)
+        shifts = random_shifts(len(frames), self.config.augment_pad).to(self.device)
+        return shift_frames(torch.from_numpy(frames).to(self.device), shifts)
+
     def update(self, batch: Batch) -> dict[str, float]:
         cfg = self.config
-        frames, next_frames = self._frames_tensor(batch.frames), self._frames_tensor(batch.next_frames)
+        frames, next_frames = self._update_frames(batch.frames), self._update_frames(batch.next_frames)
         emotion = torch.from_numpy(batch.emotion).to(self.device)
         next_emotion = torch.from_numpy(batch.next_emotion).to(self.device)
         action = torch.from_numpy(batch.action).to(self.device)

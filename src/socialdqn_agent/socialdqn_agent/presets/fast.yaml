@@ -27,6 +27,8 @@ learner:
   target_update: hard
   tau: 1.0
   target_update_every: 250
+  augment: none          # none | shift: DrQ's random shift of s and s' in gradient updates
+  augment_pad: 9         # largest shift in pixels (DrQ's 4 of 84 scaled to 198)
 replay:
   capacity: 20000
   min_size: 500

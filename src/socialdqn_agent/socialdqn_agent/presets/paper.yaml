@@ -26,6 +26,8 @@ learner:
   target_update: soft
   tau: 1.0e-3
   target_update_every: 1
+  augment: none          # none | shift: DrQ's random shift of s and s' in gradient updates
+  augment_pad: 9         # largest shift in pixels (DrQ's 4 of 84 scaled to 198)
 replay:
   capacity: 50000
   min_size: 300       # replay_initial: learning starts once the buffer holds more
