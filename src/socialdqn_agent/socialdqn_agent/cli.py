@@ -69,14 +69,18 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train_offline(args: argparse.Namespace) -> int:
-    from socialdqn_agent.offline import train_offline
+    from socialdqn_agent.offline import load_init, train_offline
 
     overrides = [*args.set, *([f"offline.updates={args.updates}"] if args.updates is not None else [])]
     config = build_config(args.preset, overrides, seed=args.seed, social=False if args.no_social else None,
                           device=args.device)
+    init = load_init(args.init, config) if args.init else None  # refused before a run folder exists
     run_dir = new_run_dir(args.runs_dir)
     print(f"run folder: {run_dir}")
-    checkpoint = train_offline(config, [Path(b) for b in args.bags], run_dir, progress=not args.no_progress)
+    if init is not None:
+        print(f"fine-tuning {init.record['checkpoint']} (sha256 {init.record['sha256']}), fresh optimizer")
+    checkpoint = train_offline(config, [Path(b) for b in args.bags], run_dir, progress=not args.no_progress,
+                               init=init)
     print(f"checkpoint: {checkpoint}")
     return 0
 
@@ -137,6 +141,8 @@ def parser() -> argparse.ArgumentParser:
     offline.add_argument("--bags", nargs="+", required=True, help="bag folders (with metadata.yaml)")
     offline.add_argument("--preset", default="fast", help=f"one of {', '.join(preset_names())}, or a YAML path")
     offline.add_argument("--updates", type=int, help="gradient updates (default: the preset's offline.updates)")
+    offline.add_argument("--init", metavar="RUN", help="fine-tune: both networks start from this run folder's "
+                         "(or checkpoint file's) weights, the optimizer fresh; e.g. with --set learner.lr=1e-4")
     offline.add_argument("--seed", type=int)
     offline.add_argument("--no-social", action="store_true")
     offline.add_argument("--device", help="auto | cpu | cuda[:N]")

@@ -26,7 +26,7 @@ class ConfigError(ValueError):
 
 PRESETS_DIR = Path(str(resources.files("socialdqn_agent") / "presets"))
 _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
-             "exploration", "checkpoint_every", "evaluation", "offline", "bags", "git_commit"}
+             "exploration", "checkpoint_every", "evaluation", "offline", "bags", "init", "git_commit"}
 
 
 def preset_names() -> list[str]:

@@ -3,17 +3,35 @@
 No environment is stepped: the bags are the only experience. The run folder has the same shape
 as ``socialdqn train`` (config.yaml, checkpoint.pt, metrics.json), so ``socialdqn evaluate`` and
 ``report`` work on it; the log is ``offline_log.csv`` (one row per ``offline.log_every`` updates).
+
+``--init RUN`` fine-tunes a trained network on the bags (the robot's case: a policy trained in
+simulation, then on what the robot recorded). Both networks start from the run's online network,
+which is the policy it acts with (its target network lags by its own schedule); the optimizer starts
+fresh, since Adam's moment estimates belong to the old data and its saved state would also bring
+back the old learning rate over ``learner.lr``. The source's path and sha256 are recorded as
+``init`` in config.yaml and in the checkpoint's train_state.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 
-from socialdqn_agent.checkpoint import CHECKPOINT_NAME, network_meta, save_checkpoint
+from socialdqn_agent.checkpoint import (
+    CHECKPOINT_NAME,
+    CheckpointError,
+    load_checkpoint,
+    network_from_checkpoint,
+    network_meta,
+    resolve_checkpoint,
+    save_checkpoint,
+)
 from socialdqn_agent.config import ConfigError, TrainConfig, dump_yaml
 from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_agent.learner import DQNLearner
@@ -24,12 +42,57 @@ OFFLINE_LOG = "offline_log.csv"
 OFFLINE_FIELDS = ["updates", "loss", "q_mean", "samples_per_s", "wall_s"]
 
 
-def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress: bool = True) -> Path:
+@dataclass(frozen=True)
+class InitWeights:
+    """A trained online network to fine-tune, and the record of which file it came from."""
+
+    model: dict[str, torch.Tensor]
+    record: dict[str, str]  # checkpoint: its absolute path; sha256: of the file, as sha256sum prints it
+
+
+def _sha256(path: Path) -> str:
+    with open(path, "rb") as handle:
+        return hashlib.file_digest(handle, "sha256").hexdigest()
+
+
+def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights:
+    """The online weights of a run folder or checkpoint file, refused unless they fit ``config``'s network."""
+    path = resolve_checkpoint(run_or_checkpoint).resolve()
+    digest = _sha256(path)
+    data = load_checkpoint(path)
+    if _sha256(path) != digest:  # replaced by a run still writing checkpoints: the record would not match
+        raise CheckpointError(f"--init {path} changed while it was read; try again")
+    meta = data["network"]
+    kinds = {True: "a social", False: "an image-only (--no-social)"}
+    if bool(meta["social"]) != config.social:
+        raise CheckpointError(f"--init {path} is {kinds[bool(meta['social'])]} network, but this run trains "
+                              f"{kinds[config.social]} one: give the same --no-social choice as the source run")
+    emotions = config.env.num_emotion_classes
+    if meta["num_emotions"] != emotions:
+        raise CheckpointError(f"--init {path} was trained with {meta['num_emotions']} emotion classes, this run "
+                              f"has {emotions}: --set env.num_emotion_classes={meta['num_emotions']} to match it")
+    network_from_checkpoint(data, "cpu", emotions)  # the frame input and the weights themselves fit
+    return InitWeights(data["model"], {"checkpoint": str(path), "sha256": digest})
+
+
+def initial_learner(config: TrainConfig, init: InitWeights | None = None) -> DQNLearner:
+    """A fresh learner; with ``init``, its online and target networks hold the trained weights."""
+    learner = DQNLearner(config.learner, config.social, config.env.num_emotion_classes, config.torch_device())
+    if init is not None:
+        learner.online.load_state_dict(init.model)
+        learner.target.load_state_dict(init.model)
+    return learner
+
+
+def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress: bool = True,
+                  init: InitWeights | None = None) -> Path:
+    """Train (or, with ``init``, fine-tune) on the bags' transitions; returns the checkpoint's path."""
     from tqdm import tqdm
 
     seed_everything(config.seed)
     config.raw["git_commit"] = git_commit()
     config.raw["bags"] = [str(Path(b).resolve()) for b in bags]
+    config.raw["init"] = init.record if init is not None else None
     atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
     num_emotions = config.env.num_emotion_classes
     steps, frames, report = load_steps(bags, num_emotions, config.rewards, config.env.frame_size, progress)
@@ -40,7 +103,7 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     report.episodes = chains
     del frames
     print(report.summary())
-    learner = DQNLearner(config.learner, config.social, num_emotions, config.torch_device())
+    learner = initial_learner(config, init)
     offline = config.offline
     losses, q_means = [], []
     started = time.perf_counter()
@@ -50,7 +113,7 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
         save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=learner.online.state_dict(),
                         meta=network_meta(config.social, num_emotions), learner=learner.state_dict(),
                         train_state={"offline": True, "updates": updates, "transitions": len(steps),
-                                     "wall_s": time.perf_counter() - started},
+                                     "wall_s": time.perf_counter() - started, "init": config.raw["init"]},
                         config=config.raw)
 
     with open(run_dir / OFFLINE_LOG, "w", newline="") as handle:

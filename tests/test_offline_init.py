@@ -1,0 +1,101 @@
+"""train-offline --init: fine-tuning starts from exactly a trained run's weights, recorded; misfits refused."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+from bagfactory import chain, write_bag
+from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint, network_meta, save_checkpoint
+from socialdqn_agent.cli import main
+from socialdqn_agent.config import build_config
+from socialdqn_agent.learner import DQNLearner, LearnerConfig
+from socialdqn_agent.offline import initial_learner, load_init
+from socialdqn_agent.runs import CONFIG_NAME
+
+
+def source_run(folder: Path, social: bool = True, emotions: int = 4) -> tuple[Path, dict[str, torch.Tensor]]:
+    """A run folder whose checkpoint's target network differs from its online one, as after training."""
+    torch.manual_seed(7)
+    learner = DQNLearner(LearnerConfig(), social, emotions, device="cpu")
+    with torch.no_grad():
+        for parameter in learner.target.parameters():
+            parameter.add_(0.5)
+    folder.mkdir()
+    save_checkpoint(folder / CHECKPOINT_NAME, model_state=learner.online.state_dict(),
+                    meta=network_meta(social, emotions), learner=learner.state_dict(),
+                    train_state={"episode": 1}, config=build_config("fast").raw)
+    online = {k: v.clone() for k, v in learner.online.state_dict().items()}
+    assert not torch.equal(learner.target.state_dict()["features.0.weight"], online["features.0.weight"])
+    return folder, online
+
+
+def expected_record(folder: Path) -> dict[str, str]:
+    path = (folder / CHECKPOINT_NAME).resolve()
+    return {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+
+
+def test_both_networks_start_from_the_source_online_weights_and_the_optimizer_fresh(tmp_path: Path) -> None:
+    folder, online = source_run(tmp_path / "source")
+    config = build_config("fast")
+    init = load_init(folder, config)
+    assert init.record == expected_record(folder)
+    assert load_init(folder / CHECKPOINT_NAME, config).record == init.record  # a file works as well as a folder
+    learner = initial_learner(config, init)
+    for network in (learner.online, learner.target):
+        state = network.state_dict()
+        assert state.keys() == online.keys()
+        for key, value in online.items():
+            assert torch.equal(state[key].cpu(), value), key
+    assert learner.optimizer.state_dict()["state"] == {} and learner.learn_calls == 0
+    assert learner.optimizer.param_groups[0]["lr"] == config.learner.lr
+
+
+def test_a_fine_tuning_run_records_its_init_and_trains_from_it(tmp_path: Path, capsys) -> None:
+    folder, online = source_run(tmp_path / "source")
+    bag = write_bag(tmp_path / "bag", chain(steps=3))
+    runs = tmp_path / "runs"
+    # learning rate 0: Adam leaves every parameter where it started, so the saved ones are the start
+    code = main(["train-offline", "--init", str(folder), "--bags", str(bag), "--updates", "1",
+                 "--set", "learner.batch_size=2", "--set", "learner.lr=0", "--runs-dir", str(runs), "--no-progress"])
+    assert code == 0, capsys.readouterr().err
+    run = runs / "latest"
+    record = expected_record(folder)
+    assert yaml.safe_load((run / CONFIG_NAME).read_text())["init"] == record
+    data = load_checkpoint(run)
+    assert data["train_state"]["init"] == record and data["train_state"]["updates"] == 1
+    assert data["config"]["init"] == record
+    parameters = [name for name, _ in DQNLearner(LearnerConfig(), device="cpu").online.named_parameters()]
+    for name in parameters:
+        assert torch.equal(data["model"][name], online[name]), name
+        assert torch.equal(data["learner"]["target"][name], online[name]), name  # the source's target differs
+    assert sha256_of(folder) == record["sha256"]  # the source is left as it was
+
+
+def sha256_of(folder: Path) -> str:
+    return hashlib.sha256((folder / CHECKPOINT_NAME).read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize(("social", "emotions", "flags", "message"), [
+    (False, 4, [], "is an image-only (--no-social) network, but this run trains a social one"),
+    (True, 4, ["--no-social"], "is a social network, but this run trains an image-only (--no-social) one"),
+    (True, 8, [], "was trained with 8 emotion classes, this run has 4: --set env.num_emotion_classes=8"),
+])
+def test_a_network_that_does_not_fit_is_refused_before_a_run_folder_exists(
+        tmp_path: Path, capsys, social: bool, emotions: int, flags: list[str], message: str) -> None:
+    folder, _ = source_run(tmp_path / "source", social, emotions)
+    runs = tmp_path / "runs"
+    code = main(["train-offline", "--init", str(folder), "--bags", str(tmp_path / "no-bag"), *flags,
+                 "--runs-dir", str(runs), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("socialdqn train-offline: error: --init ") and message in err
+    assert err.count("\n") == 1 and not runs.exists()
+
+
+def test_a_missing_checkpoint_is_refused(tmp_path: Path, capsys) -> None:
+    code = main(["train-offline", "--init", str(tmp_path), "--bags", str(tmp_path), "--runs-dir",
+                 str(tmp_path / "runs")])
+    assert code == 2 and f"no checkpoint at {tmp_path / CHECKPOINT_NAME}" in capsys.readouterr().err
