@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import json
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 from sim_human.config import SimConfig
 from sim_human.reward import RewardTable
 from sim_human.robot import ACTIONS
-from socialdqn_agent.evaluate import random_policy, run_protocol
+from socialdqn_agent.cli import main
+from socialdqn_agent.evaluate import (
+    emotion_only,
+    emotion_only_actions,
+    emotion_only_policy,
+    metrics_name,
+    random_policy,
+    run_protocol,
+)
 from socialdqn_agent.report import moving_stats
 
 
@@ -73,3 +85,75 @@ def test_moving_stats_by_hand() -> None:
     mean, std = moving_stats(np.array([1.0, 2.0, 3.0, 4.0, 10.0]), 2)
     np.testing.assert_allclose(mean, [1.0, 1.5, 2.5, 3.5, 7.0])
     np.testing.assert_allclose(std, [0.0, 0.5, 0.5, 0.5, 3.0], atol=1e-12)
+
+
+def test_each_step_is_counted_under_the_emotion_class_it_was_chosen_on() -> None:
+    """wait_then_wave's rewards are known in every class: wait +0.5, wave -0.1 (gaze or not)."""
+    rewards = RewardTable(neutral=0.5, eg_success=-0.1, eg_fail=-0.1)
+    result = run_protocol("scripted", wait_then_wave(60), SimConfig(), rewards, runs=2, steps=60, progress=False)
+    table = result["by_emotion"]
+    assert list(table) == ["no_face", "neutral", "positive", "negative"]
+    assert {a: sum(row["actions"][a] for row in table.values()) for a in ACTIONS} == result["actions"]
+    for row in table.values():
+        assert row["mean_reward"] == {"wait": 0.5 if row["actions"]["wait"] else None, "look": None,
+                                      "wave": -0.1 if row["actions"]["wave"] else None, "handshake": None}
+
+
+def test_emotion_only_takes_the_best_mean_per_class_by_hand() -> None:
+    """no_face: wait and look tie at 0 -> wait (the earlier); neutral: wait 0.5; positive: handshake 1.0;
+    negative, never met: the best pooled mean, handshake (1 x -0.2 + 2 x 0.4 + 4 x 1.0) / 7 = 0.66
+    over wait (2 x 0 + 1 x 0.5) / 3 = 0.17."""
+    def row(counts: tuple[int, ...], means: tuple[float | None, ...]) -> dict:
+        return {"actions": dict(zip(ACTIONS, counts, strict=True)),
+                "mean_reward": dict(zip(ACTIONS, means, strict=True))}
+
+    table = {"no_face": row((2, 2, 0, 1), (0.0, 0.0, None, -0.2)),
+             "neutral": row((1, 1, 2, 2), (0.5, 0.0, -0.1, 0.4)),
+             "positive": row((0, 0, 2, 4), (None, None, 0.0, 1.0)),
+             "negative": row((0, 0, 0, 0), (None, None, None, None))}
+    actions = emotion_only_actions(table)
+    assert actions == {"no_face": "wait", "neutral": "wait", "positive": "handshake", "negative": "handshake"}
+    act = emotion_only_policy(actions, 4)
+    assert [act({"emotion": np.eye(4, dtype=np.float32)[i]}) for i in range(4)] == [0, 0, 3, 3]
+
+
+def test_emotion_only_scores_the_same_in_every_style() -> None:
+    """It never looks at the frames and every style runs the same world: identical results but the style."""
+    results = []
+    for style in ("flat", "heldout"):
+        config = SimConfig(camera_style=style)
+        act, extra = emotion_only(config, RewardTable(), runs=1, steps=40)
+        results.append({**run_protocol("emotion-only", act, config, RewardTable(), runs=1, steps=40,
+                                       progress=False), **extra})
+    flat, heldout = results
+    assert (flat.pop("style"), heldout.pop("style")) == ("flat", "heldout")
+    assert flat == heldout
+
+
+def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: Path, tmp_path: Path,
+                                                                     capsys: pytest.CaptureFixture) -> None:
+    """``--style heldout`` writes metrics-heldout.json; metrics.json (the run's own style) stays as it was.
+
+    The random policy ignores the frames, so its returns match across styles under the same seeds.
+    """
+    assert (metrics_name("flat", "flat"), metrics_name("heldout", "flat")) == ("metrics.json", "metrics-heldout.json")
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("checkpoint.pt", "config.yaml"):
+        shutil.copy(checkpoint / name, run / name)
+    assert main(["evaluate", str(run), "--policy", "random", "--runs", "1", "--steps", "30", "--no-progress"]) == 0
+    trained = (run / "metrics.json").read_text()
+    capsys.readouterr()
+    assert main(["evaluate", str(run), "--style", "heldout", "--policy", "random", "--policy", "emotion-only",
+                 "--runs", "1", "--steps", "30", "--no-progress"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0] == "style: heldout (trained in flat); results in metrics-heldout.json"
+    assert printed[-1] == f"metrics: {run / 'metrics-heldout.json'}"
+    assert (run / "metrics.json").read_text() == trained
+    heldout = json.loads((run / "metrics-heldout.json").read_text())
+    flat = json.loads(trained)
+    assert set(heldout) == {"random", "emotion-only"} and set(flat) == {"random"}
+    assert heldout["random"]["style"] == "heldout" and flat["random"]["style"] == "flat"
+    assert heldout["random"]["returns"] == flat["random"]["returns"]
+    assert set(heldout["emotion-only"]["emotion_actions"]) == {"no_face", "neutral", "positive", "negative"}
+    assert main(["report", str(run)]) == 0  # the report still reads the training style's metrics.json

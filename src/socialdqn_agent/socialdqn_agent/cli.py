@@ -4,14 +4,25 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from sim_human.styles import STYLES
 
 from socialdqn_agent.bag import BagError
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, resolve_checkpoint
 from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
-from socialdqn_agent.evaluate import POLICIES, greedy_policy, random_policy, run_protocol
+from socialdqn_agent.evaluate import (
+    DEFAULT_POLICIES,
+    POLICIES,
+    STYLE_METRICS,
+    emotion_only,
+    greedy_policy,
+    metrics_name,
+    random_policy,
+    run_protocol,
+)
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.referee.errors import RefereeError
 from socialdqn_agent.runs import new_run_dir, read_metrics, write_metrics
@@ -46,25 +57,36 @@ def _evaluate(args: argparse.Namespace) -> int:
     config = TrainConfig.from_dict(data["config"])
     runs = args.runs or config.evaluation.runs
     steps = args.steps or config.evaluation.steps
-    metrics = read_metrics(run_dir)
-    for policy in args.policy or POLICIES:
+    trained = config.env.camera_style
+    env = replace(config.env, camera_style=args.style or trained)
+    name = metrics_name(env.camera_style, trained)
+    if env.camera_style != trained:
+        print(f"style: {env.camera_style} (trained in {trained}); results in {name}")
+    metrics = read_metrics(run_dir, name)
+    for policy in args.policy or DEFAULT_POLICIES:
+        extra = {}
         if policy == "greedy":
             network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
             act = greedy_policy(network, device)
+        elif policy == "emotion-only":
+            act, extra = emotion_only(env, config.rewards, runs, steps, seed=args.seed)
         else:
             act = random_policy(np.random.default_rng(args.seed))
-        result = run_protocol(policy, act, config.env, config.rewards, runs, steps, seed=args.seed,
+        result = run_protocol(policy, act, env, config.rewards, runs, steps, seed=args.seed,
                               progress=not args.no_progress)
-        metrics[policy] = result
+        metrics[policy] = {**result, **extra}
         print(f"{policy:>6}: {result['mean_return']:+.2f} +- {result['std_return']:.2f} "
               f"(with time-outs {result['mean_return_with_timeout']:+.2f}); handshakes "
               f"{result['handshake_success']} ok / {result['handshake_fail']} failed; waves "
               f"{result['wave_success']} ok / {result['wave_fail']} failed")
-    write_metrics(run_dir, metrics)
-    if "greedy" in metrics and "random" in metrics:
-        gap = metrics["greedy"]["mean_return"] - metrics["random"]["mean_return"]
-        print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} random by {gap:+.2f} per run")
-    print(f"metrics: {run_dir / 'metrics.json'}")
+        if extra:
+            print("  its action per emotion: " + ", ".join(f"{k} {v}" for k, v in extra["emotion_actions"].items()))
+    write_metrics(run_dir, metrics, name)
+    for floor in ("random", "emotion-only"):
+        if "greedy" in metrics and floor in metrics:
+            gap = metrics["greedy"]["mean_return"] - metrics[floor]["mean_return"]
+            print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} {floor} by {gap:+.2f} per run")
+    print(f"metrics: {run_dir / name}")
     return 0
 
 
@@ -127,10 +149,13 @@ def parser() -> argparse.ArgumentParser:
     train.add_argument("--no-progress", action="store_true")
     train.set_defaults(func=_train)
 
-    evaluate = sub.add_parser("evaluate", help="the paper's protocol: greedy and/or random policy")
+    evaluate = sub.add_parser("evaluate", help="the paper's protocol: greedy, random and/or emotion-only policy")
     evaluate.add_argument("run", help="run folder (e.g. runs/latest) or checkpoint file")
     evaluate.add_argument("--policy", action="append", choices=POLICIES,
-                          help="policy to evaluate (repeatable; default both)")
+                          help=f"policy to evaluate (repeatable; default {' and '.join(DEFAULT_POLICIES)})")
+    evaluate.add_argument("--style", choices=STYLES,
+                          help="camera style to render in (default: the run's); another style's results go to "
+                          + STYLE_METRICS.format(style="<style>"))
     evaluate.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
     evaluate.add_argument("--steps", type=int, help="consecutive steps per run (paper: 500)")
     evaluate.add_argument("--seed", type=int, default=0)

@@ -3,25 +3,38 @@
 Each run is ``steps`` consecutive steps with the environment reset on episode end. As in the paper
 the -1 time-out reward is left out of the return (``mean_return``); the return with it is reported
 beside (``mean_return_with_timeout``). Successes are counted from the touch and gaze events, never
-from the reward's sign (flaw 7).
+from the reward's sign (flaw 7). Any camera style may render the evaluation (``env.camera_style``):
+the world, its seeds and the protocol stay the same, so returns in two styles are comparable.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from sim_human.config import SimConfig
+from sim_human.emotions import CLASS_NAMES
 from sim_human.env import SocialEnv
 from sim_human.reward import RewardTable
 from sim_human.robot import ACTIONS
+from sim_human.styles import FLAT
 from tqdm import tqdm
 
 from socialdqn_agent.metrics import new_event_counts, record_events
 from socialdqn_agent.policy import EpsilonSchedule, Policy
+from socialdqn_agent.runs import METRICS_NAME
 
-POLICIES = ("greedy", "random")
+POLICIES = ("greedy", "random", "emotion-only")
+DEFAULT_POLICIES = ("greedy", "random")  # the paper's pair; emotion-only (a floor) on request
 EVAL_SEED_OFFSET = 10_000  # evaluation seeds never coincide with the training seed
+EMOTION_TABLE_SEED_OFFSET = 20_000  # emotion-only's table is measured on other episodes than it is judged on
+STYLE_METRICS = "metrics-{style}.json"  # results in a style the run was not trained in
+
+
+def metrics_name(style: str, trained_style: str) -> str:
+    """``metrics.json`` holds the run's own style, so another style never overwrites those results."""
+    return METRICS_NAME if style == trained_style else STYLE_METRICS.format(style=style)
 
 
 def greedy_policy(network, device: str = "cpu"):
@@ -33,6 +46,54 @@ def random_policy(rng: np.random.Generator):
     return lambda obs: int(rng.integers(0, len(ACTIONS)))
 
 
+def emotion_table(env_config: SimConfig, rewards: RewardTable, runs: int = 5, steps: int = 500,
+                  seed: int = 0) -> dict[str, dict[str, Any]]:
+    """Mean immediate reward (time-out penalty excluded) per observed emotion class and action.
+
+    Measured from the simulator: the random policy for ``runs`` x ``steps`` steps on episodes
+    seeded apart from the evaluation's. Rendered flat whatever ``env_config`` says: no frame is
+    looked at, and every style runs the same world.
+    """
+    offset = seed + EMOTION_TABLE_SEED_OFFSET
+    flat = replace(env_config, camera_style=FLAT)
+    result = run_protocol("random", random_policy(np.random.default_rng(offset)), flat, rewards, runs, steps,
+                          seed=offset, progress=False)
+    return result["by_emotion"]
+
+
+def emotion_only_actions(table: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """The best fixed action per emotion class: highest mean immediate reward in ``table``.
+
+    Ties go to the earlier action of ``ACTIONS``; a class the measurement never met takes the
+    action best over all classes.
+    """
+    def best(means: dict[str, float | None]) -> str:
+        return ACTIONS[int(np.argmax([-np.inf if means[a] is None else means[a] for a in ACTIONS]))]
+
+    def pooled(action: str) -> float | None:
+        rows = [row for row in table.values() if row["actions"][action]]
+        count = sum(row["actions"][action] for row in rows)
+        return sum(row["actions"][action] * row["mean_reward"][action] for row in rows) / count if count else None
+
+    overall = best({a: pooled(a) for a in ACTIONS})
+    return {name: best(row["mean_reward"]) if any(row["actions"].values()) else overall
+            for name, row in table.items()}
+
+
+def emotion_only_policy(actions: dict[str, str], num_classes: int):
+    """Acts on the emotion input alone: the one-hot's class -> its fixed action."""
+    choice = [ACTIONS.index(actions[name]) for name in CLASS_NAMES[num_classes]]
+    return lambda obs: choice[int(np.argmax(obs["emotion"]))]
+
+
+def emotion_only(env_config: SimConfig, rewards: RewardTable, runs: int = 5, steps: int = 500, seed: int = 0):
+    """The emotion-only floor, measured for this world: its policy, and the table and actions behind it."""
+    table = emotion_table(env_config, rewards, runs, steps, seed)
+    actions = emotion_only_actions(table)
+    return emotion_only_policy(actions, env_config.num_emotion_classes), {"emotion_table": table,
+                                                                         "emotion_actions": actions}
+
+
 def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTable, runs: int = 5,
                  steps: int = 500, seed: int = 0, progress: bool = True) -> dict[str, Any]:
     env = SocialEnv(env_config, rewards)
@@ -40,13 +101,19 @@ def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTa
     counts = new_event_counts()
     episodes = 0
     actions = dict.fromkeys(ACTIONS, 0)
+    classes = CLASS_NAMES[env_config.num_emotion_classes]
+    per_class = np.zeros((len(classes), len(ACTIONS)), np.int64)
+    reward_sums = np.zeros((len(classes), len(ACTIONS)))
     bar = tqdm(total=runs * steps, disable=not progress, desc=f"evaluate[{policy_name}]", unit="step")
     for run in range(runs):
         obs, _ = env.reset(seed=seed + EVAL_SEED_OFFSET + run)
         total = total_with_timeout = 0.0
         for _ in range(steps):
             action = act(obs)
+            observed = int(np.argmax(obs["emotion"]))
             obs, reward, terminated, truncated, info = env.step(action)
+            per_class[observed, action] += 1
+            reward_sums[observed, action] += info["action_reward"]
             total += info["action_reward"]
             total_with_timeout += reward
             actions[ACTIONS[action]] += 1
@@ -60,6 +127,7 @@ def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTa
     bar.close()
     return {
         "policy": policy_name,
+        "style": env_config.camera_style,
         "runs": runs,
         "steps_per_run": steps,
         "returns": [round(r, 4) for r in returns],
@@ -70,4 +138,9 @@ def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTa
         **counts,
         "episodes": episodes,
         "actions": actions,
+        "by_emotion": {  # the observed class each action was chosen on
+            name: {"actions": dict(zip(ACTIONS, per_class[i].tolist(), strict=True)),
+                   "mean_reward": {a: round(float(reward_sums[i, j] / per_class[i, j]), 6) if per_class[i, j] else None
+                                   for j, a in enumerate(ACTIONS)}}
+            for i, name in enumerate(classes)},
     }

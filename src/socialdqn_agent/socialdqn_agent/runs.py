@@ -54,10 +54,10 @@ def atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def read_metrics(run_dir: Path) -> dict[str, Any]:
-    path = run_dir / METRICS_NAME
+def read_metrics(run_dir: Path, name: str = METRICS_NAME) -> dict[str, Any]:
+    path = run_dir / name
     return json.loads(path.read_text()) if path.exists() else {}
 
 
-def write_metrics(run_dir: Path, metrics: dict[str, Any]) -> None:
-    atomic_write_text(run_dir / METRICS_NAME, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+def write_metrics(run_dir: Path, metrics: dict[str, Any], name: str = METRICS_NAME) -> None:
+    atomic_write_text(run_dir / name, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
