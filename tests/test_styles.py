@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 from sim_human.config import SimConfig
 from socialdqn_agent.config import ConfigError, build_config, preset_names
@@ -17,3 +21,25 @@ def test_no_preset_trains_on_the_held_out_style(preset: str) -> None:
 def test_an_unknown_style_is_refused_with_the_choices() -> None:
     with pytest.raises(ValueError, match=r"camera_style must be one of \('flat', 'randomized', 'heldout'\)"):
         SimConfig(camera_style="cartoon")
+
+
+TRAIN_AND_LIST_MODULES = """
+import sys
+from socialdqn_agent.cli import main
+code = main(sys.argv[1:])
+print(code, sorted(name for name in sys.modules if name.startswith("sim_human")))
+"""
+
+
+@pytest.mark.parametrize("style", ["flat", "randomized"])
+def test_training_never_imports_the_held_out_style(style: str, tmp_path: Path) -> None:
+    """A one-episode ``socialdqn train`` in a fresh interpreter: the renderer is loaded, sim_human.heldout not."""
+    done = subprocess.run([sys.executable, "-c", TRAIN_AND_LIST_MODULES, "train", "--preset", "fast", "--episodes",
+                           "1", "--runs-dir", str(tmp_path), "--no-progress", "--device", "cpu", "--set",
+                           "env.max_steps=2", "--set", f"env.camera_style={style}"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    code, modules = done.stdout.splitlines()[-1].split(" ", 1)
+    assert code == "0"
+    assert "'sim_human.camera'" in modules and ("'sim_human.randomized'" in modules) == (style == "randomized")
+    assert "sim_human.heldout" not in modules

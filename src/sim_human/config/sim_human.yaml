@@ -8,3 +8,4 @@ sim_human:
     seed: 0
     emotion_override: ""       # "", neutral, positive or negative
     alternate_neutral_hsclose: false
+    camera_style: flat         # flat, randomized, or heldout (a robot-like domain for recording bags)

@@ -22,6 +22,7 @@ from std_msgs.msg import Bool, String
 from sim_human.camera import IMAGE_ENCODINGS, image_fields
 from sim_human.config import SimConfig
 from sim_human.live import LiveSim
+from sim_human.styles import FLAT, STYLES
 from sim_human.tables import EMOTION_GROUPS
 
 ENCODINGS = tuple(IMAGE_ENCODINGS)
@@ -38,6 +39,7 @@ class SimHumanNode(Node):
         seed = declare(self, "seed", 0, "random seed of the simulated humans")
         override = declare(self, "emotion_override", "", f"force every human's group: {EMOTION_GROUPS} or ''")
         alternate = declare(self, "alternate_neutral_hsclose", False, "use the alternate Neutral HSClose row")
+        style = declare(self, "camera_style", FLAT, f"how the camera draws the world: one of {STYLES}")
         if self.rate <= 0:
             raise StartupError(f"sim_human: rate must be > 0, not {self.rate}")
         if self.encoding not in ENCODINGS:
@@ -46,7 +48,7 @@ class SimHumanNode(Node):
             raise StartupError(f"sim_human: camera_reliability must be reliable or best_effort, not {camera_qos!r}")
         try:
             config = SimConfig.from_dict({"emotion_override": override or None,
-                                          "alternate_neutral_hsclose": alternate})
+                                          "alternate_neutral_hsclose": alternate, "camera_style": style})
             self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
         except (TypeError, ValueError) as error:
             raise StartupError(f"sim_human: {error}") from error
@@ -66,7 +68,8 @@ class SimHumanNode(Node):
         self._wall0 = time.perf_counter()
         self._ticks_done = 0
         self.create_timer(max(self.tick_s / self.rate, 0.002), self.on_timer)
-        self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {self.encoding}")
+        self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {self.encoding}, "
+                               f"{style} style")
 
     def on_command(self, msg: String) -> None:
         command = parse(RobotCommand, msg.data,
