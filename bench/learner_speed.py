@@ -1,12 +1,15 @@
-"""Learner throughput at batch 64 against the bare network compute it wraps."""
+"""Learner throughput at batch 64 against the bare network compute it wraps; ``--augment shift``
+adds the cost of DrQ's random shift per update, timed alternately with the plain update."""
 
 from __future__ import annotations
 
 import argparse
+import statistics
+import time
 
 import torch
 from _common import fill_replay, machine, median_time
-from socialdqn_agent.learner import DQNLearner, LearnerConfig
+from socialdqn_agent.learner import AUGMENTS, DQNLearner, LearnerConfig, random_shifts, shift_frames
 from socialdqn_agent.replay import ReplayBuffer
 
 
@@ -15,6 +18,8 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--transitions", type=int, default=3000)
+    parser.add_argument("--augment", choices=AUGMENTS, default="none",
+                        help="shift: also time updates with learner.augment=shift (the default augment_pad)")
     args = parser.parse_args()
     torch.manual_seed(0)
     buffer = ReplayBuffer(args.transitions, seed=0)
@@ -48,6 +53,29 @@ def main() -> None:
     print(f"  bare DQN compute (target forward + the above): {dqn_s * 1e3:.0f} ms -> ratio {update_s / dqn_s:.2f}x")
     print(f"  replay sampling alone: {sample_s * 1e3:.1f} ms ({sample_s / update_s:.1%} of an update)")
     print(f"acting (one state, eval mode): {act_s * 1e3:.2f} ms")
+    if args.augment == "shift":
+        augment_cost(learner, buffer, args.batch, args.repeats)
+
+
+def augment_cost(plain: DQNLearner, buffer: ReplayBuffer, batch_size: int, repeats: int) -> None:
+    """Plain and shifted updates alternate (one of each per repeat) so load changes hit both alike."""
+    config = LearnerConfig(batch_size=batch_size, augment="shift")
+    augmented = DQNLearner(config, device="cpu")
+    times: dict[str, list[float]] = {"none": [], "shift": []}
+    for repeat in range(repeats + 2):
+        for name, learner in (("none", plain), ("shift", augmented)):
+            start = time.perf_counter()
+            learner.update(buffer.sample(batch_size))
+            if repeat >= 2:  # warm-up
+                times[name].append(time.perf_counter() - start)
+    none_s, shift_s = (statistics.median(times[name]) for name in ("none", "shift"))
+    frames = buffer.sample(batch_size).frames
+    convert_s = median_time(lambda: plain._frames_tensor(frames), repeats)
+    pad = config.augment_pad
+    gather_s = median_time(lambda: shift_frames(torch.from_numpy(frames), random_shifts(batch_size, pad)), repeats)
+    print(f"batch {batch_size}, augment shift (pad {pad}): update {shift_s * 1e3:.0f} ms vs "
+          f"{none_s * 1e3:.0f} ms without (+{shift_s / none_s - 1:.1%}); one state batch: shift gather "
+          f"{gather_s * 1e3:.1f} ms vs plain channels_last conversion {convert_s * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":
