@@ -14,7 +14,7 @@ import pytest
 from sim_human.camera import Camera
 from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
-from sim_human.heldout import PEOPLE, HeldoutCamera, warp_mouth
+from sim_human.heldout import PEOPLE, ROOM_PHOTOS, HeldoutCamera, warp_mouth
 from sim_human.live import LiveSim
 from sim_human.styles import Scene
 
@@ -158,3 +158,12 @@ def test_the_live_simulator_renders_the_held_out_style() -> None:
     assert all(np.array_equal(a[0], b[0]) and a[1] == b[1] for a, b in zip(heldout, again, strict=True))
     assert [truth for _, truth in heldout] == [truth for _, truth in flat]
     assert all(np.abs(h.astype(int) - f).mean() > 20 for (h, _), (f, _) in zip(heldout, flat, strict=True))
+
+
+def test_no_photo_of_the_held_out_style_is_a_training_texture() -> None:
+    from sim_human.randomized import TRAINING_PHOTOS
+
+    assert set(ROOM_PHOTOS) == {"coffee", "chelsea", "rocket", "coins", "hubble_deep_field", "immunohistochemistry",
+                                "horse", "retina"}
+    assert {person.name for person in PEOPLE} == {"astronaut", "camera"}
+    assert set(TRAINING_PHOTOS).isdisjoint({*ROOM_PHOTOS, "astronaut", "camera"})

@@ -37,8 +37,9 @@ from sim_human.config import SimConfig
 from sim_human.styles import Scene
 from sim_human.tables import EMOTION_GROUPS
 
-ROOM_PHOTOS = ("coffee", "chelsea", "rocket", "coins", "hubble_deep_field", "immunohistochemistry", "horse",
-               "retina")  # kept apart from the randomized style's textures
+WALLPAPER, FLOOR_TILES = "immunohistochemistry", "coins"
+PICTURES = ("chelsea", "hubble_deep_field", "rocket", "retina", "horse", "coffee", "chelsea", "rocket")  # on the wall
+ROOM_PHOTOS = tuple(dict.fromkeys((WALLPAPER, FLOOR_TILES, *PICTURES)))  # none is a randomized-style texture
 GREY_WEIGHTS = (0.5, 0.3, 0.2)  # R, G, B of this camera's grey (BT.601 is 0.299, 0.587, 0.114)
 HEAD_M = 0.22  # head top to chin of the photographed people
 PX_PER_M = 320.0  # the people's base resolution, above the 299 px/m of a person 1 m from Pepper's camera
@@ -237,7 +238,7 @@ def room_panorama(width: int, height: int, focal: float, camera_height: float) -
     ceiling_row = int(round(cy - focal * (CEILING_M - camera_height) / WALL_DISTANCE_M))
     floor_row = int(round(cy + focal * camera_height / WALL_DISTANCE_M))
     pano = np.empty((height, width), np.float32)
-    wall = _texture("immunohistochemistry", 96)
+    wall = _texture(WALLPAPER, 96)
     tiles = np.tile(wall, (height // wall.shape[0] + 1, width // wall.shape[1] + 1))[:height, :width]
     pano[:] = 120 + 0.45 * (tiles - tiles.mean())
     rows = np.arange(ceiling_row, dtype=np.float32)
@@ -248,7 +249,7 @@ def room_panorama(width: int, height: int, focal: float, camera_height: float) -
         for x in range(20, width, 90):
             pano[max(0, row - thick):row, x:x + int(focal * 1.2 / depth)] = 235
     x = 14
-    for name in ("chelsea", "hubble_deep_field", "rocket", "retina", "horse", "coffee", "chelsea", "rocket"):
+    for name in PICTURES:
         picture = _texture(name, 70 if name != "hubble_deep_field" else 120)[:48]
         top = ceiling_row + 8
         span = min(picture.shape[1], width - x - 4)
@@ -261,7 +262,7 @@ def room_panorama(width: int, height: int, focal: float, camera_height: float) -
     depth = focal * camera_height / depth_rows  # metres to the floor seen in each row
     lateral = (np.arange(width, dtype=np.float32) - width / 2)[None, :] * depth[:, None] / focal
     tiles_px_per_m = 60.0
-    coins = _texture("coins", 192)
+    coins = _texture(FLOOR_TILES, 192)
     map_x = np.mod(lateral * tiles_px_per_m, coins.shape[1]).astype(np.float32)
     map_y = np.broadcast_to(np.mod(depth * tiles_px_per_m, coins.shape[0])[:, None], map_x.shape).astype(np.float32)
     floor = cv2.remap(coins, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
