@@ -11,7 +11,7 @@ import yaml
 from bagfactory import chain, write_bag
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint, network_meta, save_checkpoint
 from socialdqn_agent.cli import main
-from socialdqn_agent.config import build_config
+from socialdqn_agent.config import TrainConfig, build_config
 from socialdqn_agent.learner import DQNLearner, LearnerConfig
 from socialdqn_agent.offline import initial_learner, load_init
 from socialdqn_agent.runs import CONFIG_NAME
@@ -68,6 +68,7 @@ def test_a_fine_tuning_run_records_its_init_and_trains_from_it(tmp_path: Path, c
     data = load_checkpoint(run)
     assert data["train_state"]["init"] == record and data["train_state"]["updates"] == 1
     assert data["config"]["init"] == record
+    assert TrainConfig.from_dict(data["config"]).social  # evaluate reads the config back, init and all
     parameters = [name for name, _ in DQNLearner(LearnerConfig(), device="cpu").online.named_parameters()]
     for name in parameters:
         assert torch.equal(data["model"][name], online[name]), name
