@@ -119,7 +119,8 @@ def test_warp_mouth_moves_a_corner_by_the_fixed_point(lift: float, expected_y: f
 def test_the_same_seed_gives_the_same_frames(flat: Camera) -> None:
     def frames(seed: int) -> list[np.ndarray]:
         camera = HeldoutCamera(SimConfig(), flat)
-        camera.seed(seed)
+        camera.seed(seed)  # as SocialEnv.reset(seed=...) does, then a new episode
+        camera.new_episode()
         shots = [camera.render(scene((3.0, 0.5))) for _ in range(3)]
         camera.new_episode()
         return [*shots, camera.render(scene((3.0, 0.5)))]

@@ -43,7 +43,7 @@ ROOM_PHOTOS = tuple(dict.fromkeys((WALLPAPER, FLOOR_TILES, *PICTURES)))  # none 
 GREY_WEIGHTS = (0.5, 0.3, 0.2)  # R, G, B of this camera's grey (BT.601 is 0.299, 0.587, 0.114)
 HEAD_M = 0.22  # head top to chin of the photographed people
 PX_PER_M = 320.0  # the people's base resolution, above the 299 px/m of a person 1 m from Pepper's camera
-MIP_LEVELS = 5  # 320, 160, 80, 40, 20 px/m, so a cut-out is never shrunk by more than half (no aliasing)
+MIP_LEVELS = 5  # 320, 160, 80, 40, 20 px/m: a cut-out is never shrunk to under half its height (no aliasing)
 SIDE_WIDTH = 0.55  # a person seen side-on is this fraction of their frontal width
 BACK_SHADE = 0.55  # the back view's darkening
 MOUTH_LIFT_M = {"positive": 0.010, "neutral": 0.0, "negative": -0.010}  # mouth corners above the level
@@ -179,19 +179,13 @@ def _standing(photo: Photo, grey: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return person
 
 
-@dataclass(frozen=True)
-class PersonViews:
-    """Every view of one person, as (grey, alpha) uint8 mip levels: ``views[(front, head)][level]``.
-
-    ``head`` is an emotion group (the face shows its expression) or ``"hair"`` (the head turned away).
-    """
-
-    views: dict[tuple[bool, str], tuple[np.ndarray, ...]]
-    neck_row: int  # rows above it are the head (at the base level)
+Views = dict[tuple[bool, str], tuple[np.ndarray, ...]]
+"""Every view of one person as (grey, alpha) uint8 mip levels: ``views[(front, head)][level]``, where
+``head`` is an emotion group (the face shows its expression) or ``"hair"`` (the head turned away)."""
 
 
 @cache
-def person_views(index: int) -> PersonViews:
+def person_views(index: int) -> Views:
     photo = PEOPLE[index]
     rgb = getattr(data, photo.name)()
     grey, alpha = to_grey(rgb), _cut_out(photo, rgb).astype(np.float32)
@@ -215,7 +209,7 @@ def person_views(index: int) -> PersonViews:
         turned = back.copy()
         turned[:neck] = front[:neck, ::-1]  # body away, face towards the camera
         views[(False, group)] = turned
-    return PersonViews({key: _mips(view) for key, view in views.items()}, neck)
+    return {key: _mips(view) for key, view in views.items()}
 
 
 def _mips(view: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -284,7 +278,10 @@ def _vignette(height: int, width: int) -> np.ndarray:
 
 
 class HeldoutCamera:
-    """The held-out style's renderer (:class:`sim_human.styles.Renderer`); ``camera`` gives the geometry."""
+    """The held-out style's renderer (:class:`sim_human.styles.Renderer`).
+
+    ``camera`` (the flat style) gives the geometry, so ``config`` adds nothing here.
+    """
 
     def __init__(self, config: SimConfig, camera: Camera) -> None:
         self.camera = camera
@@ -295,10 +292,10 @@ class HeldoutCamera:
         self.noise_fields = _noise_fields(self.height, self.width)
         self.vignette = _vignette(self.height, self.width)
         self.seed(0)
+        self.new_episode()
 
     def seed(self, seed: int) -> None:
         self.rng = np.random.default_rng(seed)
-        self.new_episode()
 
     def new_episode(self) -> None:
         """Who walks in, where the room starts, and this episode's exposure, gamma, noise and compression."""
@@ -338,7 +335,7 @@ class HeldoutCamera:
         level = 0
         while level + 1 < MIP_LEVELS and PX_PER_M / 2 ** (level + 1) >= fig.scale:
             level += 1
-        view = self.person.views[(fig.front > FACING_COS, scene.group if fig.face > FACING_COS else "hair")][level]
+        view = self.person[(fig.front > FACING_COS, scene.group if fig.face > FACING_COS else "hair")][level]
         s = fig.scale / (PX_PER_M / 2 ** level)
         sx = s * (abs(fig.front) + SIDE_WIDTH * math.sqrt(max(0.0, 1 - fig.front ** 2)))
         top = projection.horizon + fig.scale * (projection.height_m - self.camera.body.height_m)
