@@ -7,14 +7,17 @@ import time
 
 import numpy as np
 from _common import machine
+from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
+from sim_human.styles import STYLES
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--style", choices=STYLES, default="flat", help="camera style (sim_human.styles)")
     args = parser.parse_args()
-    env = SocialEnv()
+    env = SocialEnv(SimConfig(camera_style=args.style))
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     sim_seconds = 0.0
@@ -31,7 +34,7 @@ def main() -> None:
         env.render_frame()
     render_us = (time.perf_counter() - start) / 2000 * 1e6
     rate = args.steps / elapsed
-    print(f"machine: {machine()}")
+    print(f"machine: {machine()}; camera style: {args.style}")
     print(f"env steps/s (random policy, 8 frames of 320x240 rendered + resized per step): {rate:,.0f}")
     print(f"  = {1e3 / rate:.2f} ms per step; simulated time per step {sim_seconds / args.steps:.1f} s")
     ticks = sim_seconds / env.config.tick_s / args.steps

@@ -79,6 +79,12 @@ class Figure(NamedTuple):
     head_c: tuple[int, int]
     radius: int
 
+    def moved(self, dx: int, dy: int) -> Figure:
+        """The same figure drawn into an image whose origin is at (-dx, -dy) of the frame's."""
+        return self._replace(u=self.u + dx, left_x=self.left_x + dx, right_x=self.right_x + dx, feet=self.feet + dy,
+                             hip=self.hip + dy, shoulder=self.shoulder + dy,
+                             head_c=(self.head_c[0] + dx, self.head_c[1] + dy))
+
     def face_layout(self) -> Face:
         radius = self.radius
         offset = -math.sin(self.head_turn) * radius * 0.5

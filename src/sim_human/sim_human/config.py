@@ -73,6 +73,17 @@ def dataclass_from_dict(cls: type[T], values: dict[str, Any] | None, section: st
     return cls(**{key: _coerce(value, hints[key], f"{section}.{key}") for key, value in values.items()})
 
 
+# Accepted ranges of the randomized style's fields (SimConfig.dr_*): all ranges stay within what
+# Pepper's top camera and a real room plausibly give.
+DR_BOUNDS: dict[str, tuple[float, float]] = {
+    "dr_strength": (0.0, 1.0), "dr_camera_height_m": (0.0, 0.2), "dr_camera_tilt_deg": (0.0, 15.0),
+    "dr_hfov_deg": (0.0, 5.0), "dr_exposure_stops": (0.0, 3.0), "dr_gamma": (0.0, 1.0), "dr_contrast": (0.0, 0.9),
+    "dr_photo_textures": (0.0, 1.0), "dr_distractors": (0, 12), "dr_person_height_m": (0.0, 0.3),
+    "dr_build": (0.0, 0.5), "dr_flicker": (0.0, 0.3), "dr_noise_std": (0.0, 30.0), "dr_blur_px": (0.0, 4.0),
+    "dr_compression": (0.0, 1.0),
+}
+
+
 @dataclass
 class SimConfig:
     """Everything the simulated world needs. Defaults marked *(choice)* are ours, not SimDRLSR's."""
@@ -109,6 +120,22 @@ class SimConfig:
     alternate_neutral_hsclose: bool = False  # use the ad04963 Neutral HSClose row (10/0/0/0/90)
     emotion_override: str | None = None  # fix the group for every episode (group or Ekman name)
     camera_style: str = "flat"  # how frames are drawn (sim_human.styles); training may not use "heldout"
+    # --- the "randomized" style's domain randomization (sim_human.randomized); ranges in DR_BOUNDS ---
+    dr_strength: float = 1.0  # scales every continuous range below (0: nominal camera, light, body; no artefacts)
+    dr_camera_height_m: float = 0.05  # per episode: camera_height_m +- this (Pepper's top camera, 1.10-1.20 m)
+    dr_camera_tilt_deg: float = 3.0  # per episode: camera pitch +- this
+    dr_hfov_deg: float = 1.5  # per episode: camera_hfov_deg +- this
+    dr_exposure_stops: float = 0.6  # per episode: exposure x 2^(+- this)
+    dr_gamma: float = 0.3  # per episode: response gamma exp(+- this)
+    dr_contrast: float = 0.3  # per episode: contrast 1 +- this about mid grey
+    dr_photo_textures: float = 0.5  # per episode: chance that a wall or floor is a photograph (else a pattern)
+    dr_distractors: int = 5  # per episode: up to this many objects in the room
+    dr_person_height_m: float = 0.15  # per episode: the person's height 1.7 m +- this
+    dr_build: float = 0.2  # per episode: the person's breadth x (1 +- this)
+    dr_flicker: float = 0.05  # per frame: brightness +- this x 128 grey levels (exposure flicker)
+    dr_noise_std: float = 6.0  # per episode: sensor noise sigma up to this many grey levels (a new patch per frame)
+    dr_blur_px: float = 1.2  # per episode: defocus sigma up to this many pixels
+    dr_compression: float = 0.3  # per episode: chance of 8x8-block compression (losing 20-80 % of their detail)
 
     # --- the agent-facing episode ---
     max_steps: int = 25  # SocialDQN's t_steps: truncation (not termination) after this many steps
@@ -122,6 +149,9 @@ class SimConfig:
             override_group(self.emotion_override)  # validates, with the accepted names in the error
         if self.camera_style not in STYLES:
             raise ValueError(f"camera_style must be one of {STYLES}, not {self.camera_style!r}")
+        for name, (low, high) in DR_BOUNDS.items():
+            if not low <= getattr(self, name) <= high:
+                raise ValueError(f"{name} must be in [{low}, {high}], not {getattr(self, name)!r}")
         if not 0 < self.tick_s <= 0.5:
             raise ValueError("tick_s must be in (0, 0.5] s")
         self.offer_window_s = tuple(float(v) for v in self.offer_window_s)  # type: ignore[assignment]
