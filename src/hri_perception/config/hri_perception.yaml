@@ -14,8 +14,9 @@ hri_perception:
     #                          #   (/pepper/looking_at_robot; not gazing when none arrived within naoqi_max_age_s)
     # naoqi_max_age_s: 1.0     # wall seconds a NAOqi expression or gaze value stays usable
     # haar_scale_factor: 1.2   # Haar pyramid step (> 1); 1.1 finds a few more faces at about twice the cost
-    # haar_min_neighbors: 5    # overlapping detections needed to accept a face
-    # haar_min_size: 30        # smallest face in pixels: about 1.6 m from Pepper's top camera at 320x240
+    # haar_min_neighbors: 5    # overlapping detections needed to accept a face (the robot file: 3)
+    # haar_min_size: 30        # smallest face box in pixels (a head about 48 px high: 1.4 m at 320x240, 2.7 m at
+    #                          #   640x480); 24 is the cascade's window, the robot file's value (docs/robot.md)
     # track_min_iou: 0.3       # a face keeps its id while it overlaps its last box this much...
     # track_max_missing: 3     # ...and was missed for at most this many frames
     # fer_model_path: ''       # '' = fer/data/emotion_model_quantized.tflite of the installed fer package

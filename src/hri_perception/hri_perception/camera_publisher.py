@@ -1,7 +1,8 @@
 """camera_publisher node: a webcam, video or image file as Pepper's top camera, for desk-testing perception.
 
 Publishes what naoqi_driver2 does (``/camera/front/image_raw``, rgb8 320x240 at 10 fps, frame
-``CameraTop_optical_frame``, reliable depth 10), so hri_perception's haar_fer runs unchanged.
+``CameraTop_optical_frame``, reliable depth 10), so hri_perception's haar_fer runs unchanged;
+``width:=640 height:=480`` is the top camera's VGA mode that ``hri_perception_robot.yaml`` expects.
 """
 
 from __future__ import annotations
@@ -75,8 +76,8 @@ class CameraPublisherNode(Node):
         source = declare_text(self, "source", "0", "camera device index ('0') or a video/image file path")
         loop = declare(self, "loop", True, "start a video file again at its end")
         rate = declare(self, "rate_hz", 10.0, "frames per second (naoqi_driver2: 10)")
-        self.width = declare(self, "width", 320, "published width (frames are resized)")
-        self.height = declare(self, "height", 240, "published height")
+        self.width = declare(self, "width", 320, "published width (frames are resized; 640 = the robot's VGA)")
+        self.height = declare(self, "height", 240, "published height (480 = the robot's VGA)")
         self.encoding = declare(self, "encoding", "rgb8", f"one of {tuple(CONVERSIONS)} (naoqi_driver2: rgb8)")
         if rate <= 0 or self.width <= 0 or self.height <= 0:
             raise StartupError(f"camera_publisher: rate_hz, width and height must be > 0, not {rate}, "

@@ -1,8 +1,10 @@
 """Haar-cascade face detection and a frontal-face gaze proxy, from the cascades shipped in OpenCV 4.x.
 
 The stack runs offline on a laptop next to the robot, so it uses what the opencv wheel carries
-(``cv2.data.haarcascades``) rather than a downloaded DNN. Defaults are chosen so that one frame of
-320x240 takes well under the 100 ms a 10 fps camera allows, on one core (bench/perception_speed.py).
+(``cv2.data.haarcascades``) rather than a downloaded DNN. The robot runs it on the top camera's
+640x480 mode with the cascade's smallest window (hri_perception_robot.yaml): heads about 20 px high at
+320x240 (3.3 m away) are found there, against about 40 px (1.7 m) at 320x240 (bench/face_recall.py);
+bench/perception_speed.py measures what a frame costs against the 100 ms a 10 fps camera allows.
 """
 
 from __future__ import annotations

@@ -66,7 +66,7 @@ class PerceptionNode(Node):
         max_age = declare(self, "naoqi_max_age_s", 1.0, "wall seconds a NAOqi expression/gaze stays usable")
         scale_factor = declare(self, "haar_scale_factor", 1.2, "Haar pyramid step (> 1; smaller = slower, finer)")
         min_neighbors = declare(self, "haar_min_neighbors", 5, "Haar detections needed to accept a face")
-        min_size = declare(self, "haar_min_size", 30, "smallest face in pixels (30 = about 1.6 m at QVGA)")
+        min_size = declare(self, "haar_min_size", 30, "smallest face box in pixels (the cascade's window is 24)")
         track_iou = declare(self, "track_min_iou", 0.3, "overlap that keeps a face's id between frames")
         track_missing = declare(self, "track_max_missing", 3, "frames a face may be missed and keep its id")
         model_path = declare(self, "fer_model_path", "", "TFLite expression model ('' = the fer package's)")

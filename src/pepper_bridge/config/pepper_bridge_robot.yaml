@@ -21,3 +21,15 @@ pepper_bridge:
     handshake_min_interval_s: 5.0      # reject handshakes closer together than this
     action_timeout_s: 30.0             # wall s before an unfinished command is aborted
     use_sim_time: false
+
+# naoqi_camera (robots without naoqi_driver2), same file:
+#   .venv/bin/naoqi_camera --ros-args --params-file src/pepper_bridge/config/pepper_bridge_robot.yaml -p robot_ip:=<IP>
+naoqi_camera:
+  ros__parameters:
+    robot_ip: ""                       # required: Pepper's IP address
+    naoqi_version: "2.5"
+    user: nao                          # NAOqi 2.9 only; the password comes from NAOQI_PASSWORD
+    resolution: vga                    # 640x480 (kVGA), what hri_perception_robot.yaml expects; qvga: 320x240
+    encoding: rgb8
+    rate_hz: 10.0
+    use_sim_time: false

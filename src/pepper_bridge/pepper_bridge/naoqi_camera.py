@@ -1,9 +1,11 @@
 """naoqi_camera node: Pepper's top camera through ALVideoDevice, for robots without naoqi_driver2.
 
 naoqi_driver2 has no confirmed Jazzy binary (pepper-naoqi.md §1). This node publishes what it
-would (``/camera/front/image_raw``, rgb8 320x240 at 10 fps, frame ``CameraTop_optical_frame``,
-reliable depth 10) from ``ALVideoDevice.getImageRemote``, over the same reconnecting qi link as the
-bridge, and unsubscribes the camera on exit (NAOqi allows 6 subscriptions per name).
+would (``/camera/front/image_raw``, rgb8 at 10 fps, frame ``CameraTop_optical_frame``, reliable
+depth 10) from ``ALVideoDevice.getImageRemote``, over the same reconnecting qi link as the bridge,
+and unsubscribes the camera on exit (NAOqi allows 6 subscriptions per name). ``resolution: vga``
+(the robot params file's) gives 640x480, where the face detector finds heads twice as far away as
+in naoqi_driver2's 320x240 (docs/robot.md); the network still sees 198x198.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node,
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
 from pepper_bridge.naoqi_params import declare_connection, link_log
 
-TOP_CAMERA, QVGA = 0, 1
+TOP_CAMERA = 0
+RESOLUTIONS = {"qvga": (1, 320, 240), "vga": (2, 640, 480)}  # ALVideoDevice kQVGA, kVGA: id, width, height
 COLOR_SPACES = {"rgb8": (11, 3), "bgr8": (13, 3), "mono8": (0, 1)}  # kRGB, kBGR, kYuv (the Y plane: grey)
 
 
@@ -29,9 +32,12 @@ class CameraError(ValueError):
     """An image NAOqi returned that does not fit its own header."""
 
 
-def image_fields(remote: Any, encoding: str) -> dict[str, Any]:
+def image_fields(remote: Any, encoding: str, resolution: str = "qvga") -> dict[str, Any]:
     """``getImageRemote``'s [width, height, layers, colour space, s, µs, data, ...] -> Image fields."""
     width, height, layers, _, _, _, data = remote[:7]
+    if (width, height) != RESOLUTIONS[resolution][1:]:
+        raise CameraError(f"{width}x{height} image, subscribed {resolution} "
+                          f"{RESOLUTIONS[resolution][1]}x{RESOLUTIONS[resolution][2]}")
     if isinstance(data, str):
         raise CameraError("image data arrived as text, not bytes (an old qi on the robot side?)")
     data = bytes(data)
@@ -48,6 +54,10 @@ class NaoqiCameraNode(Node):
         rate = declare(self, "rate_hz", 10.0, "frames per second (naoqi_driver2: 10)")
         self.encoding = declare(self, "encoding", "rgb8", f"one of {tuple(COLOR_SPACES)}")
         self.subscriber_name = declare(self, "subscriber_name", "socialdqn_camera", "ALVideoDevice subscriber")
+        self.resolution = declare(self, "resolution", "qvga", f"one of {tuple(RESOLUTIONS)} (naoqi_driver2: qvga)")
+        if self.resolution not in RESOLUTIONS:
+            raise StartupError(f"naoqi_camera: resolution must be one of {tuple(RESOLUTIONS)}, "
+                               f"not {self.resolution!r}")
         if self.encoding not in COLOR_SPACES:
             raise StartupError(f"naoqi_camera: encoding must be one of {tuple(COLOR_SPACES)}, not {self.encoding!r}")
         if not 0 < rate <= 30:
@@ -59,21 +69,24 @@ class NaoqiCameraNode(Node):
         self.link = NaoqiLink(url, user, password, [], lambda *_: None, self._subscribe, link_log(self))
         self.link.start()
         steady_timer(self, 1.0 / rate, self.on_timer)
-        self.get_logger().info(f"naoqi_camera: {url}, top camera kQVGA {self.encoding} at {rate:g} fps")
+        _, width, height = RESOLUTIONS[self.resolution]
+        self.get_logger().info(f"naoqi_camera: {url}, top camera {self.resolution} {width}x{height} {self.encoding} "
+                               f"at {rate:g} fps")
 
     def _subscribe(self) -> None:
         """After every (re)connection: a fresh ALVideoDevice subscription."""
         color_space = COLOR_SPACES[self.encoding][0]
         video = self.link.service("ALVideoDevice")
         fps = round(self.rate)
-        self.camera_handle = video.subscribeCamera(self.subscriber_name, TOP_CAMERA, QVGA, color_space, fps)
+        resolution = RESOLUTIONS[self.resolution][0]
+        self.camera_handle = video.subscribeCamera(self.subscriber_name, TOP_CAMERA, resolution, color_space, fps)
 
     def on_timer(self) -> None:
         if not self.camera_handle or not self.link.connected.is_set():
             return
         try:
             remote = self.link.service("ALVideoDevice").getImageRemote(self.camera_handle)
-            fields = image_fields(remote, self.encoding)
+            fields = image_fields(remote, self.encoding, self.resolution)
         except (NotConnected, RuntimeError) as error:
             self.link.note_failure(error)
             self.bad("no camera image from NAOqi", self.link.redact(str(error)))

@@ -11,6 +11,7 @@ from functools import cache
 from typing import Any, TypeVar
 
 from sim_human.emotions import override_group
+from sim_human.face_recall import FACE_LABELS, RESOLUTIONS
 from sim_human.styles import STYLES
 from sim_human.tables import data_dir
 
@@ -97,6 +98,10 @@ class SimConfig:
     perceived_action_hold_s: float = field(default_factory=lambda: _p(_HUMAN, "maxActionTime_ms") / 1000)
     reach_tolerance_m: float = field(default_factory=lambda: _p("human_movement_AgentMovement", "distanceToReach_m"))
     face_max_distance_m: float = field(default_factory=lambda: _p(_FACE, "faceMaxDistance_m"))
+    # (choice) "distance": SimDRLSR's cut at face_max_distance_m; "recall": labelled with the robot
+    # detector's measured recall at the head's size in pixels and its yaw (sim_human.face_recall)
+    face_labels: str = "distance"
+    face_recall_camera: str = "vga"  # (choice) the camera mode whose measured recall "recall" follows: qvga, vga
     facing_dot_threshold: float = field(default_factory=lambda: _p(_FACE, "facing_dot_threshold"))
     head_ik_max_angle_deg: float = 90.0  # AgentHeadMovement: target within 90 deg of body forward
     head_ik_max_distance_m: float = 10.0  # ... and closer than 10 m
@@ -149,6 +154,10 @@ class SimConfig:
             override_group(self.emotion_override)  # validates, with the accepted names in the error
         if self.camera_style not in STYLES:
             raise ValueError(f"camera_style must be one of {STYLES}, not {self.camera_style!r}")
+        if self.face_labels not in FACE_LABELS:
+            raise ValueError(f"face_labels must be one of {FACE_LABELS}, not {self.face_labels!r}")
+        if self.face_recall_camera not in RESOLUTIONS:
+            raise ValueError(f"face_recall_camera must be one of {tuple(RESOLUTIONS)}, not {self.face_recall_camera!r}")
         for name, (low, high) in DR_BOUNDS.items():
             if not low <= getattr(self, name) <= high:
                 raise ValueError(f"{name} must be in [{low}, {high}], not {getattr(self, name)!r}")

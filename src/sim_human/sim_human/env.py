@@ -15,9 +15,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim_human.camera import Camera, to_network_frame
+from sim_human.camera import HEAD_RADIUS_M, Camera, to_network_frame
 from sim_human.config import SimConfig
 from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot, override_group
+from sim_human.face_recall import face_height_qvga_px, face_view, shipped_curve
 from sim_human.human import SimHuman
 from sim_human.reward import RewardTable, step_outcome
 from sim_human.robot import ACTIONS, SimRobot
@@ -40,6 +41,9 @@ class SocialEnv(gym.Env):
         self.human = SimHuman(self.config, self.tables, self.rng)
         self.camera = Camera(self.config)  # the frustum face labels use, whatever the style
         self.renderer = make_renderer(self.config, self.camera)
+        recall = self.config.face_labels == "recall"
+        self.face_recall = shipped_curve(self.config.face_recall_camera) if recall else None
+        self.label_rng = random.Random()  # face_labels "recall" draws here: the world's draws stay as they are
         size, frames = self.config.frame_size, self.config.frames_per_state
         self.observation_space = spaces.Dict(
             {
@@ -82,6 +86,8 @@ class SocialEnv(gym.Env):
         if seed is not None:
             self.rng.seed(seed)
             self.renderer.seed(seed)
+        # from the world's state, so a run resumed from env.rng's saved state draws the same labels
+        self.label_rng.seed(repr(self.rng.getstate()))
         override = self.config.emotion_override
         group = override_group(override) if override else self.rng.choice(EMOTION_GROUPS)
         spawn = self.rng.choice(SPAWN_POINTS)
@@ -147,14 +153,23 @@ class SocialEnv(gym.Env):
                                           human.head_forward(robot), human.group))
 
     def face_label(self) -> str:
-        """§6: the group's Ekman label if the face is turned to the robot, in view and under 12 m."""
+        """§6: the group's Ekman label if the face is turned to the robot and in view, and then under 12 m
+        (``face_labels: distance``) or found as often as the robot's detector finds such a face (``recall``)."""
         human, robot = self.human, self.robot
-        visible = (
-            human.faces(robot)
-            and self.camera.in_view(robot.head_yaw, robot.xy, robot.yaw, human.xy)
-            and distance(human.xy, robot.xy) < self.config.face_max_distance_m
-        )
-        return GROUP_TO_EKMAN[human.group] if visible else NO_FACE
+        if not (human.faces(robot) and self.camera.in_view(robot.head_yaw, robot.xy, robot.yaw, human.xy)):
+            return NO_FACE
+        if self.face_recall is None:
+            seen = distance(human.xy, robot.xy) < self.config.face_max_distance_m
+        else:
+            seen = self.label_rng.random() < self.face_recall_now()
+        return GROUP_TO_EKMAN[human.group] if seen else NO_FACE
+
+    def face_recall_now(self) -> float:
+        """The measured recall of the head as the camera sees it now: its height in pixels and its yaw."""
+        human, robot = self.human, self.robot
+        depth, yaw = face_view(robot.xy, robot.yaw + robot.head_yaw, human.xy, human.head_forward(robot))
+        height = face_height_qvga_px(self.camera.focal, self.camera.width, depth, HEAD_RADIUS_M)
+        return self.face_recall(height, yaw)
 
     def _info(self, action, hand_touch, eye_gaze, reward, penalty) -> dict[str, Any]:
         return {
