@@ -16,10 +16,10 @@ part of the cylinder the photo does not show (the side and back) repeats the tex
 hair. The silhouette keeps its width, the face foreshortens towards one side and the far half
 disappears, but there is no nose profile, ear or self-shadowing, and the frontal Haar cascade's
 own behaviour does the rest. A check on a real profile (the cameraman of scikit-image's camera
-photo, head turned about 75-90 degrees, and his mirror image) is printed beside the table.
+photo, head turned roughly 60-80 degrees by eye, and his mirror image) is printed beside the table.
 
-A frame counts as a detection when the pipeline's face (the largest box, the one hri_perception
-reports) is centred on the pasted head; a largest box elsewhere counts as a miss and is reported.
+A frame counts as a detection when the pipeline's face (the first box, the one hri_perception
+reports) is centred on the pasted head; a first box elsewhere counts as a miss and is reported.
 The detector runs with the robot's parameters from ``hri_perception/config/hri_perception_robot.yaml``
 at both resolutions (the file's image size is the camera mode; 320x240 only changes that), on one
 OpenCV thread. Faces found on photos without a person are counted too: the simulator never invents
@@ -174,7 +174,7 @@ def robot_detector() -> FaceDetector:
 
 
 def outcome(boxes: list[Box], head_box: tuple[float, float, float, float], factor: float) -> str:
-    """'hit' when the largest box is centred inside the head box, 'elsewhere' when it is not, else 'none'."""
+    """'hit' when the first box is centred inside the head box, 'elsewhere' when it is not, else 'none'."""
     if not boxes:
         return "none"
     x, y, w, h = boxes[0]
@@ -196,7 +196,7 @@ def scenes(heads_: list[Head], backs: dict[str, np.ndarray], size: float, positi
 
 def measure(detectors: dict[str, FaceDetector], sizes, yaws, positions: int, seed: int,
             heads_: list[Head], backs: dict[str, np.ndarray]) -> tuple[list[dict], dict]:
-    """Rows of the CSV (one per size, yaw, resolution) and the count of largest boxes off the head."""
+    """Rows of the CSV (one per size, yaw, resolution) and the count of first boxes off the head."""
     rows, elsewhere = [], dict.fromkeys(detectors, 0)
     rng = np.random.default_rng(seed)
     for size in sizes:
@@ -307,13 +307,13 @@ def main() -> None:
     print(table(rows, resolutions, YAWS_DEG))
     trials = rows[0]["trials"]
     print(f"{trials} scenes per cell ({len(frontal)} heads x {len(backs)} backgrounds x {args.positions} places); "
-          f"largest box off the head: " + ", ".join(f"{res} {n}" for res, n in elsewhere.items()))
+          f"first box off the head: " + ", ".join(f"{res} {n}" for res, n in elsewhere.items()))
     print(f"photos without a person that get a face (of {len(NEGATIVES) + 1}): "
           + ", ".join(f"{res} {n}" for res, n in false_faces(detectors).items()))
     for res in resolutions:
         found = [f"{r['face_height_qvga_px']} px {r['detections']}/{r['trials']}" for r in profile_rows
                  if r["resolution"] == res]
-        print(f"real profile (the cameraman, head turned about 75-90 deg) at {res}: " + ", ".join(found))
+        print(f"real profile (the cameraman, head turned roughly 60-80 deg) at {res}: " + ", ".join(found))
     print(f"wrote {args.out} in {time.perf_counter() - start:.0f} s")
 
 

@@ -11,9 +11,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 import yaml
+from hri_perception.faces import FaceDetector
 from pepper_bridge import naoqi_camera
 from sim_human.camera import HEAD_RADIUS_M, Camera
 from sim_human.config import SimConfig
@@ -28,6 +30,7 @@ from sim_human.face_recall import (
     shipped_curve,
 )
 from sim_human.styles import Scene
+from skimage import data
 
 HEADER = ",".join(CSV_COLUMNS)
 # heights 10 and 20 px, yaws 0 and 60 degrees; recall 0/4, 2/4 at yaw 0 and 0/4, 1/4 at yaw 60
@@ -250,3 +253,18 @@ def test_naoqi_camera_takes_a_vga_image_and_refuses_one_of_another_size() -> Non
     assert (fields["width"], fields["height"], fields["step"], len(fields["data"])) == (640, 480, 1920, 921600)
     with pytest.raises(naoqi_camera.CameraError, match="640x480 image, subscribed qvga 320x240"):
         naoqi_camera.image_fields([640, 480, 3, 11, 0, 0, pixels], "rgb8", "qvga")
+
+
+def test_the_best_supported_face_comes_first_not_the_largest_box() -> None:
+    """At the robot's min_neighbors 3 the astronaut photo at 640x480 also yields a larger false box (her
+    shoulder); the pipeline reports the first box, which must be her face."""
+    params = ros_parameters(ROOT / "src/hri_perception/config/hri_perception_robot.yaml", "hri_perception")
+    faces = FaceDetector(params["haar_scale_factor"], params["haar_min_neighbors"], params["haar_min_size"])
+    frame = np.zeros((480, 640), np.uint8)
+    frame[:, 80:560] = cv2.resize(cv2.cvtColor(data.astronaut(), cv2.COLOR_RGB2GRAY), (480, 480),
+                                  interpolation=cv2.INTER_AREA)
+    boxes = faces.detect(frame)
+    x, y, w, h = boxes[0]
+    # her head in the photo, x 153-298 and y 27-183 of 512, scaled by 480/512 and shifted 80 px right
+    assert 223 <= x + w / 2 <= 359 and 25 <= y + h / 2 <= 172
+    assert any(other[2] > w for other in boxes[1:])
