@@ -7,6 +7,7 @@ from __future__ import annotations
 import hashlib
 import math
 
+import cv2
 import numpy as np
 import pytest
 from sim_human.camera import Camera
@@ -207,3 +208,34 @@ def test_out_of_range_randomization_is_refused_with_its_range(field: str, value:
 def test_a_badly_typed_randomization_value_is_refused() -> None:
     with pytest.raises(ValueError, match=r"simulator.dr_distractors must be int, not 2.5"):
         SimConfig.from_dict({"dr_distractors": 2.5})
+
+
+def test_the_person_changes_only_pixels_their_own_blur_and_blocks_reach() -> None:
+    """Blur and block loss are redone on the person's box each frame exactly as the room was done once
+    per episode, so nothing outside the person's reach marks where the box was."""
+    renderer = randomized(dr_noise_std=0.0, dr_flicker=0.0, dr_motion_blur=0.0, dr_blur_px=3.0, dr_compression=1.0)
+    renderer.seed(12)
+    checked = 0
+    for _ in range(6):
+        renderer.new_episode()
+        for head_yaw in (-0.3, 0.07):
+            scene = facing((2.5, 0.3), "positive", head_yaw)
+            room = Scene(head_yaw, ROBOT, 0.0, (-5.0, 0.0), 0.0, 0.0, "neutral")  # the same view, nobody in it
+            changed = renderer.render(scene) != renderer.render(room)
+            figure = renderer.projection.figure(scene, renderer.look.body)
+            on_black, on_white = np.zeros_like(changed, np.uint8), np.full(changed.shape, 255, np.uint8)
+            renderer._draw_person(on_black, figure, "positive")
+            renderer._draw_person(on_white, figure, "positive")
+            silhouette = ((on_black != 0) | (on_white != 255)).astype(np.uint8)
+            reach = cv2.dilate(silhouette, np.ones((renderer.blur, renderer.blur), np.uint8)).astype(bool)
+            if renderer.loss:  # every 8x8 block of the room strip the blur reaches
+                start = renderer.max_shift - renderer.projection.shift(head_yaw, renderer.max_shift)
+                block_rows = np.arange(changed.shape[0]) // 8
+                block_cols = (np.arange(changed.shape[1]) + start) // 8
+                touched = np.zeros((block_rows[-1] + 1, block_cols[-1] + 1), bool)
+                touched[block_rows[:, None].repeat(changed.shape[1], 1)[reach],
+                        block_cols[None, :].repeat(changed.shape[0], 0)[reach]] = True
+                reach = touched[block_rows[:, None], block_cols[None, :]]
+            assert changed.any() and not (changed & ~reach).any()
+            checked += bool(renderer.loss) + (renderer.blur > 1)
+    assert checked >= 4  # both kinds of processing were exercised

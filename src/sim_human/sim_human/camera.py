@@ -81,9 +81,9 @@ class Figure(NamedTuple):
 
     def moved(self, dx: int, dy: int) -> Figure:
         """The same figure drawn into an image whose origin is at (-dx, -dy) of the frame's."""
-        return self._replace(u=self.u + dx, left_x=self.left_x + dx, right_x=self.right_x + dx, feet=self.feet + dy,
-                             hip=self.hip + dy, shoulder=self.shoulder + dy,
-                             head_c=(self.head_c[0] + dx, self.head_c[1] + dy))
+        return Figure(self.u + dx, self.scale, self.front, self.face, self.head_turn, self.half_w, self.left_x + dx,
+                      self.right_x + dx, self.leg_w, self.feet + dy, self.hip + dy, self.shoulder + dy,
+                      (self.head_c[0] + dx, self.head_c[1] + dy), self.radius)
 
     def face_layout(self) -> Face:
         radius = self.radius

@@ -81,7 +81,7 @@ DR_BOUNDS: dict[str, tuple[float, float]] = {
     "dr_hfov_deg": (0.0, 5.0), "dr_exposure_stops": (0.0, 3.0), "dr_gamma": (0.0, 1.0), "dr_contrast": (0.0, 0.9),
     "dr_photo_textures": (0.0, 1.0), "dr_distractors": (0, 12), "dr_person_height_m": (0.0, 0.3),
     "dr_build": (0.0, 0.5), "dr_flicker": (0.0, 0.3), "dr_noise_std": (0.0, 30.0), "dr_blur_px": (0.0, 4.0),
-    "dr_compression": (0.0, 1.0),
+    "dr_motion_blur": (0.0, 1.0), "dr_compression": (0.0, 1.0),
 }
 
 
@@ -139,7 +139,8 @@ class SimConfig:
     dr_build: float = 0.2  # per episode: the person's breadth x (1 +- this)
     dr_flicker: float = 0.05  # per frame: brightness +- this x 128 grey levels (exposure flicker)
     dr_noise_std: float = 6.0  # per episode: sensor noise sigma up to this many grey levels (a new patch per frame)
-    dr_blur_px: float = 1.2  # per episode: defocus sigma up to this many pixels
+    dr_blur_px: float = 1.0  # per episode: defocus sigma up to this many pixels (a box blur of that sigma)
+    dr_motion_blur: float = 0.05  # per frame: chance of a horizontal motion smear (3 or 5 px)
     dr_compression: float = 0.3  # per episode: chance of 8x8-block compression (losing 20-80 % of their detail)
 
     # --- the agent-facing episode ---

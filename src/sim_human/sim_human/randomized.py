@@ -12,10 +12,12 @@ stream, never the world's (``SimConfig.dr_*`` sets the ranges, ``dr_strength`` s
   light falling off to one side), exposure, gamma and contrast, the camera's height, tilt and field
   of view, the person's height, build, skin, hair, clothes and their pattern, defocus blur, noise
   level and the strength of the 8x8-block compression loss;
-- **per frame**: the sensor-noise patch (a shifted window of a noise bank) and a brightness flicker.
+- **per frame**: the sensor-noise patch (a shifted window of a noise bank), a brightness flicker and,
+  on a ``dr_motion_blur`` share of frames, a horizontal motion smear.
 
-Speed: the room is drawn, tone-mapped, blurred and compressed once per episode; each frame copies
-its window, draws the person and re-blurs and re-compresses only the person's box, then adds noise.
+Speed: the room is drawn (at half resolution), tone-mapped, blurred and compressed once per
+episode; each frame copies its window, draws the person and re-blurs and re-compresses only the
+person's box, exactly as the room was (so nothing marks the box), then adds noise with one add.
 """
 
 from __future__ import annotations
@@ -36,11 +38,11 @@ EXPRESSION_MIN_RADIUS_PX = 5  # smaller faces draw the same plain mouth whatever
 BLOCK = 8  # compression block size (JPEG's)
 ROOM_SCALE = 2  # the room is drawn at half the frame's resolution
 COMPRESSION_LOSS = (0.2, 0.8)  # the fraction of a block's detail a compressed episode loses
-BOX_SIGMA = math.sqrt(2 / 3)  # the blur of one 3x3 box pass; defocus is a number of passes (sigma^2 adds up)
 NOISE_PAD = 64  # the noise bank is this much larger than a frame each way: 4,096 windows
 NOISE_LEVELS = 4  # per-episode noise sigma: 1/4 .. 4/4 of the maximum
 FLICKER_LEVELS = 5  # per-frame brightness offsets, evenly spaced over +- the flicker range
 FRAME_DRAWS = 256  # per-frame draws are taken from the stream in blocks of this many
+MOTION_SMEAR_PX = (3, 5)  # the horizontal smear of a frame taken while the camera moved
 WALL_DISTANCE_M = (3.5, 9.0)
 CEILING_M = (2.4, 3.2)
 HAIR_STYLES = ("short", "long", "bald")
@@ -96,6 +98,11 @@ def _surface(rng: np.random.Generator, height: int, width: int, photo_chance: fl
     return rng.uniform(50, 215) + rng.uniform(20, 110) * texture
 
 
+def box_size(sigma: float) -> int:
+    """The odd box filter whose blur is nearest ``sigma`` (a k-box has variance (k^2 - 1) / 12); 1: none."""
+    return 2 * int(round((math.sqrt(12 * sigma * sigma + 1) - 1) / 2)) + 1
+
+
 def compress_blocks(image: np.ndarray, loss: float) -> np.ndarray:
     """JPEG-like loss: each 8x8 block keeps ``1 - loss`` of its detail around its mean; a partial last
     row or column of blocks is left as it is."""
@@ -133,7 +140,7 @@ class RandomizedCamera:
 
     def __init__(self, config: SimConfig, camera: Camera) -> None:
         self.config = config
-        self.camera = camera
+        self.base_body = camera.body  # the flat style's person, whom each episode's person varies
         self._restart(None)
         self.new_episode()
 
@@ -156,25 +163,27 @@ class RandomizedCamera:
         self._noise_level = int(rng.integers(0, NOISE_LEVELS))
         self.lut = self._tone_curve(2.0 ** jitter(cfg.dr_exposure_stops), math.exp(jitter(cfg.dr_gamma)),
                                     1.0 + jitter(cfg.dr_contrast), self._pedestal(self._noise_level))
-        self.blur_passes = int(round((rng.uniform(0.0, 1.0) * s * cfg.dr_blur_px / BOX_SIGMA) ** 2))
+        self.blur = box_size(rng.uniform(0.0, 1.0) * s * cfg.dr_blur_px)
         self.loss = rng.uniform(*COMPRESSION_LOSS) * s if rng.random() < cfg.dr_compression else 0.0
         self.sharp, self.background = self._room()
         self.look = self._look()
+        self._pattern_shades = np.array((self.look.top, self.look.top_second), np.uint8)
 
     def render(self, scene: Scene) -> np.ndarray:
         """One (camera_height, camera_width) uint8 frame of ``scene``."""
-        index = self._next_frame_draw()
+        y, x, flicker, smear = self._next_frame_draw()
         start = self.max_shift - self.projection.shift(scene.head_yaw, self.max_shift)
         width = self.projection.width
         frame = self.background[:, start:start + width].copy()
         figure = self.projection.figure(scene, self.look.body)
-        if figure is not None and (self.blur_passes or self.loss):
+        if figure is not None and (self.blur > 1 or self.loss):
             self._draw_processed(frame, figure, scene.group, start)
         elif figure is not None:
             self._draw_person(frame, figure, scene.group)
+        if smear:  # the camera moved during the exposure
+            cv2.blur(frame, (smear, 1), dst=frame)
         if self._unit_noise is not None:
-            noise = self._noise(self._noise_level, int(self._flicker[index]))
-            y, x = int(self._offsets[index, 0]), int(self._offsets[index, 1])
+            noise = self._noise(self._noise_level, flicker)
             cv2.add(frame, noise[y:y + frame.shape[0], x:x + width], dst=frame)
         return frame
 
@@ -190,14 +199,18 @@ class RandomizedCamera:
         self._banks: dict[tuple[int, int], np.ndarray] = {}
         self._frame_draws = FRAME_DRAWS
 
-    def _next_frame_draw(self) -> int:
-        """Index into this block of per-frame draws (noise window, flicker level), refilled as used."""
+    def _next_frame_draw(self) -> list[int]:
+        """This frame's noise window (row, column), flicker level and motion smear (0: none), from
+        blocks drawn as needed."""
         if self._frame_draws >= FRAME_DRAWS:
-            self._offsets = self.rng.integers(0, NOISE_PAD + 1, (FRAME_DRAWS, 2))
-            self._flicker = self.rng.integers(0, FLICKER_LEVELS, FRAME_DRAWS)
+            offsets = self.rng.integers(0, NOISE_PAD + 1, (FRAME_DRAWS, 2))
+            flicker = self.rng.integers(0, FLICKER_LEVELS, FRAME_DRAWS)
+            smeared = self.rng.random(FRAME_DRAWS) < self.config.dr_strength * self.config.dr_motion_blur
+            smear = np.where(smeared, self.rng.choice(MOTION_SMEAR_PX, FRAME_DRAWS), 0)
+            self._draws = np.column_stack((offsets, flicker, smear)).tolist()
             self._frame_draws = 0
         self._frame_draws += 1
-        return self._frame_draws - 1
+        return self._draws[self._frame_draws - 1]
 
     def _sigma(self, level: int) -> float:
         return self._sigma_max * (level + 1) / NOISE_LEVELS
@@ -292,16 +305,16 @@ class RandomizedCamera:
 
     def _finish(self, image: np.ndarray) -> np.ndarray:
         """Defocus and compression, in place where possible (noise comes per frame)."""
-        for _ in range(self.blur_passes):
-            cv2.blur(image, (3, 3), dst=image)
+        if self.blur > 1:
+            cv2.blur(image, (self.blur, self.blur), dst=image)
         if self.loss:
             image = compress_blocks(image, self.loss)
         return image
 
     def _look(self) -> Look:
         cfg, rng, s = self.config, self.rng, self.config.dr_strength
-        height = Body().height_m + rng.uniform(-1, 1) * s * cfg.dr_person_height_m
-        body = Body().scaled(height, 1.0 + rng.uniform(-1, 1) * s * cfg.dr_build)
+        height = self.base_body.height_m + rng.uniform(-1, 1) * s * cfg.dr_person_height_m
+        body = self.base_body.scaled(height, 1.0 + rng.uniform(-1, 1) * s * cfg.dr_build)
         light = 2.0 ** (rng.uniform(-0.5, 0.5) * s)  # the person lit unlike the wall
 
         def tone(grey: float) -> int:
@@ -337,12 +350,12 @@ class RandomizedCamera:
         f0, f1 = max(x0, start), min(x1, start + frame.shape[1])  # the box's columns inside this frame
         if f1 <= f0 or y1 <= y0:
             return
-        m, (height, width) = self.blur_passes, self.sharp.shape  # each blur pass reaches one pixel
+        m, (height, width) = self.blur // 2, self.sharp.shape  # how far the blur reaches
         mx0, my0, mx1, my1 = max(0, x0 - m), max(0, y0 - m), min(width, x1 + m), min(height, y1 + m)
         patch = self.sharp[my0:my1, mx0:mx1].copy()
         self._draw_person(patch, fig.moved(start - mx0, -my0), group)
-        for _ in range(self.blur_passes):
-            cv2.blur(patch, (3, 3), dst=patch)
+        if self.blur > 1:
+            cv2.blur(patch, (self.blur, self.blur), dst=patch)
         patch = patch[y0 - my0:y1 - my0, x0 - mx0:x1 - mx0]
         if self.loss:
             patch = compress_blocks(patch, self.loss)
@@ -354,7 +367,8 @@ class RandomizedCamera:
         cv2.rectangle(frame, (left_x, hip), (left_x + fig.leg_w, fig.feet), look.trousers, -1)
         cv2.rectangle(frame, (right_x - fig.leg_w, hip), (right_x, fig.feet), look.trousers, -1)
         cv2.rectangle(frame, (left_x, shoulder), (right_x, hip), look.top, -1)
-        self._pattern(frame, fig)
+        if look.pattern != "plain":
+            self._pattern(frame, fig)
         if look.shirt is not None and fig.front > FACING_COS:
             inner = max(1, int(round(fig.half_w * 0.35 * fig.front)))
             middle = int(round(fig.u))
@@ -365,13 +379,13 @@ class RandomizedCamera:
         """Stripes or checks on the top, at their size in metres (finer than 2 pixels: plain)."""
         look = self.look
         step = 2 / (fig.scale * look.pattern_m)  # stripes per pixel, both shades
-        if look.pattern == "plain" or step > 0.5:
+        if step > 0.5:
             return
         y0, y1 = max(0, fig.shoulder), min(frame.shape[0], fig.hip + 1)
         x0, x1 = max(0, fig.left_x), min(frame.shape[1], fig.right_x + 1)
         if y1 <= y0 or x1 <= x0:
             return
-        shades = np.array((look.top, look.top_second), np.uint8)
+        shades = self._pattern_shades
         rows = (np.arange(y0 - fig.shoulder, y1 - fig.shoulder) * step).astype(np.intp) & 1
         cols = (np.arange(x0 - fig.left_x, x1 - fig.left_x) * step).astype(np.intp) & 1
         if look.pattern == "hstripes":
