@@ -19,6 +19,6 @@ hri_perception:
     track_min_iou: 0.3
     track_max_missing: 3
     fer_model_path: ''
-    cv_threads: 1
+    cv_threads: 2                  # 640x480 costs about 4x 320x240: one core is not enough at 10 fps here (docs/benchmarks.md)
     camera_rate_hz: 10.0
     stats_period_s: 10.0
