@@ -192,3 +192,12 @@ def test_emotion_override_maps_ekman_names_like_the_simulator(name: str, group: 
 def test_unknown_emotion_override_is_refused() -> None:
     with pytest.raises(ValueError, match="emotion_override"):
         SimConfig(emotion_override="happyish")
+
+
+def test_a_vga_frame_is_averaged_to_the_training_size_before_the_network_resize() -> None:
+    """The robot's 640x480 frame gives the network what the simulator's 320x240 frame of the same view does."""
+    from sim_human.camera import to_network_frame
+
+    qvga = np.random.default_rng(4).integers(0, 256, (240, 320), dtype=np.uint8)
+    vga = np.repeat(np.repeat(qvga, 2, axis=0), 2, axis=1)  # each QVGA pixel as a 2x2 block
+    np.testing.assert_array_equal(to_network_frame(vga), to_network_frame(qvga))
