@@ -11,11 +11,35 @@ from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
 from sim_human.styles import STYLES
 
+STRETCH = 100  # steps timed together in the paired comparison
+
+
+def paired_rates(styles: tuple[str, ...], steps: int, passes: int) -> dict[str, float]:
+    """CPU steps/s of each style on one action sequence (the world is the same in every style): each
+    stretch of STRETCH steps is timed in every pass and its fastest pass kept, so other load on a
+    shared machine slows passes rather than one style."""
+    envs = {style: SocialEnv(SimConfig(camera_style=style)) for style in styles}
+    actions = np.random.default_rng(0).integers(0, 4, steps // STRETCH * STRETCH).reshape(-1, STRETCH)
+    best = {style: np.full(len(actions), np.inf) for style in styles}
+    for _ in range(passes):
+        for style, env in envs.items():
+            env.reset(seed=0)
+            for index, stretch in enumerate(actions):
+                start = time.process_time()
+                for action in stretch:
+                    _, _, terminated, truncated, _ = env.step(int(action))
+                    if terminated or truncated:
+                        env.reset()
+                best[style][index] = min(best[style][index], time.process_time() - start)
+    return {style: actions.size / times.sum() for style, times in best.items()}
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--style", choices=STYLES, default="flat", help="camera style (sim_human.styles)")
+    parser.add_argument("--against", choices=STYLES, help="also compare with this style on the same actions")
+    parser.add_argument("--passes", type=int, default=4, help="passes of the paired comparison")
     args = parser.parse_args()
     env = SocialEnv(SimConfig(camera_style=args.style))
     env.reset(seed=0)
@@ -42,6 +66,13 @@ def main() -> None:
     print(f"  {ticks:.0f} world ticks of {env.config.tick_s} s per step; one 320x240 frame: {render_us:.1f} us")
     print(f"speed-up over SimDRLSR's ~11 s per step: {11.0 * rate:,.0f}x; "
           f"{sim_seconds / elapsed:,.0f}x faster than real time")
+    if args.against:
+        rates = paired_rates((args.style, args.against), min(args.steps, 2000), args.passes)
+        ratio = rates[args.style] / rates[args.against]
+        extra_us = (1 / rates[args.style] - 1 / rates[args.against]) * 1e6 / env.config.frames_per_state
+        print(f"paired, same actions, fastest of {args.passes} passes per {STRETCH} steps, CPU time: "
+              f"{args.style} {rates[args.style]:,.0f} steps/s, {args.against} {rates[args.against]:,.0f}: "
+              f"ratio {ratio:.2f}, {extra_us:+.1f} us per frame")
 
 
 if __name__ == "__main__":

@@ -10,10 +10,11 @@ import math
 import cv2
 import numpy as np
 import pytest
+from sim_human import heldout
 from sim_human.camera import Camera
 from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
-from sim_human.randomized import RandomizedCamera
+from sim_human.randomized import TRAINING_PHOTOS, RandomizedCamera, training_photos
 from sim_human.styles import Scene
 
 ROBOT = (0.0, 0.0)
@@ -239,3 +240,8 @@ def test_the_person_changes_only_pixels_their_own_blur_and_blocks_reach() -> Non
             assert changed.any() and not (changed & ~reach).any()
             checked += bool(renderer.loss) + (renderer.blur > 1)
     assert checked >= 4  # both kinds of processing were exercised
+
+
+def test_training_textures_share_no_photograph_with_the_held_out_style() -> None:
+    held_out = set(heldout.ROOM_PHOTOS) | {person.name for person in heldout.PEOPLE}
+    assert len(TRAINING_PHOTOS) == len(training_photos()) and not held_out & set(TRAINING_PHOTOS)

@@ -115,27 +115,27 @@ class Projection:
     def figure(self, scene: Scene, body: Body) -> Figure | None:
         """The person of ``scene`` with proportions ``body``, or None when they are behind the camera."""
         cam_yaw = scene.robot_yaw + scene.head_yaw
+        cos_yaw, sin_yaw = math.cos(cam_yaw), math.sin(cam_yaw)
         dx, dy = scene.human_xy[0] - scene.robot_xy[0], scene.human_xy[1] - scene.robot_xy[1]
-        forward = dx * math.cos(cam_yaw) + dy * math.sin(cam_yaw)
-        left = -dx * math.sin(cam_yaw) + dy * math.cos(cam_yaw)
+        forward = dx * cos_yaw + dy * sin_yaw
         if forward < MIN_DEPTH_M:
             return None
+        left = -dx * sin_yaw + dy * cos_yaw
         scale = self.focal / forward
         u = self.cx - scale * left
         to_camera = math.atan2(-dy, -dx)
         body_rel = wrap_angle(to_camera - scene.human_yaw)  # 0 = chest towards the camera
         head_rel = wrap_angle(to_camera - scene.human_head_yaw)
-
-        def row(height_m: float) -> int:
-            return int(round(self.horizon + scale * (self.height_m - height_m)))
-
+        horizon, height_m = self.horizon, self.height_m  # a height h lands on row horizon + scale * (height_m - h)
         front = math.cos(body_rel)
         half_w = scale * (body.front_half_width_m * abs(front) + body.side_half_width_m * abs(math.sin(body_rel)))
-        return Figure(u=u, scale=scale, front=front, face=math.cos(head_rel), head_turn=head_rel, half_w=half_w,
-                      left_x=int(round(u - half_w)), right_x=int(round(u + half_w)),
-                      leg_w=max(1, int(round(half_w * 0.45))), feet=row(0.0), hip=row(body.hip_m),
-                      shoulder=row(body.shoulder_m), head_c=(int(round(u)), row(body.height_m - body.head_radius_m)),
-                      radius=max(1, int(round(scale * body.head_radius_m))))
+        return Figure(u, scale, front, math.cos(head_rel), head_rel, half_w, int(round(u - half_w)),
+                      int(round(u + half_w)), max(1, int(round(half_w * 0.45))),
+                      int(round(horizon + scale * (height_m - 0.0))),
+                      int(round(horizon + scale * (height_m - body.hip_m))),
+                      int(round(horizon + scale * (height_m - body.shoulder_m))),
+                      (int(round(u)), int(round(horizon + scale * (height_m - (body.height_m - body.head_radius_m))))),
+                      max(1, int(round(scale * body.head_radius_m))))
 
 
 class Camera:

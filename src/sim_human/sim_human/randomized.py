@@ -4,7 +4,7 @@ What a real camera shows of the person stays as in the flat style, through the s
 :class:`~sim_human.camera.Projection`: where they stand (bearing), how far (size), whether chest and
 face are turned to the robot, and, new here, their expression (smile, frown with sad brows, straight
 mouth), drawn only once the face is at least :data:`EXPRESSION_MIN_RADIUS_PX` in radius (within
-about 6 m), as a QVGA camera resolves it. Everything else is drawn from the style's own seeded
+about 7 m), as a QVGA camera resolves it. Everything else is drawn from the style's own seeded
 stream, never the world's (``SimConfig.dr_*`` sets the ranges, ``dr_strength`` scales them):
 
 - **per episode**: the room (wall and floor from procedural patterns or from the photos in
@@ -141,6 +141,7 @@ class RandomizedCamera:
     def __init__(self, config: SimConfig, camera: Camera) -> None:
         self.config = config
         self.base_body = camera.body  # the flat style's person, whom each episode's person varies
+        training_photos()  # read now (about 0.5 s, once per process), not in some later episode
         self._restart(None)
         self.new_episode()
 
@@ -173,18 +174,18 @@ class RandomizedCamera:
         """One (camera_height, camera_width) uint8 frame of ``scene``."""
         y, x, flicker, smear = self._next_frame_draw()
         start = self.max_shift - self.projection.shift(scene.head_yaw, self.max_shift)
-        width = self.projection.width
-        frame = self.background[:, start:start + width].copy()
+        height, width = self.projection.height, self.projection.width
+        window = self.background[:, start:start + width]
+        noise = None if self._unit_noise is None else self._noise(self._noise_level, flicker)[y:y + height, x:x + width]
+        # sensor noise comes last, so a smeared frame adds it after the smear; others add it with the copy
+        frame = window.copy() if noise is None or smear else cv2.add(window, noise)
         figure = self.projection.figure(scene, self.look.body)
-        if figure is not None and (self.blur > 1 or self.loss):
-            self._draw_processed(frame, figure, scene.group, start)
-        elif figure is not None:
-            self._draw_person(frame, figure, scene.group)
+        if figure is not None:
+            self._draw_box(frame, figure, scene.group, start, None if smear else noise)
         if smear:  # the camera moved during the exposure
             cv2.blur(frame, (smear, 1), dst=frame)
-        if self._unit_noise is not None:
-            noise = self._noise(self._noise_level, flicker)
-            cv2.add(frame, noise[y:y + frame.shape[0], x:x + width], dst=frame)
+            if noise is not None:
+                cv2.add(frame, noise, dst=frame)
         return frame
 
     # --- the stream ---
@@ -327,39 +328,41 @@ class RandomizedCamera:
                     hair_style=HAIR_STYLES[rng.integers(0, len(HAIR_STYLES))], hair_depth=rng.uniform(0.25, 0.5),
                     hair_length=rng.uniform(1.0, 2.2), eyes=tone(max(5.0, skin - rng.uniform(60, 120))),
                     mouth=tone(skin * rng.uniform(0.4, 0.65)), brows=tone(min(hair, skin * 0.6)), top=tone(top),
-                    top_second=tone(top + rng.choice((-1, 1)) * rng.uniform(25, 80)),
+                    top_second=tone(top + (1 if rng.random() < 0.5 else -1) * rng.uniform(25, 80)),
                     pattern=PATTERNS[rng.integers(0, len(PATTERNS))], pattern_m=rng.uniform(0.04, 0.15),
                     shirt=tone(rng.uniform(15, 245)) if rng.random() < 0.5 else None,
                     trousers=tone(rng.uniform(15, 200)))
 
     # --- per frame: the person ---
-    def _person_box(self, fig: Figure, start: int) -> tuple[int, int, int, int]:
-        """The strip region (columns of the room strip) the person and long hair cover, in whole blocks."""
-        reach = fig.radius * 1.25
-        x0 = int(min(fig.left_x, fig.head_c[0] - reach)) - 1 + start
-        x1 = int(max(fig.right_x, fig.head_c[0] + reach)) + 2 + start
-        y0, y1 = fig.head_c[1] - fig.radius - 1, fig.feet + 2
-        step = BLOCK if self.loss else 1
-        height, width = self.sharp.shape
-        return (max(0, x0 // step * step), max(0, y0 // step * step), min(width, -(-x1 // step) * step),
-                min(height, -(-y1 // step) * step))
-
-    def _draw_processed(self, frame: np.ndarray, fig: Figure, group: str, start: int) -> None:
-        """Draw on the sharp room, then blur and compress the person's box exactly as the room was."""
-        x0, y0, x1, y1 = self._person_box(fig, start)
-        f0, f1 = max(x0, start), min(x1, start + frame.shape[1])  # the box's columns inside this frame
-        if f1 <= f0 or y1 <= y0:
+    def _draw_box(self, frame: np.ndarray, fig: Figure, group: str, start: int, noise: np.ndarray | None) -> None:
+        """Draw on the sharp room, blur and compress the person's box exactly as the room was, add the
+        frame's ``noise`` there (the rest of the frame has it already) and paste it into the frame.
+        The box (the person and long hair, inside the frame) is in room-strip columns, grown to whole
+        8x8 blocks of the strip when compressed, and by the blur's reach for the blur to read."""
+        reach, width = fig.radius * 1.25, frame.shape[1]
+        x0 = max(int(min(fig.left_x, fig.head_c[0] - reach)) - 1, 0) + start
+        x1 = min(int(max(fig.right_x, fig.head_c[0] + reach)) + 2, width) + start
+        y0, y1 = max(fig.head_c[1] - fig.radius - 1, 0), min(fig.feet + 2, frame.shape[0])
+        if x1 <= x0 or y1 <= y0:
             return
-        m, (height, width) = self.blur // 2, self.sharp.shape  # how far the blur reaches
-        mx0, my0, mx1, my1 = max(0, x0 - m), max(0, y0 - m), min(width, x1 + m), min(height, y1 + m)
-        patch = self.sharp[my0:my1, mx0:mx1].copy()
+        if self.loss:
+            x0, y0 = x0 // BLOCK * BLOCK, y0 // BLOCK * BLOCK
+            x1, y1 = min(-(-x1 // BLOCK) * BLOCK, self.sharp.shape[1]), min(-(-y1 // BLOCK) * BLOCK, frame.shape[0])
+        m = self.blur // 2  # how far the blur reads
+        mx0, my0 = max(0, x0 - m), max(0, y0 - m)
+        patch = self.sharp[my0:y1 + m, mx0:x1 + m].copy()
         self._draw_person(patch, fig.moved(start - mx0, -my0), group)
-        if self.blur > 1:
+        if m:
             cv2.blur(patch, (self.blur, self.blur), dst=patch)
         patch = patch[y0 - my0:y1 - my0, x0 - mx0:x1 - mx0]
         if self.loss:
             patch = compress_blocks(patch, self.loss)
-        frame[y0:y1, f0 - start:f1 - start] = patch[:, f0 - x0:f1 - x0]
+        f0, f1 = max(x0, start), min(x1, start + width)  # the box's columns inside this frame
+        target, patch = frame[y0:y1, f0 - start:f1 - start], patch[:, f0 - x0:f1 - x0]
+        if noise is None:
+            target[:] = patch
+        else:
+            cv2.add(patch, noise[y0:y1, f0 - start:f1 - start], dst=target)
 
     def _draw_person(self, frame: np.ndarray, fig: Figure, group: str) -> None:
         look = self.look
