@@ -16,8 +16,9 @@ stream, never the world's (``SimConfig.dr_*`` sets the ranges, ``dr_strength`` s
   on a ``dr_motion_blur`` share of frames, a horizontal motion smear.
 
 Speed: the room is drawn (at half resolution), tone-mapped, blurred and compressed once per
-episode; each frame copies its window, draws the person and re-blurs and re-compresses only the
-person's box, exactly as the room was (so nothing marks the box), then adds noise with one add.
+episode; each frame copies its window with the noise added in the same pass, then draws the person
+on the sharp room and re-blurs, re-compresses and noises only the person's box, exactly as the rest
+(so nothing marks the box).
 """
 
 from __future__ import annotations
