@@ -44,13 +44,16 @@ def evaluate(run: Path, style: str, seed: int) -> dict:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("runs", nargs="+", metavar="NAME=RUN", help="a label and a run folder")
+    parser.add_argument("runs", nargs="*", metavar="NAME=RUN", help="a label and a run folder")
+    parser.add_argument("--load", nargs="+", type=Path, default=[], help="results of earlier --json runs to add")
     parser.add_argument("--styles", nargs="+", default=["heldout"], help="styles besides each run's own")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--plot", type=Path, default=Path("docs/img/transfer.png"))
     parser.add_argument("--json", type=Path, help="write every result here as well")
     args = parser.parse_args()
     results: dict[str, dict[str, dict]] = {}
+    for saved in args.load:
+        results.update(json.loads(saved.read_text()))
     for item in args.runs:
         name, _, folder = item.partition("=")
         run = Path(folder).resolve()
@@ -70,7 +73,7 @@ def main() -> int:
             cells = [f"{m[p]['mean_return']:+.2f} ± {m[p]['std_return']:.2f}" for p in POLICIES]
             print(f"| {name} | {style}{' (trained)' if style == own else ''} | {' | '.join(cells)} | {kept} |")
     if args.json:
-        args.json.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+        args.json.write_text(json.dumps(results, indent=2) + "\n")  # the trained style first, as evaluated
     figure, axis = plt.subplots(figsize=(8, 4))
     labels, width = [], 0.8 / len(POLICIES)
     bars = [(name, style) for name, by_style in results.items() for style in by_style]
