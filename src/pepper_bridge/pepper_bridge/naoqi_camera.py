@@ -18,10 +18,10 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_msgs import topics
 from socialdqn_msgs.camera import FRAME_ID
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
+from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, leveled_log, run_node, steady_timer
 
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
-from pepper_bridge.naoqi_params import declare_connection, link_log
+from pepper_bridge.naoqi_params import declare_connection
 
 TOP_CAMERA = 0
 RESOLUTIONS = {"qvga": (1, 320, 240), "vga": (2, 640, 480)}  # ALVideoDevice kQVGA, kVGA: id, width, height
@@ -66,7 +66,7 @@ class NaoqiCameraNode(Node):
         self.camera_handle = ""
         self.publisher = self.create_publisher(Image, topics.CAMERA, QoSProfile(depth=10))
         self.bad = BadInputLog(self.get_logger())
-        self.link = NaoqiLink(url, user, password, [], lambda *_: None, self._subscribe, link_log(self))
+        self.link = NaoqiLink(url, user, password, [], lambda *_: None, self._subscribe, leveled_log(self.get_logger()))
         self.link.start()
         steady_timer(self, 1.0 / rate, self.on_timer)
         _, width, height = RESOLUTIONS[self.resolution]

@@ -3,20 +3,14 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from socialdqn_msgs.runtime import StartupError, declare, declare_text, leveled_log
+from socialdqn_msgs.runtime import StartupError, declare, declare_text
 
 from pepper_bridge.naoqi_link import naoqi_url
 
 PASSWORD_ENV = "NAOQI_PASSWORD"
-
-
-def link_log(node: Node) -> Callable[[str, str], None]:
-    """The ``(level, message)`` log a :class:`NaoqiLink` writes to, as the node's logger."""
-    return leveled_log(node.get_logger())
 
 
 def declare_connection(node: Node) -> tuple[str, str, str, str]:

@@ -25,14 +25,14 @@ from rclpy.qos import QoSProfile
 from socialdqn_msgs import topics
 from socialdqn_msgs.records import ActionStatus as Status
 from socialdqn_msgs.records import FrameSignals, NaoqiExpression, RecordError, RobotCommand
-from socialdqn_msgs.runtime import StartupError, declare, steady_timer
+from socialdqn_msgs.runtime import StartupError, declare, leveled_log, steady_timer
 from std_msgs.msg import Bool, String
 
 from pepper_bridge.body import Cancelled, JointLimits, MotionGate, NaoqiBody, Stopped, halt, stop_face_tracking
 from pepper_bridge.choreography import REST_SPEED, Choreographer, Options, rest_pose, rest_targets
 from pepper_bridge.core import StopResult
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
-from pepper_bridge.naoqi_params import declare_connection, link_log
+from pepper_bridge.naoqi_params import declare_connection
 from pepper_bridge.social_events import (
     GAZE_STARTS,
     GAZE_STOPS,
@@ -96,7 +96,7 @@ class NaoqiBackend:
         # also with the tracker: a robot without ALTracker falls back to head pointing when it connects
         node.create_subscription(String, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
         keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS] if p["gaze_source"] == "naoqi" else [])
-        self.log_any = link_log(node)  # usable from the action, link and poll threads alike
+        self.log_any = leveled_log(node.get_logger())  # usable from the action, link and poll threads alike
         self.link = NaoqiLink(self.url, p["user"], self._password, keys, self._on_event, self._on_connected,
                               self.log_any)
         self.link.start()
