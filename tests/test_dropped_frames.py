@@ -56,6 +56,15 @@ def test_report_says_what_is_new_and_the_totals_once() -> None:
     assert counter.report().startswith("2 camera frames dropped since the last report (4 of 9 since start)")
 
 
+
+def test_a_report_right_after_a_restarted_clock_names_the_period_of_its_drops() -> None:
+    """Drops, then a restarted simulator's first frame, then the report timer: the report used to
+    take the minimum of the steps the restart had just cleared, and that exception ended every
+    node counting drops (perception, agent, recorder) in CI."""
+    counter = counted([0, 100, 400, 50])
+    assert counter.report() == ("2 camera frames dropped since the last report (2 of 6 since start), judged "
+                                "from gaps in the image stamps (one frame every 100 ms)")
+
 def test_perception_warns_about_frames_it_never_got(tmp_path: Path) -> None:
     """The real node, fed 20 frames of a 10 Hz camera with 7 of them missing, says so, and has said it is ready."""
     argv = [str(BIN / "hri_perception"), "--ros-args", "-p", "use_sim_time:=false", "-p", "drop_report_s:=0.5"]

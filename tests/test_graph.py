@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -69,6 +70,15 @@ class Graph:
     def logs(self, name: str) -> str:
         return "".join(p.text() for p in [*self.retired, *self.nodes.values()] if p.name == name)
 
+    def wait_for(self, condition: Callable[[], bool], timeout: float, what: str) -> None:
+        """:func:`wait_for`, and on a time-out the tail of every node's log, so a CI failure says why."""
+        try:
+            wait_for(condition, timeout, what)
+        except AssertionError as error:
+            tails = [f"--- {p.name} (exit {p.process.poll()}):\n" + "\n".join(p.text().splitlines()[-12:])
+                     for p in [*self.retired, *self.nodes.values()]]
+            raise AssertionError(f"{error}\n" + "\n".join(tails)) from None
+
     def stop_all(self) -> None:
         for node in reversed(list(self.nodes.values())):
             node.stop()
@@ -85,7 +95,7 @@ def graph(tmp_path_factory: pytest.TempPathFactory, checkpoint: Path):
 
 
 def test_actions_flow_through_the_graph(graph: Graph) -> None:
-    wait_for(lambda: graph.steps() >= 5, 60, "5 agent steps (discovery, reset, actions)")
+    graph.wait_for(lambda: graph.steps() >= 5, 60, "5 agent steps (discovery, reset, actions)")
     assert "acting with checkpoint" in graph.logs("socialdqn_agent")
 
 
@@ -102,10 +112,10 @@ def test_bad_input_is_logged_and_survived(graph: Graph) -> None:
         "sim_human": ["ignoring robot command"],
     }
     for name, needles in expected.items():
-        wait_for(lambda name=name, needles=needles: all(n in graph.logs(name) for n in needles), 15,
+        graph.wait_for(lambda name=name, needles=needles: all(n in graph.logs(name) for n in needles), 15,
                  f"{name} to log {needles}")
     assert "x" * 400 not in graph.logs("pepper_bridge")  # the 10 KB garbage action is not repeated in full
-    wait_for(lambda: graph.steps() >= before + 3, 60, "3 more steps after the bad input")
+    graph.wait_for(lambda: graph.steps() >= before + 3, 60, "3 more steps after the bad input")
     assert all(node.process.poll() is None for node in graph.nodes.values())
 
 
@@ -117,7 +127,7 @@ def test_bad_input_is_logged_and_survived(graph: Graph) -> None:
 def test_restarted_node_rejoins_the_loop(graph: Graph, name: str, sig: int, extra: dict) -> None:
     before = graph.steps()
     graph.restart(name, sig, **extra)
-    wait_for(lambda: graph.steps() >= before + 3, 90, f"3 steps after restarting {name}")
+    graph.wait_for(lambda: graph.steps() >= before + 3, 90, f"3 steps after restarting {name}")
 
 
 def test_a_second_agent_is_refused_and_the_first_goes_on(graph: Graph) -> None:
@@ -125,9 +135,9 @@ def test_a_second_agent_is_refused_and_the_first_goes_on(graph: Graph) -> None:
     (first,) = [p for p in graph.nodes.values() if p.name == "socialdqn_agent"]
     seen = len(first.text())
     second = graph.start("socialdqn_agent", key="second_agent")
-    wait_for(lambda: "the bridge refused our reset" in second.text(), 60, "the second agent to be refused")
+    graph.wait_for(lambda: "the bridge refused our reset" in second.text(), 60, "the second agent to be refused")
     before = graph.steps()
-    wait_for(lambda: graph.steps() >= before + 5, 90, "5 more steps of the first agent")
+    graph.wait_for(lambda: graph.steps() >= before + 5, 90, "5 more steps of the first agent")
     token = re.search(r"agent (a[0-9a-f]{6}) acting with", second.text()).group(1)
     assert graph.logs("pepper_bridge").count(f"refusing the commands of agent {token}") == 1
     assert second.text().count("the bridge refused our reset") == 1 and not STEP_LINE.search(second.text())
@@ -138,7 +148,7 @@ def test_a_second_agent_is_refused_and_the_first_goes_on(graph: Graph) -> None:
 
 
 def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> None:
-    wait_for(lambda: graph.steps() >= 90, 180, "90 steps in all for the offline dataset")
+    graph.wait_for(lambda: graph.steps() >= 90, 180, "90 steps in all for the offline dataset")
     killed = graph.nodes.pop("killed_recorder")
     killed.stop(signal.SIGKILL)
     graph.stop_all()

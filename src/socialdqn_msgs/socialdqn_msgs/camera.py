@@ -36,6 +36,7 @@ class DroppedFrames:
     def __init__(self, window: int = 50) -> None:
         self.steps: deque[int] = deque(maxlen=window)
         self.last_ns: int | None = None
+        self.period_ns = 0  # the period the last drops were judged by (kept when a restart clears the steps)
         self.frames = 0
         self.dropped = 0
         self.reported = 0
@@ -50,7 +51,8 @@ class DroppedFrames:
                 self.steps.clear()
             else:
                 self.steps.append(step)
-                self.dropped += max(0, round(step / min(self.steps)) - 1)
+                self.period_ns = min(self.steps)
+                self.dropped += max(0, round(step / self.period_ns) - 1)
         self.last_ns = stamp_ns
 
     def report(self) -> str | None:
@@ -58,7 +60,7 @@ class DroppedFrames:
         new, self.reported = self.dropped - self.reported, self.dropped
         if new == 0:
             return None
-        period_ms = min(self.steps) / 1e6
+        period_ms = self.period_ns / 1e6
         return (f"{new} camera frames dropped since the last report ({self.dropped} of "
                 f"{self.frames + self.dropped} since start), judged from gaps in the image stamps "
                 f"(one frame every {period_ms:.0f} ms)")
