@@ -66,7 +66,8 @@ def test_a_report_right_after_a_restarted_clock_names_the_period_of_its_drops() 
                                 "from gaps in the image stamps (one frame every 100 ms)")
 
 def test_perception_warns_about_frames_it_never_got(tmp_path: Path) -> None:
-    """The real node, fed 20 frames of a 10 Hz camera with 7 of them missing, says so, and has said it is ready."""
+    """The real node, fed 20 frames of a 10 Hz camera with 7 of them missing, says so, and has said it is ready;
+    drops just before a restarted simulator's first frame are said too, and the node goes on."""
     argv = [str(BIN / "hri_perception"), "--ros-args", "-p", "use_sim_time:=false", "-p", "drop_report_s:=0.5"]
     node = NodeProcess("hri_perception", argv, ros_env(DOMAIN, tmp_path / "roslog"), tmp_path)
     probe = RosProbe("dropped_frames_test", DOMAIN)
@@ -74,12 +75,19 @@ def test_perception_warns_about_frames_it_never_got(tmp_path: Path) -> None:
         publisher = probe.node.create_publisher(Image, topics.CAMERA, 50)
         probe.until(lambda: publisher.get_subscription_count() > 0 and "perception ready" in node.text(),
                     "perception to subscribe and say it is ready")
-        for index in [*range(10), *range(17, 20)]:  # frames 10..16 are lost on the way
-            image = Image(height=240, width=320, encoding="mono8", step=320, data=bytes(320 * 240))
-            image.header.stamp.sec, image.header.stamp.nanosec = split_ns(1000 * 10**9 + index * 100 * MS)
-            publisher.publish(image)
-            probe.spin(0.05)
+        def send(indices: list[int]) -> None:
+            for index in indices:
+                image = Image(height=240, width=320, encoding="mono8", step=320, data=bytes(320 * 240))
+                image.header.stamp.sec, image.header.stamp.nanosec = split_ns(1000 * 10**9 + index * 100 * MS)
+                publisher.publish(image)
+                probe.spin(0.05)
+
+        send([*range(10), *range(17, 20)])  # frames 10..16 are lost on the way
         probe.until(lambda: "7 camera frames dropped" in node.text(), "the dropped-frames warning", 10)
+        send([20, 23, -5000])  # two more lost, then a restarted simulator's first frame, and a pause
+        probe.until(lambda: "2 camera frames dropped" in node.text(), "the warning after the restart", 10)
+        probe.spin(1.0)  # two more report periods with the steps cleared
+        assert node.process.poll() is None, node.text()
     finally:
         probe.close()
         assert node.stop() == 0
