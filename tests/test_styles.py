@@ -43,3 +43,31 @@ def test_training_never_imports_the_held_out_style(style: str, tmp_path: Path) -
     assert code == "0"
     assert "'sim_human.camera'" in modules and ("'sim_human.randomized'" in modules) == (style == "randomized")
     assert "sim_human.heldout" not in modules
+
+
+@pytest.mark.parametrize("style", ["randomized", "heldout"])
+def test_a_renderer_set_back_to_its_state_draws_the_same_frames(style: str) -> None:
+    """What a checkpoint keeps of the renderer (the seed, its stream, the frame draws not yet used)
+    is enough to draw on exactly: a fresh renderer set to the state draws the same episodes."""
+    from sim_human.env import SocialEnv
+
+    def frames(env: SocialEnv, episodes: int) -> list:
+        out = []
+        for _ in range(episodes):
+            env.reset()
+            out += [env.render_frame() for _ in range(7)]  # the state is then taken mid-block of frame draws
+        return out
+
+    first = SocialEnv(SimConfig(camera_style=style))
+    first.reset(seed=5)
+    frames(first, 2)
+    state, world = first.renderer.get_state(), first.rng.getstate()
+    expected = frames(first, 3)
+    second = SocialEnv(SimConfig(camera_style=style))  # a new process's renderer, on another stream
+    second.rng.setstate(world)
+    second.renderer.set_state(state)
+    drawn = frames(second, 3)
+    assert all((a == b).all() for a, b in zip(drawn, expected, strict=True))
+    fresh = SocialEnv(SimConfig(camera_style=style))
+    fresh.rng.setstate(world)
+    assert not all((a == b).all() for a, b in zip(frames(fresh, 3), expected, strict=True))

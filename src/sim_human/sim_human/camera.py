@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import cv2
 import numpy as np
@@ -183,6 +183,12 @@ class Camera:
 
     def new_episode(self) -> None:
         """The flat style is the same in every episode."""
+
+    def get_state(self) -> dict[str, Any]:
+        return {}  # nothing random to resume
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Nothing to restore."""
 
     def render(self, scene: Scene) -> np.ndarray:
         """One 320x240 uint8 frame (the flat style draws no expressions: ``scene.group`` is unused)."""

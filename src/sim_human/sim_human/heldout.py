@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cache
+from typing import Any
 
 import cv2
 import numpy as np
@@ -296,6 +297,12 @@ class HeldoutCamera:
 
     def seed(self, seed: int) -> None:
         self.rng = np.random.default_rng(seed)
+
+    def get_state(self) -> dict[str, Any]:
+        return {"rng": self.rng.bit_generator.state}  # every draw comes from it when asked for
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self.rng.bit_generator.state = state["rng"]
 
     def new_episode(self) -> None:
         """Who walks in, where the room starts, and this episode's exposure, gamma, noise and compression."""

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cache
+from typing import Any
 
 import cv2
 import numpy as np
@@ -151,6 +152,17 @@ class RandomizedCamera:
         """Restart the stream: the same seed gives the same episodes and frames."""
         self._restart(seed)
 
+    def get_state(self) -> dict[str, Any]:
+        """The seed (it made the noise field), the stream and the frame draws not yet used; what an
+        episode drew is not kept: a checkpoint is taken between episodes, and the next reset draws anew."""
+        return {"seed": self._seed, "rng": self.rng.bit_generator.state, "draws": self._draws,
+                "frame_draws": self._frame_draws}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        self._restart(state["seed"])
+        self.rng.bit_generator.state = state["rng"]
+        self._draws, self._frame_draws = [list(draw) for draw in state["draws"]], int(state["frame_draws"])
+
     def new_episode(self) -> None:
         """Draw the episode: camera pose, light, room, person, artefact strengths."""
         cfg, rng, s = self.config, self.rng, self.config.dr_strength
@@ -192,6 +204,7 @@ class RandomizedCamera:
     # --- the stream ---
     def _restart(self, seed: int | None) -> None:
         cfg = self.config
+        self._seed = seed
         self.rng = np.random.default_rng(seed)
         self._sigma_max = cfg.dr_strength * cfg.dr_noise_std
         self._flicker_max = cfg.dr_strength * cfg.dr_flicker * 128
@@ -199,6 +212,7 @@ class RandomizedCamera:
         noisy = self._sigma_max > 0 or self._flicker_max > 0
         self._unit_noise = self.rng.standard_normal(shape, np.float32) if noisy else None
         self._banks: dict[tuple[int, int], np.ndarray] = {}
+        self._draws: list[list[int]] = []
         self._frame_draws = FRAME_DRAWS
 
     def _next_frame_draw(self) -> list[int]:

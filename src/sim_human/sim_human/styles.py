@@ -10,7 +10,7 @@ training (``socialdqn_agent.config``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -46,6 +46,12 @@ class Renderer(Protocol):
         """Draw what is fixed for an episode (room, lighting, the person's appearance, camera pose)."""
 
     def render(self, scene: Scene) -> np.ndarray: ...
+
+    def get_state(self) -> dict[str, Any]:
+        """The random stream's position (plain data for a checkpoint), so a resumed run draws on exactly."""
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Go back to a position :meth:`get_state` returned."""
 
 
 def make_renderer(config: SimConfig, camera: Camera) -> Renderer:

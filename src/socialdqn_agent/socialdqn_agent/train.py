@@ -87,6 +87,7 @@ class Trainer:
                 "wall_s": self._elapsed(),
                 "replay_file": replay_name,
                 "env_rng": self.env.rng.getstate(),
+                "renderer": self.env.renderer.get_state(),
                 "actor_rng": self.rng.bit_generator.state,
                 "torch_rng": torch.get_rng_state(),
                 "python_rng": random.getstate(),
@@ -106,6 +107,8 @@ class Trainer:
         self.episode, self.global_step = int(state["episode"]), int(state["global_step"])
         self.wall_offset = float(state["wall_s"])
         self.env.rng.setstate(state["env_rng"])
+        if "renderer" in state:  # older checkpoints: a randomized style then resumes on a fresh stream
+            self.env.renderer.set_state(state["renderer"])
         self.rng.bit_generator.state = state["actor_rng"]
         torch.set_rng_state(state["torch_rng"])
         random.setstate(state["python_rng"])

@@ -1,6 +1,8 @@
 # The `make run` budget: about 6 minutes of training on 2 CPU cores. Same network, rewards and
 # simulator as `paper`; more gradient steps per environment step (one per 4 steps), a faster
 # epsilon schedule, Double DQN, Huber loss and hard target updates so it learns in 500 episodes.
+# It trains on the randomized camera style with DrQ shifts, the configuration whose policy kept the
+# most of its advantage in the held-out style (docs/transfer.md); `paper` keeps the flat renderer.
 preset: fast
 seed: 0
 episodes: 500
@@ -9,6 +11,7 @@ device: auto
 env:
   max_steps: 25
   num_emotion_classes: 4
+  camera_style: randomized   # flat | randomized (heldout is for evaluation only)
 rewards:
   hs_success: 1.0
   hs_fail: -0.2
@@ -27,7 +30,7 @@ learner:
   target_update: hard
   tau: 1.0
   target_update_every: 250
-  augment: none          # none | shift: DrQ's random shift of s and s' in gradient updates
+  augment: shift         # none | shift: DrQ's random shift of s and s' in gradient updates
   augment_pad: 9         # largest shift in pixels (DrQ's 4 of 84 scaled to 198)
 replay:
   capacity: 20000
