@@ -51,7 +51,9 @@ def test_bad_shapes_and_options_are_refused() -> None:
     for pad in (0, 99):
         with pytest.raises(ConfigError, match="augment_pad must be between 1 and 98"):
             build_config("fast", ["learner.augment=shift", f"learner.augment_pad={pad}"])
-    assert build_config("paper").learner.augment == build_config("fast").learner.augment == "none"
+    paper, fast = build_config("paper"), build_config("fast")  # the paper's run as it was; make run's transfers
+    assert (paper.learner.augment, paper.env.camera_style) == ("none", "flat")
+    assert (fast.learner.augment, fast.env.camera_style) == ("shift", "randomized")
 
 
 # --- what the networks see during an update --------------------------------------------------------
