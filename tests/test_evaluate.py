@@ -147,13 +147,13 @@ def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: 
     assert main(["evaluate", str(run), "--style", "heldout", "--policy", "random", "--policy", "emotion-only",
                  "--runs", "1", "--steps", "30", "--no-progress"]) == 0
     printed = capsys.readouterr().out.splitlines()
-    assert printed[0] == "style: heldout (trained in flat); results in metrics-heldout.json"
+    assert printed[0] == "style: heldout (trained in randomized); results in metrics-heldout.json"  # make run's
     assert printed[-1] == f"metrics: {run / 'metrics-heldout.json'}"
     assert (run / "metrics.json").read_text() == trained
     heldout = json.loads((run / "metrics-heldout.json").read_text())
-    flat = json.loads(trained)
-    assert set(heldout) == {"random", "emotion-only"} and set(flat) == {"random"}
-    assert heldout["random"]["style"] == "heldout" and flat["random"]["style"] == "flat"
-    assert heldout["random"]["returns"] == flat["random"]["returns"]
+    own = json.loads(trained)
+    assert set(heldout) == {"random", "emotion-only"} and set(own) == {"random"}
+    assert heldout["random"]["style"] == "heldout" and own["random"]["style"] == "randomized"
+    assert heldout["random"]["returns"] == own["random"]["returns"]
     assert set(heldout["emotion-only"]["emotion_actions"]) == {"no_face", "neutral", "positive", "negative"}
     assert main(["report", str(run)]) == 0  # the report still reads the training style's metrics.json

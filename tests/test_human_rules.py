@@ -124,10 +124,12 @@ def test_robot_outside_the_90_degree_cone_disengages_without_flag(offset_deg: fl
 def test_handshake_is_look_outside_the_offer_window_and_handshake_inside() -> None:
     robot = SimRobot(SimConfig(), random.Random(0))
     robot.start_action("handshake", 10.0)
-    assert [robot.perceived_action(10.0 + t) for t in (0.0, 0.4, 0.5, 1.0, 2.9)] == [
+    assert [robot.shown_action(10.0 + t) for t in (0.0, 0.4, 0.5, 1.0, 2.9)] == [
         "look", "look", "handshake", "handshake", "handshake"]
     robot.extend_action_until(14.0)  # the action runs on past the window (after a touch)
-    assert robot.perceived_action(13.5) == "look"
+    assert robot.shown_action(13.5) == "look"
+    robot.finish_action(14.0)
+    assert robot.shown_action(14.0) is None  # DoNothing: the human's memory decides
 
 
 def test_handshake_before_the_window_is_reacted_to_as_look() -> None:
@@ -137,25 +139,84 @@ def test_handshake_before_the_window_is_reacted_to_as_look() -> None:
     assert scene.human.last_reaction == Reaction(1, "look", "wait")
 
 
-@pytest.mark.parametrize("action, held", [("wave", "wave"), ("look", "look"), ("wait", "wait"),
-                                          ("handshake", "look")])
-def test_an_ended_action_is_held_for_5_s_then_wait(action: str, held: str) -> None:
-    robot = SimRobot(SimConfig(), random.Random(0))
-    assert robot.perceived_action(0.0) == "wait"  # before any action
-    robot.start_action(action, 0.0)
-    robot.finish_action(3.0)
-    assert [robot.perceived_action(t) for t in (3.0, 5.0, 7.9)] == [held] * 3
-    assert [robot.perceived_action(t) for t in (8.1, 30.0)] == ["wait", "wait"]
-
-
-@pytest.mark.parametrize("now, perceived", [(7.9, "wave"), (8.1, "wait")])
-def test_the_human_reacts_to_the_held_action(now: float, perceived: str) -> None:
+def idle_scene(last_evaluated_at: float, reaction: Reaction | None, wave_ended_at: float = 2.0) -> Scene:
+    """The robot ended a wave and idles; the human remembers ``reaction``."""
     scene = Scene(fixed_tables("look"))
     scene.act("wave")
-    scene.robot.finish_action(3.0)  # the capture: DoNothing, focus kept
+    scene.robot.finish_action(wave_ended_at)
+    scene.human.last_evaluated_action_at = last_evaluated_at
+    scene.human.last_reaction = reaction
+    return scene
+
+
+def test_between_actions_the_human_perceives_what_it_last_reacted_to_while_its_last_evaluation_is_5_s_old() -> None:
+    """Counted from the human's last evaluation during the action (10.0 s), not from the action's
+    end (2.0 s, after which the robot's own last action would have been held only until 7.0 s)."""
+    scene = idle_scene(10.0, Reaction(1, "wave", "look"))
+    human, robot = scene.human, scene.robot
+    assert [human.perceived_action(t, robot) for t in (10.0, 12.0, 15.0)] == ["wave"] * 3
+    assert [human.perceived_action(t, robot) for t in (15.1, 40.0)] == ["wait", "wait"]
+    assert robot.held_action(12.0) == "wait"  # the old rule: 10 s after the wave ended
+
+
+def test_a_memory_cleared_by_a_task_start_is_perceived_as_no_action_and_ignored() -> None:
+    """A task start forgets the last reaction; AvatarBehaviors then looks up DoNothing, finds no
+    table row and falls to Ignore, even though the table would say look."""
+    scene = idle_scene(9.9, None)
+    scene.now = 9.9
+    assert scene.human.perceived_action(10.0, scene.robot) is None
+    scene.tick()
+    assert scene.human.decisions == ["ignore"]
+    assert scene.human.last_reaction == Reaction(1, None, "ignore") and scene.human.ignore_flag
+
+
+@pytest.mark.parametrize(("now", "wave_ended_at", "perceived"), [(7.9, 2.0, "wave"), (8.1, 6.0, "wait")])
+def test_the_human_reacts_to_the_remembered_action_then_to_wait(now: float, wave_ended_at: float,
+                                                                perceived: str) -> None:
+    """A real evaluation during the wave at 3.0 s, then the robot idles: at 7.9 s the human still
+    perceives the wave it reacted to, at 8.1 s Wait (the table answers look to both), wherever
+    the wave's end lies (the old rule, counting from it, says the opposite in both cases)."""
+    scene = idle_scene(3.0, Reaction(1, "wave", "move"), wave_ended_at)
     scene.now = now - DT
     scene.tick()
-    assert scene.human.last_reaction is not None and scene.human.last_reaction.action == perceived
+    assert scene.human.last_reaction == Reaction(1, perceived, "look")
+
+
+def test_the_5_s_count_from_the_last_evaluation_during_an_action_and_idle_ones_do_not_restart_it() -> None:
+    """A look from 0.0 to 1.0 s with one evaluation during it (0.1 s: the table says wait; the
+    1 s wait reaction then runs past the look's end). The engaged human re-evaluates after each
+    wait, every 1.1 s: it perceives the look it reacted to, repeating its wait without a draw,
+    until 5.1 s after that evaluation, then Wait. (The old rule held the look until 6.0 s.)"""
+    scene = Scene(fixed_tables("wait"))
+    scene.act("look")
+    scene.tick()
+    scene.robot.finish_action(1.0)
+    seen: list[tuple[float, str | None]] = []
+    while scene.now < 9.0:
+        before = len(scene.human.decisions)
+        scene.tick()
+        if len(scene.human.decisions) > before:
+            seen.append((round(scene.now, 1), scene.human.last_reaction.action))
+    assert seen == [(1.2, "look"), (2.3, "look"), (3.4, "look"), (4.5, "look"),
+                    (5.6, "wait"), (6.7, "wait"), (7.8, "wait"), (8.9, "wait")]
+    assert scene.human.last_evaluated_action_at == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize(("action", "held"), [("wave", "wave"), ("look", "look"), ("wait", "wait"),
+                                              ("handshake", "look")])
+def test_the_old_rule_holds_the_robots_last_action_5_s_after_its_end(action: str, held: str) -> None:
+    """``idle_action_rule: robot_last``, kept so runs from before the fix can be reproduced."""
+    robot = SimRobot(SimConfig(), random.Random(0))
+    assert robot.held_action(0.0) == "wait"  # before any action
+    robot.start_action(action, 0.0)
+    robot.finish_action(3.0)
+    assert [robot.held_action(t) for t in (3.0, 5.0, 7.9)] == [held] * 3
+    assert [robot.held_action(t) for t in (8.1, 30.0)] == ["wait", "wait"]
+    human = SimHuman(SimConfig(idle_action_rule="robot_last"), fixed_tables("look"), random.Random(1))
+    human.last_evaluated_action_at = 7.0  # what the new rule would count from
+    assert (human.perceived_action(5.0, robot), human.perceived_action(9.0, robot)) == (held, "wait")
+    with pytest.raises(ValueError, match=r"idle_action_rule must be one of \('reacted', 'robot_last'\)"):
+        SimConfig(idle_action_rule="never")
 
 
 # --- §4 decision procedure ---------------------------------------------------------------------

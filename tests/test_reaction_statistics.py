@@ -67,7 +67,7 @@ def decision_path_counts(key: Key, n: int, seed: int) -> Counter[str]:
         human.reset(xy, math.pi, group)
         human.engaged = mode != "human_notengd"
         robot.focused = mode != "robot_notengd"
-        assert (human.table_mode(robot), human.distance_band(robot), robot.perceived_action(now)) == (
+        assert (human.table_mode(robot), human.distance_band(robot), human.perceived_action(now, robot)) == (
             mode, band, action)
         human.tick(now, 0.1, robot)
         assert len(human.decisions) == 1

@@ -27,6 +27,7 @@ def _p(section: str, key: str) -> Any:
 
 
 _HUMAN = "human_AvatarBehaviors_1b1af88"
+IDLE_ACTION_RULES = ("reacted", "robot_last")  # what a human perceives between robot actions (SimHuman)
 _FACE = "face_detection_EventDetector_1b1af88"
 _ROBOT = "robot_RobotInteraction_2917947b"
 _CAPTURE = "camera_capture_ConfigureSaveImage_RLAgent"
@@ -96,6 +97,10 @@ class SimConfig:
     reaction_wait_s: float = field(default_factory=lambda: _p(_HUMAN, "waitTime_ms") / 1000)
     tolerance_s: float = field(default_factory=lambda: _p(_HUMAN, "maxToleranceTime_ms") / 1000)
     perceived_action_hold_s: float = field(default_factory=lambda: _p(_HUMAN, "maxActionTime_ms") / 1000)
+    # between robot actions the human perceives ("reacted") the last action it reacted to while its last
+    # evaluation during a robot action is at most perceived_action_hold_s old (AvatarBehaviors.cs), else
+    # Wait; "robot_last": the robot's own last action for that long after it ended (before 2026-12-16)
+    idle_action_rule: str = "reacted"
     reach_tolerance_m: float = field(default_factory=lambda: _p("human_movement_AgentMovement", "distanceToReach_m"))
     face_max_distance_m: float = field(default_factory=lambda: _p(_FACE, "faceMaxDistance_m"))
     # (choice) "distance": SimDRLSR's cut at face_max_distance_m; "recall": labelled with the robot
@@ -155,6 +160,8 @@ class SimConfig:
             override_group(self.emotion_override)  # validates, with the accepted names in the error
         if self.camera_style not in STYLES:
             raise ValueError(f"camera_style must be one of {STYLES}, not {self.camera_style!r}")
+        if self.idle_action_rule not in IDLE_ACTION_RULES:
+            raise ValueError(f"idle_action_rule must be one of {IDLE_ACTION_RULES}, not {self.idle_action_rule!r}")
         if self.face_labels not in FACE_LABELS:
             raise ValueError(f"face_labels must be one of {FACE_LABELS}, not {self.face_labels!r}")
         if self.face_recall_camera not in RESOLUTIONS:

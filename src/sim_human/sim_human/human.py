@@ -21,7 +21,7 @@ class Reaction:
     """The last decision: the robot step it reacted to, the perceived action and the decision."""
 
     step: int
-    action: str
+    action: str | None  # None: the robot idled and the memory of the last reaction had been cleared
     decision: str
 
 
@@ -58,6 +58,7 @@ class SimHuman:
         self.ignore_flag = False
         self._task_starts_since_ignore = 0
         self.last_reaction: Reaction | None = None
+        self.last_evaluated_action_at = -math.inf  # the last evaluation while the robot ran an action
         self.stagnation_start: float | None = None
         self.head_focused = False
         self.ops: list[Op] = []
@@ -113,17 +114,33 @@ class SimHuman:
             self.engaged = False
             self.head_focused = False
             return False
-        perceived = robot.perceived_action(now)
+        perceived = self.perceived_action(now, robot)
+        if robot.action is not None:
+            self.last_evaluated_action_at = now
         decision = self._decide(now, perceived, robot)
         self._start_reaction(decision, robot, now)
         return True
+
+    def perceived_action(self, now: float, robot: SimRobot) -> str | None:
+        """§3: the robot's action as shown; between actions (DoNothing) the action this human last
+        reacted to, if it last evaluated during a robot action at most ``perceived_action_hold_s``
+        ago, else Wait. None when that memory was cleared by a task start (``_start_task``): the
+        source then finds no table row and ignores (:meth:`_draw`)."""
+        shown = robot.shown_action(now)
+        if shown is not None:
+            return shown
+        if self.config.idle_action_rule == "robot_last":
+            return robot.held_action(now)
+        if now - self.last_evaluated_action_at > self.config.perceived_action_hold_s:
+            return "wait"
+        return None if self.last_reaction is None else self.last_reaction.action
 
     def table_mode(self, robot: SimRobot) -> str:
         if not self.engaged:
             return "human_notengd"
         return "engaged" if robot.focused else "robot_notengd"
 
-    def _decide(self, now: float, perceived: str, robot: SimRobot) -> str:
+    def _decide(self, now: float, perceived: str | None, robot: SimRobot) -> str:
         last, step = self.last_reaction, robot.step
         if last is not None and last.step == step and last.decision == "ignore":
             decision = self._ignore()
@@ -147,7 +164,9 @@ class SimHuman:
         self.decisions.append(decision)
         return decision
 
-    def _draw(self, perceived: str, robot: SimRobot) -> str:
+    def _draw(self, perceived: str | None, robot: SimRobot) -> str:
+        if perceived is None:  # no robot action to look up: AvatarBehaviors' switch falls to its default, Ignore
+            return self._ignore()
         decision = self.tables.draw(self.group, self.table_mode(robot), perceived, self.distance_band(robot), self.rng)
         if decision == "ignore":
             self._ignore()

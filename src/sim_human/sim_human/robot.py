@@ -62,12 +62,16 @@ class SimRobot:
         start, end = self.config.offer_window_s
         return start <= now - self.action_start < end
 
-    def perceived_action(self, now: float) -> str:
-        """The action as a human perceives it (``simdrlsr-human-model.md`` §3)."""
-        if self.action is not None:
-            if self.action == "handshake" and not self.offer_window_open(now):
-                return "look"  # "Try Handshake" not (yet or any more) showing
-            return self.action
+    def shown_action(self, now: float) -> str | None:
+        """The running action as a human sees it (HandShake is Look outside the "Try Handshake" window);
+        None between actions (DoNothing), where the human's own memory decides (``SimHuman.perceived_action``)."""
+        if self.action == "handshake" and not self.offer_window_open(now):
+            return "look"
+        return self.action
+
+    def held_action(self, now: float) -> str:
+        """The rule before 2026-12-16 (``idle_action_rule: robot_last``): between actions, the robot's own
+        last action for ``perceived_action_hold_s`` after it ended (HandShake as Look), then Wait."""
         if self.last_action is not None and now - self.last_action_end < self.config.perceived_action_hold_s:
             return "look" if self.last_action == "handshake" else self.last_action
         return "wait"
