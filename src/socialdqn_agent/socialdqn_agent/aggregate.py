@@ -1,0 +1,335 @@
+"""``socialdqn aggregate RUNS...``: multi-seed statistics of evaluated run folders.
+
+One training seed says little about a configuration; following Agarwal et al. (2021, rliable) the runs are
+grouped by configuration and each group reports the mean and the interquartile mean (IQM) of the per-seed
+greedy returns with stratified-bootstrap 95 % confidence intervals, and IQM learning curves with bands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import scipy.stats  # noqa: E402
+import yaml  # noqa: E402
+from rliable import library as rly  # noqa: E402
+from rliable import metrics  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from socialdqn_agent.report import moving_stats  # noqa: E402
+from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, atomic_write_text  # noqa: E402
+
+IGNORED_KEYS = ("seed", "git_commit", "device")  # vary between seeds of one configuration, change nothing learned
+CONFIDENCE = 0.95
+CURVE_POINTS = 50
+
+
+class AggregateError(ValueError):
+    """A run folder that cannot be aggregated, with the folder and the reason."""
+
+
+@dataclass(frozen=True)
+class Run:
+    path: Path
+    config: dict[str, Any]
+    greedy: float
+    random: float | None
+    returns: np.ndarray  # per training episode; empty when the run has no training log (offline)
+
+    @property
+    def seed(self) -> Any:
+        return self.config.get("seed")
+
+
+@dataclass
+class Group:
+    label: str
+    runs: list[Run]
+    differs: dict[str, Any]  # the config values that set it apart from the others
+
+
+def _read_yaml(path: Path, run: Path) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise AggregateError(f"{run}: cannot read {path.name}: {error}") from error
+    if not isinstance(data, dict):
+        raise AggregateError(f"{run}: {path.name} is not a mapping")
+    return data
+
+
+def _read_returns(path: Path, run: Path) -> np.ndarray:
+    if not path.exists():
+        return np.empty(0)
+    try:
+        with open(path, newline="") as handle:
+            return np.array([float(row["return"]) for row in csv.DictReader(handle)], float)
+    except (OSError, KeyError, TypeError, ValueError) as error:
+        raise AggregateError(f"{run}: cannot read {path.name}: {error!r}") from error
+
+
+def load_run(path: str | Path) -> Run:
+    """A run folder's config, greedy (and random) evaluation and training returns; refused if not evaluated."""
+    given = Path(path)
+    run = given.resolve()
+    if not run.is_dir():
+        raise AggregateError(f"{given}: no such run folder")
+    if not (run / CONFIG_NAME).exists():
+        raise AggregateError(f"{given}: no {CONFIG_NAME}; not a folder written by socialdqn train")
+    config = _read_yaml(run / CONFIG_NAME, given)
+    try:
+        evaluation = json.loads((run / METRICS_NAME).read_text()) if (run / METRICS_NAME).exists() else {}
+    except (OSError, ValueError) as error:
+        raise AggregateError(f"{given}: cannot read {METRICS_NAME}: {error}") from error
+    if not isinstance(evaluation, dict) or not isinstance(evaluation.get("greedy"), dict):
+        raise AggregateError(f"{given}: no greedy evaluation in {METRICS_NAME}; run `socialdqn evaluate {given}`")
+    try:
+        greedy = float(evaluation["greedy"]["mean_return"])
+        baseline = evaluation.get("random")
+        random = float(baseline["mean_return"]) if isinstance(baseline, dict) else None
+    except (KeyError, TypeError, ValueError) as error:
+        raise AggregateError(f"{given}: {METRICS_NAME} has no usable mean_return: {error!r}") from error
+    return Run(run, config, greedy, random, _read_returns(run / LOG_NAME, given))
+
+
+def flatten(config: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"env": {"camera_style": "flat"}}`` as ``{"env.camera_style": "flat"}``; lists stay leaves."""
+    flat = {}
+    for key, value in config.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(flatten(value, f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def _identity(run: Run) -> str:
+    settings = {k: v for k, v in flatten(run.config).items() if k not in IGNORED_KEYS}
+    return json.dumps(settings, sort_keys=True, default=str)
+
+
+def group_runs(runs: list[Run]) -> list[Group]:
+    """Runs with the same config apart from seed, git commit and device, in order of first appearance."""
+    by_identity: dict[str, list[Run]] = {}
+    for run in runs:
+        by_identity.setdefault(_identity(run), []).append(run)
+    for members in by_identity.values():
+        seen: dict[Any, Run] = {}
+        for run in members:
+            if run.seed in seen:
+                raise AggregateError(f"{run.path}: same config and seed {run.seed} as {seen[run.seed].path}; "
+                                     "a group's runs must be distinct seeds")
+            seen[run.seed] = run
+    settings = [flatten(members[0].config) for members in by_identity.values()]
+    keys = sorted({k for s in settings for k in s} - {*IGNORED_KEYS, "preset"})
+    differing = [k for k in keys if len({json.dumps(s.get(k, "unset"), default=str) for s in settings}) > 1]
+    groups = []
+    for members, flat in zip(by_identity.values(), settings, strict=True):
+        differs = {k: flat.get(k, "unset") for k in differing}
+        label = " ".join([str(flat.get("preset", "custom")), *(f"{k}={v}" for k, v in differs.items())])
+        groups.append(Group(label, members, differs))
+    return groups
+
+
+def _bootstrap(scores: np.ndarray, func: Callable[[np.ndarray], np.ndarray], reps: int,
+               seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """rliable's point estimates and stratified-bootstrap CIs (lower row, upper row) of scores (runs x 1 task x ...).
+
+    Each call gets its own random state from ``seed``, so a group's interval does not depend on the other groups.
+    """
+    saved = np.random.get_state()
+    np.random.seed(seed)  # rliable 1.2.0's StratifiedBootstrap resamples with np.random.choice, not random_state
+    try:
+        with warnings.catch_warnings():  # arch would rather have a Generator than rliable's RandomState
+            warnings.filterwarnings("ignore", "random_state is deprecated", FutureWarning)
+            points, intervals = rly.get_interval_estimates({"runs": scores}, func, reps=reps,
+                                                           confidence_interval_size=CONFIDENCE,
+                                                           random_state=np.random.RandomState(seed))
+    finally:
+        np.random.set_state(saved)
+    return points["runs"], intervals["runs"]
+
+
+def _mean_and_iqm(scores: np.ndarray) -> np.ndarray:
+    return np.array([metrics.aggregate_mean(scores), metrics.aggregate_iqm(scores)])
+
+
+def _iqm_per_point(scores: np.ndarray) -> np.ndarray:
+    """``metrics.aggregate_iqm`` of each curve point at once (one task), 50 times faster than a loop over points."""
+    return scipy.stats.trim_mean(scores.reshape(len(scores), -1), proportiontocut=0.25, axis=0)
+
+
+def interval_estimates(scores: np.ndarray, reps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and IQM of per-run scores, and their CIs: a 2 x 2 array (lower/upper x mean/IQM)."""
+    return _bootstrap(np.asarray(scores, float).reshape(-1, 1), _mean_and_iqm, reps, seed)
+
+
+def learning_curve(runs: list[Run], window: int, reps: int, seed: int) -> dict[str, Any] | None:
+    """IQM over seeds of the smoothed episode return at ~50 episodes, cut to the group's shortest run."""
+    logged = [run.returns for run in runs if len(run.returns)]
+    if not logged:
+        return None
+    length = min(len(r) for r in logged)
+    at = np.unique(np.linspace(0, length - 1, min(CURVE_POINTS, length)).round().astype(int))
+    smoothed = np.stack([moving_stats(r[:length], window)[0][at] for r in logged])  # (runs, points)
+    points, intervals = _bootstrap(smoothed[:, None, :], _iqm_per_point, reps, seed)
+    return {"runs": len(logged), "episodes": (at + 1).tolist(), "iqm": points.tolist(),
+            "ci_low": intervals[0].tolist(), "ci_high": intervals[1].tolist()}
+
+
+def compare(first: dict[str, Any], second: dict[str, Any]) -> str:
+    """Whether two groups' IQM confidence intervals are apart; a single run has no interval to compare."""
+    if min(first["n"], second["n"]) < 2:
+        return "no comparison: a group with one run has no interval"
+    (lo1, hi1), (lo2, hi2) = first["iqm"]["ci"], second["iqm"]["ci"]
+    return "intervals overlap" if lo1 <= hi2 and lo2 <= hi1 else "intervals separate"
+
+
+def aggregate(paths: list[str | Path], *, seed: int = 0, reps: int = 2000, window: int = 50,
+              progress: bool = False) -> dict[str, Any]:
+    """The statistics of all groups as plain numbers (what aggregate.json holds)."""
+    runs, seen = [], set()
+    for path in paths:
+        run = load_run(path)
+        if run.path not in seen:  # runs/latest and the folder it points at are one run
+            seen.add(run.path)
+            runs.append(run)
+    groups = group_runs(runs)
+    results = []
+    for group in tqdm(groups, desc="bootstrap", unit="group", disable=not progress):
+        scores = np.array([run.greedy for run in group.runs])
+        points, intervals = interval_estimates(scores, reps, seed)
+        randoms = [run.random for run in group.runs if run.random is not None]
+        results.append({
+            "label": group.label,
+            "differs": group.differs,
+            "n": len(group.runs),
+            "runs": [str(run.path) for run in group.runs],
+            "seeds": [run.seed for run in group.runs],
+            "greedy_returns": scores.tolist(),
+            "mean": {"point": float(points[0]), "ci": [float(intervals[0, 0]), float(intervals[1, 0])]},
+            "iqm": {"point": float(points[1]), "ci": [float(intervals[0, 1]), float(intervals[1, 1])]},
+            "random_mean": float(np.mean(randoms)) if randoms else None,
+            "random_runs": len(randoms),
+            "curve": learning_curve(group.runs, window, reps, seed),
+        })
+    return {"seed": seed, "reps": reps, "confidence": CONFIDENCE, "window": window, "groups": results,
+            "comparison": compare(*results) if len(results) == 2 else None}
+
+
+def _estimate(stat: dict[str, Any], n: int) -> str:
+    if n < 2:
+        return f"{stat['point']:.2f} (n=1: no interval)"
+    low, high = stat["ci"]
+    return f"{stat['point']:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The Markdown table, and for two groups whether their IQM intervals separate."""
+    ci = f"[{CONFIDENCE:.0%} CI]"
+    lines = [f"| group | n | seeds | greedy mean {ci} | greedy IQM {ci} | random mean |", "|---|---|---|---|---|---|"]
+    for g in result["groups"]:
+        random = "-" if g["random_mean"] is None else f"{g['random_mean']:.2f}"
+        lines.append(f"| {g['label']} | {g['n']} | {', '.join(map(str, g['seeds']))} | {_estimate(g['mean'], g['n'])} "
+                     f"| {_estimate(g['iqm'], g['n'])} | {random} |")
+    lines.append("")
+    lines.append(f"Per-seed greedy mean_return; stratified bootstrap (rliable), {result['reps']} reps, "
+                 f"seed {result['seed']}.")
+    if result["comparison"]:
+        first, second = result["groups"]
+        lines.append(f"IQM: {first['label']} vs {second['label']}: {result['comparison']}.")
+    return "\n".join(lines) + "\n"
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp")
+    fig.savefig(tmp, format="png", dpi=90)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def plot_intervals(result: dict[str, Any], path: Path) -> Path:
+    groups = result["groups"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 1.2 + 0.5 * len(groups)), sharey=True)
+    y = np.arange(len(groups))
+    for ax, stat, title in zip(axes, ("mean", "iqm"), ("mean", "IQM"), strict=True):
+        points = np.array([g[stat]["point"] for g in groups])
+        low, high = np.array([g[stat]["ci"] for g in groups]).T
+        ax.errorbar(points, y, xerr=[points - low, high - points], fmt="o", capsize=5, color="tab:blue")
+        ax.set(title=f"greedy return: {title}, {CONFIDENCE:.0%} CI", xlabel="mean return per evaluation run")
+        ax.grid(alpha=0.3, axis="x")
+    axes[0].set_yticks(y, [f"{g['label']} (n={g['n']})" for g in groups])
+    axes[0].invert_yaxis()
+    return _save(fig, path)
+
+
+def plot_curves(result: dict[str, Any], path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for g in result["groups"]:
+        curve = g["curve"]
+        if curve:
+            line = ax.plot(curve["episodes"], curve["iqm"], lw=1.4, label=f"{g['label']} (n={curve['runs']})")[0]
+            ax.fill_between(curve["episodes"], curve["ci_low"], curve["ci_high"], color=line.get_color(), alpha=0.2)
+    ax.set(xlabel="episode", ylabel=f"return, {result['window']}-episode mean",
+           title=f"training: IQM over seeds, {CONFIDENCE:.0%} bootstrap band")
+    if ax.lines:
+        ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def write_outputs(result: dict[str, Any], out: Path) -> list[Path]:
+    """aggregate.json, aggregate.md, intervals.png and curves.png in ``out``, each written atomically."""
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "aggregate.json", json.dumps(result, indent=2, default=str) + "\n")
+    atomic_write_text(out / "aggregate.md", format_table(result))
+    return [out / "aggregate.json", out / "aggregate.md", plot_intervals(result, out / "intervals.png"),
+            plot_curves(result, out / "curves.png")]
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not >= 1")
+    return value
+
+
+def _run(args: argparse.Namespace) -> int:
+    try:
+        result = aggregate(args.runs, seed=args.seed, reps=args.reps, window=args.window,
+                           progress=not args.no_progress)
+    except AggregateError as error:
+        print(f"socialdqn aggregate: error: {error}", file=sys.stderr)
+        return 2
+    print(format_table(result), end="")
+    if args.out:
+        for path in write_outputs(result, Path(args.out)):
+            print(path)
+    return 0
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    aggregate_ = sub.add_parser("aggregate", help="mean and IQM with bootstrap CIs over seeds of evaluated runs")
+    aggregate_.add_argument("runs", nargs="+", help="run folders (each trained and evaluated)")
+    aggregate_.add_argument("--out", help="also write aggregate.json, aggregate.md, intervals.png, curves.png here")
+    aggregate_.add_argument("--seed", type=int, default=0, help="of the bootstrap")
+    aggregate_.add_argument("--reps", type=_positive, default=2000, help="bootstrap resamples")
+    aggregate_.add_argument("--window", type=_positive, default=50, help="episodes of the learning-curve smoothing")
+    aggregate_.add_argument("--no-progress", action="store_true")
+    aggregate_.set_defaults(func=_run)

@@ -1,0 +1,265 @@
+"""socialdqn aggregate: grouping of run folders by config, rliable mean/IQM with bootstrap CIs, outputs, errors."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from socialdqn_agent.aggregate import AggregateError, add_parser, aggregate, format_table
+from socialdqn_agent.config import load_preset
+
+LOG_HEADER = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss", "n_wait",
+              "n_look", "n_wave", "n_handshake", "handshake_success", "handshake_fail", "wave_success", "wave_fail",
+              "terminated", "wall_s"]
+
+
+def make_run(root: Path, name: str, seed: int, greedy: float | None, *, random: float | None = None,
+             returns: list[float] | None = None, **changes) -> Path:
+    """A run folder as train + evaluate leave it; ``changes`` are top-level or ``section__key`` config values."""
+    run = root / name
+    run.mkdir(parents=True)
+    config = load_preset("fast")
+    config.update(seed=seed, git_commit=f"commit{seed}", device="cpu")
+    for key, value in changes.items():
+        section, _, sub = key.partition("__")
+        if sub:
+            config[section][sub] = value
+        else:
+            config[key] = value
+    (run / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    evaluation = {}
+    if greedy is not None:
+        evaluation["greedy"] = {"mean_return": greedy, "std_return": 0.5, "returns": [greedy] * 5,
+                                "handshake_success": 3}
+    if random is not None:
+        evaluation["random"] = {"mean_return": random, "std_return": 1.0, "returns": [random] * 5}
+    (run / "metrics.json").write_text(json.dumps(evaluation))
+    if returns is not None:
+        with open(run / "train_log.csv", "w", newline="") as handle:
+            writer = csv.DictWriter(handle, LOG_HEADER)
+            writer.writeheader()
+            for episode, value in enumerate(returns, 1):
+                writer.writerow({**dict.fromkeys(LOG_HEADER, 0), "episode": episode, "return": value,
+                                 "emotion_group": "neutral"})
+    return run
+
+
+def make_group(root: Path, prefix: str, scores: list[float], **changes) -> list[Path]:
+    return [make_run(root, f"{prefix}{seed}", seed, score, **changes) for seed, score in enumerate(scores)]
+
+
+def test_mean_and_iqm_of_eight_seeds(tmp_path: Path) -> None:
+    scores = [1, 2, 3, 4, 5, 6, 7, 100]
+    result = aggregate(make_group(tmp_path, "s", scores), reps=500)
+    (group,) = result["groups"]
+    assert group["n"] == 8 and group["seeds"] == list(range(8))
+    assert group["mean"]["point"] == pytest.approx(16.0)
+    assert group["iqm"]["point"] == pytest.approx(4.5)  # mean of 3, 4, 5, 6
+    for stat in ("mean", "iqm"):
+        low, high = group[stat]["ci"]
+        assert 1 <= low <= group[stat]["point"] <= high <= 100
+        assert low < high
+    assert group["mean"]["ci"][1] > group["iqm"]["ci"][1]  # the outlier drives the mean, not the IQM
+    assert result["comparison"] is None
+
+
+def test_identical_scores_give_a_point_interval(tmp_path: Path) -> None:
+    (group,) = aggregate(make_group(tmp_path, "s", [3.0, 3.0, 3.0, 3.0]), reps=200)["groups"]
+    for stat in ("mean", "iqm"):
+        assert group[stat]["point"] == 3.0
+        assert group[stat]["ci"] == [3.0, 3.0]
+
+
+def test_bootstrap_seed_fixes_the_intervals(tmp_path: Path) -> None:
+    runs = make_group(tmp_path, "s", [1, 2, 3, 4, 5, 6, 7, 100])
+    first, again, other = (aggregate(runs, seed=s, reps=300)["groups"][0] for s in (3, 3, 4))
+    assert first["mean"]["ci"] == again["mean"]["ci"] and first["iqm"]["ci"] == again["iqm"]["ci"]
+    assert (first["mean"]["ci"], first["iqm"]["ci"]) != (other["mean"]["ci"], other["iqm"]["ci"])
+
+
+def test_bootstrap_leaves_numpy_global_random_state_alone(tmp_path: Path) -> None:
+    runs = make_group(tmp_path, "s", [1, 2, 3, 4])
+    np.random.seed(11)
+    expected = np.random.rand()
+    np.random.seed(11)
+    aggregate(runs, seed=5, reps=200)
+    assert np.random.rand() == expected
+
+
+def test_random_policy_mean(tmp_path: Path) -> None:
+    runs = [make_run(tmp_path, "a", 0, 1.0, random=-1.0), make_run(tmp_path, "b", 1, 2.0, random=-3.0),
+            make_run(tmp_path, "c", 2, 3.0)]
+    (group,) = aggregate(runs, reps=200)["groups"]
+    assert group["random_mean"] == pytest.approx(-2.0)
+    assert group["random_runs"] == 2
+
+
+def test_seed_commit_and_device_do_not_split_a_group_social_does(tmp_path: Path) -> None:
+    social = [make_run(tmp_path, "a", 0, 1.0), make_run(tmp_path, "b", 1, 2.0, device="cuda", git_commit="x"),
+              make_run(tmp_path, "c", 2, 3.0, git_commit=None)]
+    (alone,) = aggregate(social, reps=200)["groups"]
+    assert alone["n"] == 3 and alone["label"] == "fast"
+    ablation = make_group(tmp_path, "n", [0.0, 0.5], social=False)
+    groups = aggregate([*social, *ablation], reps=200)["groups"]
+    assert [g["label"] for g in groups] == ["fast social=True", "fast social=False"]
+    assert [g["n"] for g in groups] == [3, 2]
+    assert groups[1]["differs"] == {"social": False}
+
+
+def test_nested_config_keys_label_groups(tmp_path: Path) -> None:
+    runs = [*make_group(tmp_path, "f", [1.0, 2.0], env__camera_style="flat"),
+            *make_group(tmp_path, "r", [1.0, 2.0], env__camera_style="randomized", learner__lr=1e-4)]
+    labels = [g["label"] for g in aggregate(runs, reps=200)["groups"]]
+    assert labels[0].startswith("fast ") and "env.camera_style=flat" in labels[0]
+    assert "env.camera_style=randomized" in labels[1] and "learner.lr=0.0001" in labels[1]
+    assert "learner.lr=0.00025" in labels[0]
+
+
+def test_two_groups_far_apart_separate(tmp_path: Path) -> None:
+    runs = [*make_group(tmp_path, "a", [10, 11, 12, 13]), *make_group(tmp_path, "b", [0, 1, 2, 3], social=False)]
+    result = aggregate(runs, reps=300)
+    assert result["comparison"] == "intervals separate"
+    first, second = result["groups"]
+    assert second["iqm"]["ci"][1] < first["iqm"]["ci"][0]
+
+
+def test_two_equal_groups_overlap(tmp_path: Path) -> None:
+    runs = [*make_group(tmp_path, "a", [1, 2, 3, 4]), *make_group(tmp_path, "b", [1, 2, 3, 4], social=False)]
+    assert aggregate(runs, reps=300)["comparison"] == "intervals overlap"
+
+
+def test_single_run_is_marked(tmp_path: Path) -> None:
+    runs = [*make_group(tmp_path, "a", [1, 2, 3]), make_run(tmp_path, "b", 0, 7.0, social=False)]
+    result = aggregate(runs, reps=200)
+    lone = result["groups"][1]
+    assert lone["n"] == 1 and lone["iqm"]["point"] == 7.0
+    rows = {line.split(" | ")[0]: line for line in format_table(result).splitlines() if line.startswith("| fast")}
+    assert "n=1" in rows["| fast social=False"] and "n=1" not in rows["| fast social=True"]
+    assert result["comparison"].startswith("no comparison")
+
+
+def test_a_symlinked_run_counts_once(tmp_path: Path) -> None:
+    runs = make_group(tmp_path / "runs", "s", [1.0, 2.0, 3.0])
+    (tmp_path / "runs" / "latest").symlink_to("s2")
+    (group,) = aggregate([*runs, tmp_path / "runs" / "latest"], reps=200)["groups"]
+    assert group["n"] == 3 and group["seeds"] == [0, 1, 2]
+
+
+def test_same_config_and_seed_twice_is_refused(tmp_path: Path) -> None:
+    runs = [make_run(tmp_path, "a", 4, 1.0), make_run(tmp_path, "b", 4, 2.0)]
+    with pytest.raises(AggregateError, match=r"b.*seed 4"):
+        aggregate(runs, reps=200)
+
+
+def _no_config(run: Path) -> None:
+    (run / "config.yaml").unlink()
+
+
+def _bad_yaml(run: Path) -> None:
+    (run / "config.yaml").write_text("seed: [1, 2\n")
+
+
+def _bad_json(run: Path) -> None:
+    (run / "metrics.json").write_text("{\"greedy\": ")
+
+
+def _no_metrics(run: Path) -> None:
+    (run / "metrics.json").unlink()
+
+
+def _not_mapping(run: Path) -> None:
+    (run / "config.yaml").write_text("- 1\n- 2\n")
+
+
+@pytest.mark.parametrize(("spoil", "reason"), [
+    (_no_config, "no config.yaml"), (_bad_yaml, "cannot read config.yaml"), (_bad_json, "cannot read metrics.json"),
+    (_no_metrics, "socialdqn evaluate"), (_not_mapping, "not a mapping"),
+])
+def test_bad_run_folders_are_refused_by_name(tmp_path: Path, spoil, reason: str) -> None:
+    good = make_run(tmp_path, "good", 0, 1.0)
+    bad = make_run(tmp_path, "bad-run", 1, 2.0)
+    spoil(bad)
+    with pytest.raises(AggregateError, match=reason) as error:
+        aggregate([good, bad], reps=200)
+    assert str(bad) in str(error.value)
+
+
+def test_missing_greedy_names_the_command(tmp_path: Path) -> None:
+    bad = make_run(tmp_path, "bad-run", 1, None, random=0.5)
+    with pytest.raises(AggregateError, match=f"socialdqn evaluate {bad}"):
+        aggregate([bad], reps=200)
+
+
+def test_missing_folder_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(AggregateError, match="no-such-run"):
+        aggregate([tmp_path / "no-such-run"])
+
+
+def test_learning_curve_smooths_cuts_and_takes_the_iqm(tmp_path: Path) -> None:
+    ramp = [float(i) for i in range(120)]
+    runs = [make_run(tmp_path, "a", 0, 1.0, returns=ramp), make_run(tmp_path, "b", 1, 1.0, returns=ramp[:100]),
+            make_run(tmp_path, "c", 2, 1.0, returns=ramp)]
+    (group,) = aggregate(runs, reps=200, window=10)["groups"]
+    curve = group["curve"]
+    assert curve["runs"] == 3
+    assert curve["episodes"][0] == 1 and curve["episodes"][-1] == 100 and len(curve["episodes"]) == 50
+    for episode, iqm, low, high in zip(curve["episodes"], curve["iqm"], curve["ci_low"], curve["ci_high"],
+                                       strict=True):
+        expected = (episode - 1) - 4.5 if episode >= 10 else (episode - 1) / 2  # trailing 10-episode mean
+        assert iqm == pytest.approx(expected) and low == pytest.approx(expected) and high == pytest.approx(expected)
+
+
+def test_learning_curve_band_is_the_iqm_over_seeds(tmp_path: Path) -> None:
+    runs = [make_run(tmp_path, f"s{seed}", seed, 1.0, returns=[float(level)] * 60)
+            for seed, level in enumerate([0, 2, 3, 100])]
+    (group,) = aggregate(runs, reps=300, window=5)["groups"]
+    curve = group["curve"]
+    assert curve["iqm"] == pytest.approx([2.5] * len(curve["iqm"]))  # mean of the middle two seeds
+    assert all(0 <= low <= 2.5 <= high <= 100 for low, high in zip(curve["ci_low"], curve["ci_high"], strict=True))
+    assert any(low < high for low, high in zip(curve["ci_low"], curve["ci_high"], strict=True))
+
+
+def _cli(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="socialdqn")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_cli_prints_the_table_and_writes_four_files(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    runs = [*make_group(tmp_path, "a", [10, 11, 12], returns=[1.0, 2.0, 3.0] * 20),
+            *make_group(tmp_path, "b", [0, 1, 2], social=False, returns=[0.0, 1.0] * 25),
+            make_run(tmp_path, "c", 0, 4.0, env__camera_style="flat")]
+    out = tmp_path / "summary"
+    assert _cli(["aggregate", *map(str, runs), "--out", str(out), "--reps", "200", "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    labels = ["fast env.camera_style=randomized social=True", "fast env.camera_style=randomized social=False",
+              "fast env.camera_style=flat social=True"]
+    table = (out / "aggregate.md").read_text()
+    for label in labels:
+        assert f"| {label} |" in printed and f"| {label} |" in table
+    assert "n=1" in table.splitlines()[4]
+    data = json.loads((out / "aggregate.json").read_text())
+    assert [g["label"] for g in data["groups"]] == labels
+    assert data["groups"][0]["mean"]["point"] == pytest.approx(11.0)
+    assert data["reps"] == 200 and data["groups"][2]["curve"] is None
+    for name in ("intervals.png", "curves.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in out.iterdir()) == ["aggregate.json", "aggregate.md", "curves.png", "intervals.png"]
+
+
+def test_cli_two_groups_say_whether_they_separate(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    runs = [*make_group(tmp_path, "a", [10, 11, 12, 13]), *make_group(tmp_path, "b", [0, 1, 2, 3], social=False)]
+    assert _cli(["aggregate", *map(str, runs), "--reps", "200", "--no-progress"]) == 0
+    assert "intervals separate" in capsys.readouterr().out
+
+
+def test_cli_error_exits_2_naming_the_folder(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    bad = make_run(tmp_path, "unevaluated", 0, None)
+    assert _cli(["aggregate", str(bad), "--no-progress"]) == 2
+    assert f"socialdqn evaluate {bad}" in capsys.readouterr().err
