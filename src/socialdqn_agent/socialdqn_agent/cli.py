@@ -190,8 +190,10 @@ def parser() -> argparse.ArgumentParser:
     report.set_defaults(func=_report)
 
     from socialdqn_agent.referee.cli import add_parser as add_referee
+    from socialdqn_agent.sweep import add_parser as add_sweep
 
     add_referee(sub)
+    add_sweep(sub)
     return main
 
 
