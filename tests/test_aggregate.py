@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 from pathlib import Path
@@ -10,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from socialdqn_agent.aggregate import AggregateError, add_parser, aggregate, format_table
+from socialdqn_agent.aggregate import AggregateError, aggregate, format_table
+from socialdqn_agent.cli import main as socialdqn
 from socialdqn_agent.config import load_preset
 
 LOG_HEADER = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss", "n_wait",
@@ -224,19 +224,12 @@ def test_learning_curve_band_is_the_iqm_over_seeds(tmp_path: Path) -> None:
     assert any(low < high for low, high in zip(curve["ci_low"], curve["ci_high"], strict=True))
 
 
-def _cli(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="socialdqn")
-    add_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
 def test_cli_prints_the_table_and_writes_four_files(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     runs = [*make_group(tmp_path, "a", [10, 11, 12], returns=[1.0, 2.0, 3.0] * 20),
             *make_group(tmp_path, "b", [0, 1, 2], social=False, returns=[0.0, 1.0] * 25),
             make_run(tmp_path, "c", 0, 4.0, env__camera_style="flat")]
     out = tmp_path / "summary"
-    assert _cli(["aggregate", *map(str, runs), "--out", str(out), "--reps", "200", "--no-progress"]) == 0
+    assert socialdqn(["aggregate", *map(str, runs), "--out", str(out), "--reps", "200", "--no-progress"]) == 0
     printed = capsys.readouterr().out
     labels = ["fast env.camera_style=randomized social=True", "fast env.camera_style=randomized social=False",
               "fast env.camera_style=flat social=True"]
@@ -255,11 +248,11 @@ def test_cli_prints_the_table_and_writes_four_files(tmp_path: Path, capsys: pyte
 
 def test_cli_two_groups_say_whether_they_separate(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     runs = [*make_group(tmp_path, "a", [10, 11, 12, 13]), *make_group(tmp_path, "b", [0, 1, 2, 3], social=False)]
-    assert _cli(["aggregate", *map(str, runs), "--reps", "200", "--no-progress"]) == 0
+    assert socialdqn(["aggregate", *map(str, runs), "--reps", "200", "--no-progress"]) == 0
     assert "intervals separate" in capsys.readouterr().out
 
 
 def test_cli_error_exits_2_naming_the_folder(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     bad = make_run(tmp_path, "unevaluated", 0, None)
-    assert _cli(["aggregate", str(bad), "--no-progress"]) == 2
+    assert socialdqn(["aggregate", str(bad), "--no-progress"]) == 2
     assert f"socialdqn evaluate {bad}" in capsys.readouterr().err

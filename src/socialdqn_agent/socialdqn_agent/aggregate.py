@@ -7,11 +7,9 @@ greedy returns with stratified-bootstrap 95 % confidence intervals, and IQM lear
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import os
-import sys
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -301,35 +299,3 @@ def write_outputs(result: dict[str, Any], out: Path) -> list[Path]:
     atomic_write_text(out / "aggregate.md", format_table(result))
     return [out / "aggregate.json", out / "aggregate.md", plot_intervals(result, out / "intervals.png"),
             plot_curves(result, out / "curves.png")]
-
-
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not >= 1")
-    return value
-
-
-def _run(args: argparse.Namespace) -> int:
-    try:
-        result = aggregate(args.runs, seed=args.seed, reps=args.reps, window=args.window,
-                           progress=not args.no_progress)
-    except AggregateError as error:
-        print(f"socialdqn aggregate: error: {error}", file=sys.stderr)
-        return 2
-    print(format_table(result), end="")
-    if args.out:
-        for path in write_outputs(result, Path(args.out)):
-            print(path)
-    return 0
-
-
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    aggregate_ = sub.add_parser("aggregate", help="mean and IQM with bootstrap CIs over seeds of evaluated runs")
-    aggregate_.add_argument("runs", nargs="+", help="run folders (each trained and evaluated)")
-    aggregate_.add_argument("--out", help="also write aggregate.json, aggregate.md, intervals.png, curves.png here")
-    aggregate_.add_argument("--seed", type=int, default=0, help="of the bootstrap")
-    aggregate_.add_argument("--reps", type=_positive, default=2000, help="bootstrap resamples")
-    aggregate_.add_argument("--window", type=_positive, default=50, help="episodes of the learning-curve smoothing")
-    aggregate_.add_argument("--no-progress", action="store_true")
-    aggregate_.set_defaults(func=_run)

@@ -124,6 +124,29 @@ def _bag_recover(args: argparse.Namespace) -> int:
     return 0
 
 
+def _aggregate(args: argparse.Namespace) -> int:
+    from socialdqn_agent.aggregate import AggregateError, aggregate, format_table, write_outputs
+
+    try:
+        result = aggregate(args.runs, seed=args.seed, reps=args.reps, window=args.window,
+                           progress=not args.no_progress)
+    except AggregateError as error:
+        print(f"socialdqn aggregate: error: {error}", file=sys.stderr)
+        return 2
+    print(format_table(result), end="")
+    if args.out:
+        for path in write_outputs(result, Path(args.out)):
+            print(path)
+    return 0
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not >= 1")
+    return value
+
+
 def _report(args: argparse.Namespace) -> int:
     from socialdqn_agent.report import make_report
 
@@ -188,6 +211,15 @@ def parser() -> argparse.ArgumentParser:
     report = sub.add_parser("report", help="PNG plots of the paper's figures for a run")
     report.add_argument("run")
     report.set_defaults(func=_report)
+
+    aggregate = sub.add_parser("aggregate", help="mean and IQM with bootstrap CIs over seeds of evaluated runs")
+    aggregate.add_argument("runs", nargs="+", help="run folders (each trained and evaluated)")
+    aggregate.add_argument("--out", help="also write aggregate.json, aggregate.md, intervals.png, curves.png here")
+    aggregate.add_argument("--seed", type=int, default=0, help="of the bootstrap")
+    aggregate.add_argument("--reps", type=_positive, default=2000, help="bootstrap resamples")
+    aggregate.add_argument("--window", type=_positive, default=50, help="episodes of the learning-curve smoothing")
+    aggregate.add_argument("--no-progress", action="store_true")
+    aggregate.set_defaults(func=_aggregate)
 
     from socialdqn_agent.referee.cli import add_parser as add_referee
     from socialdqn_agent.sweep import add_parser as add_sweep
