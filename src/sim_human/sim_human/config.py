@@ -28,6 +28,7 @@ def _p(section: str, key: str) -> Any:
 
 _HUMAN = "human_AvatarBehaviors_1b1af88"
 IDLE_ACTION_RULES = ("reacted", "robot_last")  # what a human perceives between robot actions (SimHuman)
+ROBOT_PLACEMENT_MODES = ("fixed", "random")  # where the robot stands each episode (SocialEnv.reset_world)
 _FACE = "face_detection_EventDetector_1b1af88"
 _ROBOT = "robot_RobotInteraction_2917947b"
 _CAPTURE = "camera_capture_ConfigureSaveImage_RLAgent"
@@ -121,6 +122,7 @@ class SimConfig:
 
     # --- our choices for SimDRLSR's unknowns ---
     camera_hfov_deg: float = 56.3  # (choice) Pepper's top camera
+    robot_placement: str = "fixed"  # (choice) fixed: the hall's end, facing in; random: world.ROBOT_PLACEMENTS
     walk_speed_mps: float = 1.2  # (choice) 1.0-1.4 m/s
     offer_window_s: tuple[float, float] = (0.5, 3.0)  # (choice) "Try Handshake" after the HS action starts
     handshake_close_s: float = 1.0  # (choice) closing motion after a touch; the action ends after it
@@ -160,6 +162,8 @@ class SimConfig:
             override_group(self.emotion_override)  # validates, with the accepted names in the error
         if self.camera_style not in STYLES:
             raise ValueError(f"camera_style must be one of {STYLES}, not {self.camera_style!r}")
+        if self.robot_placement not in ROBOT_PLACEMENT_MODES:
+            raise ValueError(f"robot_placement must be one of {ROBOT_PLACEMENT_MODES}, not {self.robot_placement!r}")
         if self.idle_action_rule not in IDLE_ACTION_RULES:
             raise ValueError(f"idle_action_rule must be one of {IDLE_ACTION_RULES}, not {self.idle_action_rule!r}")
         if self.face_labels not in FACE_LABELS:

@@ -13,7 +13,16 @@ from dataclasses import dataclass
 from sim_human.config import SimConfig
 from sim_human.robot import SimRobot
 from sim_human.tables import ReactionTables
-from sim_human.world import DEFAULT_ROUTE, WAYPOINTS, TaskCommand, bearing_to, distance, wrap_angle
+from sim_human.world import (
+    DEFAULT_ROUTE,
+    ROBOT_MARKER,
+    WAYPOINTS,
+    TaskCommand,
+    bearing_to,
+    distance,
+    robot_marker,
+    wrap_angle,
+)
 
 
 @dataclass(frozen=True)
@@ -102,7 +111,7 @@ class SimHuman:
             return
         if self._evaluate(now, robot):
             return
-        self._advance_task(dt)
+        self._advance_task(dt, robot)
 
     def _evaluate(self, now: float, robot: SimRobot) -> bool:
         """Gating (§2) then the decision (§4). Returns True when a reaction was queued."""
@@ -188,7 +197,7 @@ class SimHuman:
         elif decision == "look":
             ops = [Op("focus"), Op("wait", wait)]
         elif decision == "move":
-            ops = [Op("focus"), Op("wait", wait), Op("walk", target=WAYPOINTS["Robot"]), Op("wait", 0.3),
+            ops = [Op("focus"), Op("wait", wait), Op("walk", target=robot_marker(robot.xy, robot.yaw)), Op("wait", 0.3),
                    Op("turn"), Op("wait", wait)]
         elif robot.offer_window_open(now):  # handshake, with the hand offered: the success event
             ops = [Op("focus"), Op("touch"), Op("wait", 0.5), Op("wait", 0.5), Op("reset_head"), Op("disengage")]
@@ -236,12 +245,13 @@ class SimHuman:
         return distance(self.xy, target) <= self.config.reach_tolerance_m
 
     # --- tasks (§1) ---
-    def _advance_task(self, dt: float) -> None:
+    def _advance_task(self, dt: float, robot: SimRobot) -> None:
         command = self.route[self.task_index]
         if not self._task_running:
             self._start_task()
         if command.kind == "walk":
-            done = self._walk_towards(WAYPOINTS[command.waypoint], dt)
+            marker = command.waypoint == ROBOT_MARKER
+            done = self._walk_towards(robot_marker(robot.xy, robot.yaw) if marker else WAYPOINTS[command.waypoint], dt)
         else:
             self._task_elapsed += dt
             done = self._task_elapsed + 1e-9 >= command.seconds

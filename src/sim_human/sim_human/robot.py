@@ -23,6 +23,10 @@ class SimRobot:
         self.search_half_angle = math.radians(config.camera_hfov_deg + config.search_offset_h_deg) / 2
         self.reset()
 
+    def place(self, xy: tuple[float, float], yaw: float) -> None:
+        """Stand somewhere else in the room (``robot_placement: random``); call :meth:`reset` after."""
+        self.xy, self.yaw = xy, yaw
+
     def reset(self) -> None:
         self.head_yaw = 0.0  # relative to the body, radians
         self.head_target = 0.0

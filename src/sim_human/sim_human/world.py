@@ -13,8 +13,11 @@ from dataclasses import dataclass
 ROBOT_XY = (0.0, 0.0)
 ROBOT_YAW = 0.0  # the robot faces +x, into the hall (x from -1 to 19 m, y from -6 to 6 m)
 
+ROBOT_MARKER = "Robot"  # the marker the Move reaction walks to: 1 m in front of the robot, wherever it stands
+ROBOT_MARKER_M = 1.0
+
 WAYPOINTS: dict[str, tuple[float, float]] = {
-    "Robot": (1.0, 0.0),  # the marker the Move reaction walks to
+    ROBOT_MARKER: (ROBOT_MARKER_M, 0.0),  # where it is for the robot at ROBOT_XY, ROBOT_YAW
     "LibraryHall": (9.0, 0.5),
     "Counter1": (4.0, -4.5),
     "Counter2": (6.5, 4.0),
@@ -64,6 +67,25 @@ SPAWN_POINTS: tuple[tuple[float, float], ...] = (
     (11.0, -3.0),
     (14.0, 2.0),
 )
+
+
+# (choice) ``robot_placement: random``: where a robot may stand, facing into the hall, as SimDRLSR's
+# later client places the robot anew each episode: the hall's end (the fixed placement), its two long
+# walls and the middle of the hall; each episode adds a heading jitter of +-ROBOT_YAW_JITTER.
+ROBOT_PLACEMENTS: tuple[tuple[float, float, float], ...] = (
+    (0.0, 0.0, 0.0),
+    (5.0, -5.5, math.pi / 2),
+    (9.0, 5.5, -math.pi / 2),
+    (12.0, -5.5, math.pi / 2),
+    (7.0, 0.0, 0.0),
+    (18.0, 0.0, math.pi),
+)
+ROBOT_YAW_JITTER = 0.3
+
+
+def robot_marker(robot_xy: tuple[float, float], robot_yaw: float) -> tuple[float, float]:
+    """The ``Robot`` waypoint of a robot standing at ``robot_xy`` facing ``robot_yaw``."""
+    return (robot_xy[0] + ROBOT_MARKER_M * math.cos(robot_yaw), robot_xy[1] + ROBOT_MARKER_M * math.sin(robot_yaw))
 
 
 def bearing_to(origin: tuple[float, float], target: tuple[float, float]) -> float:
