@@ -13,6 +13,7 @@ from sim_human.human import SimHuman
 from sim_human.robot import SimRobot
 from sim_human.tables import EMOTION_GROUPS
 from sim_human.world import (
+    ROBOT_MARKER,
     ROBOT_PLACEMENTS,
     ROBOT_XY,
     ROBOT_YAW,
@@ -20,20 +21,21 @@ from sim_human.world import (
     SPAWN_POINTS,
     bearing_to,
     distance,
+    room,
     wrap_angle,
 )
 from test_human_rules import fixed_tables
 
 
-def world_draws(seed: int, placement: bool) -> tuple:
+def world_draws(seed: int, placement: bool, scale: float) -> tuple:
     """The env stream's state after an episode's draws, made by hand: placement (random only), group,
     spawn point, heading (towards / away / sideways) and its jitter."""
     rng = random.Random(seed)
     if placement:
-        rng.choice(ROBOT_PLACEMENTS)
+        rng.choice(room(scale).robot_placements)
         rng.uniform(-ROBOT_YAW_JITTER, ROBOT_YAW_JITTER)
     rng.choice(EMOTION_GROUPS)
-    rng.choice(SPAWN_POINTS)
+    rng.choice(room(scale).spawn_points)
     rng.choice((0.0, math.pi, math.pi / 2, -math.pi / 2))
     rng.uniform(-0.4, 0.4)
     return rng.getstate()
@@ -45,24 +47,35 @@ def test_an_episode_draws_its_placement_first_and_a_fixed_robot_draws_nothing(pl
     env = SocialEnv(SimConfig(robot_placement=placement))
     for seed in range(5):
         env.reset(seed=seed)
-        assert env.rng.getstate() == world_draws(seed, placement == "random")
+        assert env.rng.getstate() == world_draws(seed, placement == "random", env.config.room_scale)
         if placement == "fixed":
             assert (env.robot.xy, env.robot.yaw) == (ROBOT_XY, ROBOT_YAW)
 
 
-def test_a_random_placement_is_one_of_the_rooms_with_its_heading_jitter() -> None:
-    env = SocialEnv(SimConfig(robot_placement="random"))
+@pytest.mark.parametrize("scale", [1.0, 0.5])
+def test_a_random_placement_is_one_of_the_rooms_with_its_heading_jitter(scale: float) -> None:
+    env = SocialEnv(SimConfig(robot_placement="random", room_scale=scale))
+    places = [(x * scale, y * scale, yaw) for x, y, yaw in ROBOT_PLACEMENTS]  # the hall's, scaled about the origin
     seen = set()
     for seed in range(40):
         env.reset(seed=seed)
         (x, y), yaw = env.robot.xy, env.robot.yaw
-        index = next(i for i, p in enumerate(ROBOT_PLACEMENTS) if (p[0], p[1]) == (x, y))
-        assert abs(wrap_angle(yaw - ROBOT_PLACEMENTS[index][2])) <= ROBOT_YAW_JITTER + 1e-12
-        assert env.robot.head_yaw == 0.0 and distance(env.human.xy, env.robot.xy) > 1.0
+        index = next(i for i, p in enumerate(places) if (p[0], p[1]) == (x, y))
+        assert abs(wrap_angle(yaw - places[index][2])) <= ROBOT_YAW_JITTER + 1e-12
+        assert env.robot.head_yaw == 0.0 and distance(env.human.xy, env.robot.xy) > 0.5
         seen.add(index)
     assert seen == set(range(len(ROBOT_PLACEMENTS)))
     with pytest.raises(ValueError, match=r"robot_placement must be one of \('fixed', 'random'\)"):
         SimConfig(robot_placement="anywhere")
+
+
+def test_the_room_scales_about_the_robot_and_the_marker_stays_1_m_in_front() -> None:
+    half = room(0.5)
+    assert half.waypoints["Exit1"] == (7.5, -2.5) and half.spawn_points[0] == (0.8, 0.35)  # (15, -5), (1.6, 0.7)
+    assert ROBOT_MARKER not in half.waypoints  # robot_marker() places it
+    assert room(1.0).spawn_points == SPAWN_POINTS
+    with pytest.raises(ValueError, match=r"room_scale must be in \[0.2, 2.0\]"):
+        SimConfig(room_scale=0.1)
 
 
 def test_the_move_reaction_walks_to_1_m_in_front_of_a_placed_robot() -> None:

@@ -123,6 +123,10 @@ class SimConfig:
     # --- our choices for SimDRLSR's unknowns ---
     camera_hfov_deg: float = 56.3  # (choice) Pepper's top camera
     robot_placement: str = "fixed"  # (choice) fixed: the hall's end, facing in; random: world.ROBOT_PLACEMENTS
+    # (choice, calibrated 2026-12-16) the hall's size: 0.5 is 10 x 6 m, where the random policy scores the paper's
+    # -20.8 and a visible person stands 30 / 50 / 20 % close / middle / far as in SimDRLSR's frames; 1.0 is the
+    # 20 x 12 m hall of every run before that (docs/simulator.md, "Calibration")
+    room_scale: float = 0.5
     walk_speed_mps: float = 1.2  # (choice) 1.0-1.4 m/s
     offer_window_s: tuple[float, float] = (0.5, 3.0)  # (choice) "Try Handshake" after the HS action starts
     handshake_close_s: float = 1.0  # (choice) closing motion after a touch; the action ends after it
@@ -162,6 +166,8 @@ class SimConfig:
             override_group(self.emotion_override)  # validates, with the accepted names in the error
         if self.camera_style not in STYLES:
             raise ValueError(f"camera_style must be one of {STYLES}, not {self.camera_style!r}")
+        if not 0.2 <= self.room_scale <= 2.0:
+            raise ValueError(f"room_scale must be in [0.2, 2.0], not {self.room_scale!r}")
         if self.robot_placement not in ROBOT_PLACEMENT_MODES:
             raise ValueError(f"robot_placement must be one of {ROBOT_PLACEMENT_MODES}, not {self.robot_placement!r}")
         if self.idle_action_rule not in IDLE_ACTION_RULES:

@@ -24,7 +24,7 @@ from sim_human.reward import RewardTable, step_outcome
 from sim_human.robot import ACTIONS, SimRobot
 from sim_human.styles import Scene, make_renderer
 from sim_human.tables import EMOTION_GROUPS, ReactionTables
-from sim_human.world import ROBOT_PLACEMENTS, ROBOT_YAW_JITTER, SPAWN_POINTS, bearing_to, distance, wrap_angle
+from sim_human.world import ROBOT_YAW_JITTER, bearing_to, distance, wrap_angle
 
 
 class SocialEnv(gym.Env):
@@ -89,11 +89,11 @@ class SocialEnv(gym.Env):
         # from the world's state, so a run resumed from env.rng's saved state draws the same labels
         self.label_rng.seed(repr(self.rng.getstate()))
         if self.config.robot_placement == "random":  # the fixed placement draws nothing: its streams stay as they were
-            x, y, yaw = self.rng.choice(ROBOT_PLACEMENTS)
+            x, y, yaw = self.rng.choice(self.human.room.robot_placements)
             self.robot.place((x, y), wrap_angle(yaw + self.rng.uniform(-ROBOT_YAW_JITTER, ROBOT_YAW_JITTER)))
         override = self.config.emotion_override
         group = override_group(override) if override else self.rng.choice(EMOTION_GROUPS)
-        spawn = self.rng.choice(SPAWN_POINTS)
+        spawn = self.rng.choice(self.human.room.spawn_points)
         toward = bearing_to(spawn, self.robot.xy)
         heading = toward + self.rng.choice((0.0, math.pi, math.pi / 2, -math.pi / 2)) + self.rng.uniform(-0.4, 0.4)
         self.robot.reset()

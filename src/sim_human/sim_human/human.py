@@ -16,11 +16,11 @@ from sim_human.tables import ReactionTables
 from sim_human.world import (
     DEFAULT_ROUTE,
     ROBOT_MARKER,
-    WAYPOINTS,
     TaskCommand,
     bearing_to,
     distance,
     robot_marker,
+    room,
     wrap_angle,
 )
 
@@ -55,6 +55,7 @@ class SimHuman:
         self.tables = tables
         self.rng = rng
         self.route = route
+        self.room = room(config.room_scale)
         self.vision_half_angle = math.radians(config.human_vision_angle_deg)
         self.head_ik_angle = math.radians(config.head_ik_max_angle_deg)
         self.reset((5.0, 0.0), 0.0, "neutral")
@@ -250,8 +251,11 @@ class SimHuman:
         if not self._task_running:
             self._start_task()
         if command.kind == "walk":
-            marker = command.waypoint == ROBOT_MARKER
-            done = self._walk_towards(robot_marker(robot.xy, robot.yaw) if marker else WAYPOINTS[command.waypoint], dt)
+            if command.waypoint == ROBOT_MARKER:
+                target = robot_marker(robot.xy, robot.yaw)
+            else:
+                target = self.room.waypoints[command.waypoint]
+            done = self._walk_towards(target, dt)
         else:
             self._task_elapsed += dt
             done = self._task_elapsed + 1e-9 >= command.seconds

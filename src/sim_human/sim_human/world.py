@@ -83,6 +83,22 @@ ROBOT_PLACEMENTS: tuple[tuple[float, float, float], ...] = (
 ROBOT_YAW_JITTER = 0.3
 
 
+@dataclass(frozen=True)
+class Room:
+    """The room at ``room_scale``: every hall coordinate (waypoints, spawn points, robot placements)
+    times the scale about the robot's fixed place at the origin; the ``Robot`` marker stays 1 m in front."""
+
+    waypoints: dict[str, tuple[float, float]]
+    spawn_points: tuple[tuple[float, float], ...]
+    robot_placements: tuple[tuple[float, float, float], ...]
+
+
+def room(scale: float) -> Room:
+    return Room(waypoints={name: (x * scale, y * scale) for name, (x, y) in WAYPOINTS.items() if name != ROBOT_MARKER},
+                spawn_points=tuple((x * scale, y * scale) for x, y in SPAWN_POINTS),
+                robot_placements=tuple((x * scale, y * scale, yaw) for x, y, yaw in ROBOT_PLACEMENTS))
+
+
 def robot_marker(robot_xy: tuple[float, float], robot_yaw: float) -> tuple[float, float]:
     """The ``Robot`` waypoint of a robot standing at ``robot_xy`` facing ``robot_yaw``."""
     return (robot_xy[0] + ROBOT_MARKER_M * math.cos(robot_yaw), robot_xy[1] + ROBOT_MARKER_M * math.sin(robot_yaw))
