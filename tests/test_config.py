@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from socialdqn_agent.config import ConfigError, build_config, preset_names
+from sim_human.config import SimConfig
+from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
 
 
 def test_both_presets_exist_and_validate() -> None:
@@ -59,3 +60,16 @@ def test_bad_values_fail_with_a_reason(override: str, message: str) -> None:
 def test_unknown_preset() -> None:
     with pytest.raises(ConfigError, match="unknown preset"):
         build_config("nope")
+
+
+def test_a_run_config_that_names_no_world_is_from_before_the_calibration() -> None:
+    """Run folders written before 2026-12-16 hold no room_scale or idle_action_rule: they evaluate and
+    resume in the 20 x 12 m hall with the old rule; the presets name the calibrated world."""
+    old = TrainConfig.from_dict({"preset": "fast", "env": {"max_steps": 25}})
+    assert (old.env.room_scale, old.env.idle_action_rule) == (1.0, "robot_last")
+    for preset in preset_names():
+        config = build_config(preset)
+        assert (config.env.room_scale, config.env.idle_action_rule) == (0.5, "reacted")
+        assert config.raw["env"]["room_scale"] == 0.5  # written into the run's config.yaml
+    assert build_config("fast", ["env.room_scale=1.0"]).env.room_scale == 1.0
+    assert SimConfig().room_scale == 0.5 and SimConfig().idle_action_rule == "reacted"  # the live node's world

@@ -29,6 +29,9 @@ def _p(section: str, key: str) -> Any:
 _HUMAN = "human_AvatarBehaviors_1b1af88"
 IDLE_ACTION_RULES = ("reacted", "robot_last")  # what a human perceives between robot actions (SimHuman)
 ROBOT_PLACEMENT_MODES = ("fixed", "random")  # where the robot stands each episode (SocialEnv.reset_world)
+# The world of a run config that names neither: every run before 2026-12-16 (the rule fix and the
+# calibration), so an older run folder evaluates and resumes in the world it was trained in
+PRE_CALIBRATION_WORLD = {"room_scale": 1.0, "idle_action_rule": "robot_last"}
 _FACE = "face_detection_EventDetector_1b1af88"
 _ROBOT = "robot_RobotInteraction_2917947b"
 _CAPTURE = "camera_capture_ConfigureSaveImage_RLAgent"

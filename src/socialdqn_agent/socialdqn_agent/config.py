@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from sim_human.config import SimConfig, dataclass_from_dict
+from sim_human.config import PRE_CALIBRATION_WORLD, SimConfig, dataclass_from_dict
 from sim_human.reward import RewardTable
 from sim_human.styles import TRAINING_STYLES
 
@@ -137,7 +137,7 @@ class TrainConfig:
         if unknown:
             raise ConfigError(f"unknown top-level key(s): {', '.join(unknown)}")
         try:
-            env = SimConfig.from_dict(data.get("env"))
+            env = SimConfig.from_dict({**PRE_CALIBRATION_WORLD, **(data.get("env") or {})})
             rewards = RewardTable.from_dict(data.get("rewards"))
         except (TypeError, ValueError) as error:
             raise ConfigError(str(error)) from error

@@ -11,6 +11,8 @@ device: auto
 env:
   max_steps: 25
   num_emotion_classes: 4
+  room_scale: 0.5            # the calibrated 10 x 6 m hall (docs/simulator.md); 1.0: runs before 2026-12-16
+  idle_action_rule: reacted  # robot_last: the perceived-action rule before 2026-12-16
   camera_style: randomized   # flat | randomized (heldout is for evaluation only)
 rewards:
   hs_success: 1.0

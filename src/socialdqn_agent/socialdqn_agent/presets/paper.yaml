@@ -8,6 +8,8 @@ device: auto          # auto | cpu | cuda
 env:                  # sim_human.config.SimConfig fields
   max_steps: 25
   num_emotion_classes: 4
+  room_scale: 0.5            # the calibrated 10 x 6 m hall (docs/simulator.md); 1.0: runs before 2026-12-16
+  idle_action_rule: reacted  # robot_last: the perceived-action rule before 2026-12-16
 rewards:              # paper Table 1
   hs_success: 1.0
   hs_fail: -0.2
