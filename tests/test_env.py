@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import random
 from collections import Counter
 from collections.abc import Callable
@@ -216,3 +217,20 @@ def test_step_outcome_by_hand(action: str, touch: bool, gaze: bool, step: int, e
 def test_step_outcome_refuses_an_unknown_action() -> None:
     with pytest.raises(ValueError, match="dance"):
         step_outcome(RewardTable(), "dance", False, False, 1, 25)
+
+
+def test_the_old_world_is_bitwise_the_one_before_the_calibration() -> None:
+    """``room_scale`` 1.0 with ``idle_action_rule`` robot_last replays the world of every run before
+    2026-12-16: 600 random steps (frames, labels, rewards, poses) digest to what that code gave."""
+    digest = hashlib.sha256()
+    env = SocialEnv(SimConfig(room_scale=1.0, idle_action_rule="robot_last"))
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(600):
+        obs, reward, terminated, truncated, _ = env.step(int(rng.integers(4)))
+        digest.update(obs["frames"].tobytes())
+        digest.update(obs["emotion"].tobytes())
+        digest.update(repr((reward, terminated, truncated, env.human.xy, env.robot.head_yaw)).encode())
+        if terminated or truncated:
+            env.reset()
+    assert digest.hexdigest()[:16] == "75469355d623c772"  # computed with the code of be26549
