@@ -51,7 +51,8 @@ def measure(config: SimConfig, policy: str, runs: int, steps: int, seed: int) ->
     original = SimHuman._draw
 
     def counting_draw(human: SimHuman, perceived, robot):
-        draws[human.distance_band(robot)] += 1
+        if perceived is not None:  # "no action" never reaches the tables
+            draws[human.distance_band(robot)] += 1
         return original(human, perceived, robot)
 
     SimHuman._draw = counting_draw

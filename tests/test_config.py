@@ -72,4 +72,6 @@ def test_a_run_config_that_names_no_world_is_from_before_the_calibration() -> No
         assert (config.env.room_scale, config.env.idle_action_rule) == (0.5, "reacted")
         assert config.raw["env"]["room_scale"] == 0.5  # written into the run's config.yaml
     assert build_config("fast", ["env.room_scale=1.0"]).env.room_scale == 1.0
+    named_one = TrainConfig.from_dict({"env": {"room_scale": 1.0}})  # names the world: the rest is today's
+    assert (named_one.env.room_scale, named_one.env.idle_action_rule) == (1.0, "reacted")
     assert SimConfig().room_scale == 0.5 and SimConfig().idle_action_rule == "reacted"  # the live node's world

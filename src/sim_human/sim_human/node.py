@@ -20,7 +20,7 @@ from socialdqn_msgs.runtime import StartupError, declare, run_node
 from std_msgs.msg import Bool, String
 
 from sim_human.camera import IMAGE_ENCODINGS, image_fields
-from sim_human.config import SimConfig
+from sim_human.config import IDLE_ACTION_RULES, ROBOT_PLACEMENT_MODES, SimConfig
 from sim_human.live import LiveSim
 from sim_human.styles import FLAT, STYLES
 from sim_human.tables import EMOTION_GROUPS
@@ -40,6 +40,12 @@ class SimHumanNode(Node):
         override = declare(self, "emotion_override", "", f"force every human's group: {EMOTION_GROUPS} or ''")
         alternate = declare(self, "alternate_neutral_hsclose", False, "use the alternate Neutral HSClose row")
         style = declare(self, "camera_style", FLAT, f"how the camera draws the world: one of {STYLES}")
+        world = SimConfig()  # the calibrated world by default; the old one: room_scale 1.0, idle_action_rule robot_last
+        room_scale = declare(self, "room_scale", world.room_scale, "the hall's size (docs/simulator.md)")
+        idle_rule = declare(self, "idle_action_rule", world.idle_action_rule,
+                            f"what the human perceives between robot actions: one of {IDLE_ACTION_RULES}")
+        placement = declare(self, "robot_placement", world.robot_placement,
+                            f"where the robot stands each episode: one of {ROBOT_PLACEMENT_MODES}")
         if self.rate <= 0:
             raise StartupError(f"sim_human: rate must be > 0, not {self.rate}")
         if self.encoding not in ENCODINGS:
@@ -48,7 +54,9 @@ class SimHumanNode(Node):
             raise StartupError(f"sim_human: camera_reliability must be reliable or best_effort, not {camera_qos!r}")
         try:
             config = SimConfig.from_dict({"emotion_override": override or None,
-                                          "alternate_neutral_hsclose": alternate, "camera_style": style})
+                                          "alternate_neutral_hsclose": alternate, "camera_style": style,
+                                          "room_scale": float(room_scale), "idle_action_rule": idle_rule,
+                                          "robot_placement": placement})
             self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
         except (TypeError, ValueError) as error:
             raise StartupError(f"sim_human: {error}") from error
@@ -69,7 +77,8 @@ class SimHumanNode(Node):
         self._ticks_done = 0
         self.create_timer(max(self.tick_s / self.rate, 0.002), self.on_timer)
         self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {self.encoding}, "
-                               f"{style} style")
+                               f"{style} style, room_scale {config.room_scale:g}, idle_action_rule "
+                               f"{config.idle_action_rule}, robot_placement {config.robot_placement}")
 
     def on_command(self, msg: String) -> None:
         command = parse(RobotCommand, msg.data,

@@ -27,6 +27,7 @@ from rliable import library as rly  # noqa: E402
 from rliable import metrics  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
+from socialdqn_agent.config import saved_env
 from socialdqn_agent.report import moving_stats  # noqa: E402
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, atomic_write_text  # noqa: E402
 
@@ -88,6 +89,7 @@ def load_run(path: str | Path) -> Run:
     if not (run / CONFIG_NAME).exists():
         raise AggregateError(f"{given}: no {CONFIG_NAME}; not a folder written by socialdqn train")
     config = _read_yaml(run / CONFIG_NAME, given)
+    config["env"] = saved_env(config.get("env"))  # the world it was trained in, however the config spells it
     try:
         evaluation = json.loads((run / METRICS_NAME).read_text()) if (run / METRICS_NAME).exists() else {}
     except (OSError, ValueError) as error:

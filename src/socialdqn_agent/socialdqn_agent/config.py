@@ -112,6 +112,15 @@ def _section(cls, values: Any, name: str):
         raise ConfigError(str(error)) from error
 
 
+def saved_env(env: dict[str, Any] | None) -> dict[str, Any]:
+    """A config's ``env`` section as the world it was trained in: one that names neither ``room_scale``
+    nor ``idle_action_rule`` was written before 2026-12-16, in the old world (the presets name both)."""
+    env = dict(env or {})
+    if not set(PRE_CALIBRATION_WORLD) & set(env):
+        env.update(PRE_CALIBRATION_WORLD)
+    return env
+
+
 @dataclass
 class TrainConfig:
     raw: dict[str, Any]
@@ -137,7 +146,7 @@ class TrainConfig:
         if unknown:
             raise ConfigError(f"unknown top-level key(s): {', '.join(unknown)}")
         try:
-            env = SimConfig.from_dict({**PRE_CALIBRATION_WORLD, **(data.get("env") or {})})
+            env = SimConfig.from_dict(saved_env(data.get("env")))
             rewards = RewardTable.from_dict(data.get("rewards"))
         except (TypeError, ValueError) as error:
             raise ConfigError(str(error)) from error

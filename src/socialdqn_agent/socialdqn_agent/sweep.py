@@ -6,7 +6,8 @@ grid is written to ``<out>/sweep.yaml`` first; the same command (or ``socialdqn 
 alone) run again skips finished runs, resumes those with a checkpoint exactly where it was taken,
 and starts the rest afresh. ``ray.init()`` starts a local cluster on this machine's cores (bound to
 127.0.0.1, no dashboard, no usage reports); ``--address`` joins an existing cluster instead, where
-every node must see ``--out`` (a shared file system) and have this package installed.
+every node must see ``--out`` at the same absolute path (a shared file system) and have this package
+installed.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from typing import Any
 import yaml
 from tqdm import tqdm
 
-from socialdqn_agent.checkpoint import CHECKPOINT_NAME, CheckpointError
+from socialdqn_agent.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from socialdqn_agent.config import ConfigError, build_config, preset_names
 from socialdqn_agent.runs import METRICS_NAME, atomic_write_text, read_metrics
 
@@ -81,11 +82,14 @@ def parse_vary(items: list[str]) -> list[tuple[str, list[str]]]:
 def grid(spec: dict[str, Any]) -> list[RunSpec]:
     """Every run of the manifest ``spec``; each is checked by building its config, before anything runs."""
     axes = parse_vary(spec["vary"])
+    if len(set(spec["presets"])) != len(spec["presets"]) or any(len(set(v)) != len(v) for _, v in axes):
+        raise SweepError("each preset and each value of a --vary axis once: two runs would share a folder")
     runs = []
     for preset in spec["presets"]:
         for values in itertools.product(*(vals for _, vals in axes)):
             assignments = [f"{key}={value}" for (key, _), value in zip(axes, values, strict=True)]
-            group = "-".join([preset, *assignments]).replace("/", "_")
+            name = Path(preset).stem if preset.endswith((".yaml", ".yml")) else preset
+            group = "-".join([name, *assignments]).replace("/", "_")
             overrides = (*spec["set"], *assignments)
             for seed in parse_seeds([str(s) for s in spec["seeds"]]):
                 run = RunSpec(group, seed, preset, overrides, spec["episodes"])
@@ -114,10 +118,14 @@ def load_or_write_manifest(out: Path, wanted: dict[str, Any] | None) -> dict[str
 
 
 def state(run_dir: Path) -> str:
-    """done (evaluated), resume (a checkpoint to continue from), or new."""
+    """done (trained to its episodes, then evaluated), resume (a checkpoint to continue from), or new."""
+    if not (run_dir / CHECKPOINT_NAME).exists():
+        return "new"
     if "greedy" in read_metrics(run_dir):
-        return "done"
-    return "resume" if (run_dir / CHECKPOINT_NAME).exists() else "new"
+        data = load_checkpoint(run_dir / CHECKPOINT_NAME)
+        if int(data["train_state"]["episode"]) >= int(data["config"]["episodes"]):
+            return "done"
+    return "resume"
 
 
 def run_one(out: str, run: RunSpec, threads: int) -> dict[str, Any]:
@@ -131,6 +139,9 @@ def run_one(out: str, run: RunSpec, threads: int) -> dict[str, Any]:
     run_dir = Path(out) / run.group / f"seed{run.seed}"
     start = time.perf_counter()
     how = state(run_dir)
+    if how == "done":  # e.g. a task Ray retried after its worker died past the evaluation
+        return {"run": run.name, "how": how, "greedy": read_metrics(run_dir)["greedy"]["mean_return"],
+                "wall_s": 0.0}
     if how == "resume":
         try:
             trainer = resume_run(run_dir)
@@ -206,8 +217,14 @@ def run_sweep(out: Path, runs: list[RunSpec], cpus_per_run: int, progress: bool 
 def _sweep(args: argparse.Namespace) -> int:
     out = Path(args.out).resolve()
     wanted = None
+    if args.address and args.num_cpus:
+        print("socialdqn sweep: error: --num-cpus sizes a local cluster; an existing one (--address) has its own",
+              file=sys.stderr)
+        return 2
     if args.preset or args.seeds or args.vary or args.set or args.episodes is not None:
-        wanted = {"presets": args.preset or ["fast"], "seeds": args.seeds or ["0"], "vary": args.vary,
+        # a preset given as a file is named absolutely: the Ray workers may run in another folder
+        presets = [str(Path(p).resolve()) if Path(p).is_file() else p for p in args.preset or ["fast"]]
+        wanted = {"presets": presets, "seeds": args.seeds or ["0"], "vary": args.vary,
                   "set": args.set, "episodes": args.episodes}
     try:
         if wanted is not None:

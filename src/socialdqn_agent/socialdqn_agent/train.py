@@ -107,8 +107,10 @@ class Trainer:
         self.episode, self.global_step = int(state["episode"]), int(state["global_step"])
         self.wall_offset = float(state["wall_s"])
         self.env.rng.setstate(state["env_rng"])
-        if "renderer" in state:  # older checkpoints: a randomized style then resumes on a fresh stream
+        if "renderer" in state:
             self.env.renderer.set_state(state["renderer"])
+        else:  # an older checkpoint: a stream of its own, seeded from the world's, so the resume repeats
+            self.env.renderer.seed(random.Random(repr(state["env_rng"])).randrange(2**32))
         self.rng.bit_generator.state = state["actor_rng"]
         torch.set_rng_state(state["torch_rng"])
         random.setstate(state["python_rng"])
