@@ -4,6 +4,7 @@ killed sweep resumed, each run an ordinary, resumable run folder."""
 from __future__ import annotations
 
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -13,7 +14,7 @@ import pytest
 import yaml
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint
 from socialdqn_agent.config import build_config
-from socialdqn_agent.sweep import SweepError, grid, load_or_write_manifest, parse_seeds, parse_vary
+from socialdqn_agent.sweep import SweepError, grid, load_or_write_manifest, parse_seeds, parse_vary, state
 from socialdqn_agent.train import start_run
 
 BIN = Path(sys.executable).parent
@@ -43,6 +44,9 @@ def test_the_grid_is_presets_by_axes_by_seeds_and_checked_before_anything_runs(t
                  "episodes": 2})
     assert [run.name for run in runs] == [f"{preset}-social={value}/seed{seed}" for preset in ("fast", "paper")
                                           for value in ("true", "false") for seed in (3, 4)]
+    for twice in ({"presets": ["fast", "fast"], "vary": []}, {"presets": ["fast"], "vary": ["social=true,true"]}):
+        with pytest.raises(SweepError, match="two runs would share a folder"):
+            grid({"seeds": [0], "set": [], "episodes": 2, **twice})
     with pytest.raises(SweepError, match=r"fast-learner\.loss=l1/seed0: .*loss must be mse or huber"):
         grid({"presets": ["fast"], "seeds": [0], "vary": ["learner.loss=l1"], "set": [], "episodes": None})
     spec = {"presets": ["fast"], "seeds": [0], "vary": [], "set": [], "episodes": 2}
@@ -61,6 +65,8 @@ def test_a_sweep_on_ray_trains_evaluates_and_resumes_a_killed_one(tmp_path: Path
     first.config.episodes = 2
     first.train(progress=False)
     early = log_rows(killed)
+    (killed / "metrics.json").write_text(json.dumps({"greedy": {"mean_return": 0.0}}))  # evaluated half-way
+    assert state(killed) == "resume"  # still short of its 4 episodes
     overrides = [arg for item in TINY for arg in ("--set", item)]
 
     done = sweep("--out", out, "--seeds", "0-1", "--episodes", 4, *overrides)
