@@ -22,7 +22,7 @@ from std_msgs.msg import Bool, String
 from sim_human.camera import IMAGE_ENCODINGS, image_fields
 from sim_human.config import IDLE_ACTION_RULES, ROBOT_PLACEMENT_MODES, SimConfig
 from sim_human.live import LiveSim
-from sim_human.styles import FLAT, STYLES
+from sim_human.styles import RANDOMIZED, STYLES
 from sim_human.tables import EMOTION_GROUPS
 
 ENCODINGS = tuple(IMAGE_ENCODINGS)
@@ -39,7 +39,7 @@ class SimHumanNode(Node):
         seed = declare(self, "seed", 0, "random seed of the simulated humans")
         override = declare(self, "emotion_override", "", f"force every human's group: {EMOTION_GROUPS} or ''")
         alternate = declare(self, "alternate_neutral_hsclose", False, "use the alternate Neutral HSClose row")
-        style = declare(self, "camera_style", FLAT, f"how the camera draws the world: one of {STYLES}")
+        style = declare(self, "camera_style", RANDOMIZED, f"how the camera draws the world: one of {STYLES}")
         world = SimConfig()  # the calibrated world by default; the old one: room_scale 1.0, idle_action_rule robot_last
         room_scale = declare(self, "room_scale", world.room_scale, "the hall's size (docs/simulator.md)")
         idle_rule = declare(self, "idle_action_rule", world.idle_action_rule,
