@@ -74,7 +74,7 @@ def main() -> int:
             print(f"| {name} | {style}{' (trained)' if style == own else ''} | {' | '.join(cells)} | {kept} |")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")  # the trained style first, as evaluated
-    figure, axis = plt.subplots(figsize=(8, 4))
+    figure, axis = plt.subplots(figsize=(max(8.0, 0.9 * sum(len(v) for v in results.values())), 4))
     labels, width = [], 0.8 / len(POLICIES)
     bars = [(name, style) for name, by_style in results.items() for style in by_style]
     for k, policy in enumerate(POLICIES):
