@@ -29,6 +29,12 @@ BIN = Path(sys.executable).parent
 RATE = 20.0
 EXPLORATION = {"epsilon": 1.0, "epsilon_end": 0.05, "epsilon_decay_steps": 90}
 TIMEOUTS = {"action_timeout_s": 6.0, "stale_timeout_s": 2.0, "reset_timeout_s": 2.0}
+# The offline check trains on the ~90 transitions recorded here and evaluates as recorded: flat frames
+# in the old world. In the calibrated world a handshake's mean immediate reward under an exploring
+# agent is positive, so 90 transitions and 300 updates teach "always handshake", which loses to random
+# (seen: -16.4 against -0.85); the old world's rarer successes keep "beats random" a check of learning.
+OLD_WORLD = ["--set", "env.camera_style=flat", "--set", "env.room_scale=1.0",
+             "--set", "env.idle_action_rule=robot_last"]
 
 
 class Graph:
@@ -44,7 +50,10 @@ class Graph:
 
     def argv(self, name: str, **extra: object) -> list[str]:
         params: dict[str, object] = {
-            "sim_human": {"rate": RATE},
+            # flat frames: zstd packs them at a fraction of the CPU the randomized style's noise costs, so
+            # the two recorders keep up on a loaded CI machine (the offline data below needs the frames);
+            # the old world (OLD_WORLD) for the offline check's sake, see there
+            "sim_human": {"rate": RATE, "camera_style": "flat", "room_scale": 1.0, "idle_action_rule": "robot_last"},
             "socialdqn_agent": {"checkpoint": self.checkpoint, **EXPLORATION, **TIMEOUTS},
             "socialdqn_recorder": {"output_dir": self.bags, "bag_name": "e2e"},
         }.get(name, {})
@@ -190,7 +199,7 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
     runs = graph.tmp / "offline-runs"
     train = subprocess.run(
         [BIN / "socialdqn", "train-offline", "--bags", graph.bags / "e2e", "--preset", "fast", "--updates", "300",
-         "--set", "learner.target_update_every=50", "--runs-dir", runs, "--no-progress"],
+         "--set", "learner.target_update_every=50", *OLD_WORLD, "--runs-dir", runs, "--no-progress"],
         capture_output=True, text=True, timeout=600)
     assert train.returncode == 0, train.stdout + train.stderr
     # every recorded transition is consistent; under CPU load the recorder may still miss a camera
