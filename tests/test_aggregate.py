@@ -256,3 +256,20 @@ def test_cli_error_exits_2_naming_the_folder(tmp_path: Path, capsys: pytest.Capt
     bad = make_run(tmp_path, "unevaluated", 0, None)
     assert socialdqn(["aggregate", str(bad), "--no-progress"]) == 2
     assert f"socialdqn evaluate {bad}" in capsys.readouterr().err
+
+
+def test_configs_read_as_training_reads_them_group_together(tmp_path: Path) -> None:
+    """A run from before a field existed (no env.camera_style: the default, flat) and one naming the
+    default, and an old-world run spelled by omission and one spelled out, each form one group."""
+    named = make_run(tmp_path, "named", 0, 1.0, env__camera_style="flat", learner__augment="none")
+    omitted = make_run(tmp_path, "omitted", 1, 2.0, learner__augment="none")
+    config = yaml.safe_load((omitted / "config.yaml").read_text())
+    del config["env"]["camera_style"]
+    for key in ("room_scale", "idle_action_rule"):  # written before the calibration: the old world ...
+        del config["env"][key]
+    (omitted / "config.yaml").write_text(yaml.safe_dump(config))
+    old = make_run(tmp_path, "old", 2, 3.0, env__camera_style="flat", learner__augment="none",  # ... spelled out
+                   env__room_scale=1.0, env__idle_action_rule="robot_last")
+    groups = aggregate([named, omitted, old], reps=100)["groups"]
+    assert [g["n"] for g in groups] == [1, 2]  # the omitted run is of the old world, like "old"
+    assert groups[1]["seeds"] == [1, 2]

@@ -12,7 +12,7 @@ import json
 import os
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ from rliable import library as rly  # noqa: E402
 from rliable import metrics  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from socialdqn_agent.config import saved_env
+from socialdqn_agent.config import ConfigError, TrainConfig
 from socialdqn_agent.report import moving_stats  # noqa: E402
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, atomic_write_text  # noqa: E402
 
@@ -80,6 +80,20 @@ def _read_returns(path: Path, run: Path) -> np.ndarray:
         raise AggregateError(f"{run}: cannot read {path.name}: {error!r}") from error
 
 
+def _resolved(config: dict[str, Any], run: Path) -> dict[str, Any]:
+    """The config with every section as training read it (defaults filled in, the world it was trained
+    in), so runs that spell one configuration differently, e.g. from before a field existed, group together."""
+    try:
+        read = TrainConfig.from_dict(config)
+    except ConfigError as error:
+        raise AggregateError(f"{run}: {CONFIG_NAME} is not a usable training config: {error}") from error
+    sections = {"env": read.env.to_dict(), "rewards": asdict(read.rewards), "learner": asdict(read.learner),
+                "replay": asdict(read.replay), "updates": asdict(read.updates), "exploration": asdict(read.exploration),
+                "evaluation": asdict(read.evaluation), "offline": asdict(read.offline)}
+    return {**config, **sections, "preset": read.preset, "social": read.social, "episodes": read.episodes,
+            "checkpoint_every": read.checkpoint_every}
+
+
 def load_run(path: str | Path) -> Run:
     """A run folder's config, greedy (and random) evaluation and training returns; refused if not evaluated."""
     given = Path(path)
@@ -89,7 +103,7 @@ def load_run(path: str | Path) -> Run:
     if not (run / CONFIG_NAME).exists():
         raise AggregateError(f"{given}: no {CONFIG_NAME}; not a folder written by socialdqn train")
     config = _read_yaml(run / CONFIG_NAME, given)
-    config["env"] = saved_env(config.get("env"))  # the world it was trained in, however the config spells it
+    config = _resolved(config, given)
     try:
         evaluation = json.loads((run / METRICS_NAME).read_text()) if (run / METRICS_NAME).exists() else {}
     except (OSError, ValueError) as error:
