@@ -23,7 +23,6 @@ from sim_human.emotions import NO_FACE
 from sim_human.env import SocialEnv
 from sim_human.human import SimHuman
 from sim_human.robot import ACTIONS
-from sim_human.world import distance
 from socialdqn_agent.evaluate import EVAL_SEED_OFFSET
 from tqdm import tqdm
 
@@ -36,12 +35,6 @@ def scripted_action(env: SocialEnv) -> int:
         return ACTIONS.index("wait")
     band = human.distance_band(robot)
     return ACTIONS.index({"close": "handshake", "middle": "wave", "far": "look"}[band])
-
-
-def band_of(env: SocialEnv, metres: float) -> str:
-    if metres <= env.config.close_distance_m:
-        return "close"
-    return "middle" if metres <= env.config.far_distance_m else "far"
 
 
 def measure(config: SimConfig, policy: str, runs: int, steps: int, seed: int) -> dict:
@@ -70,7 +63,7 @@ def measure(config: SimConfig, policy: str, runs: int, steps: int, seed: int) ->
                 no_face_states += all(label == NO_FACE for label in env.frame_labels)
                 robot, human = env.robot, env.human
                 if env.camera.in_view(robot.head_yaw, robot.xy, robot.yaw, human.xy):
-                    visible[band_of(env, distance(human.xy, robot.xy))] += 1
+                    visible[human.distance_band(robot)] += 1
                 if terminated or truncated:
                     env.reset()
             returns.append(total)

@@ -55,7 +55,7 @@ class SimHumanNode(Node):
         try:
             config = SimConfig.from_dict({"emotion_override": override or None,
                                           "alternate_neutral_hsclose": alternate, "camera_style": style,
-                                          "room_scale": float(room_scale), "idle_action_rule": idle_rule,
+                                          "room_scale": room_scale, "idle_action_rule": idle_rule,
                                           "robot_placement": placement})
             self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
         except (TypeError, ValueError) as error:

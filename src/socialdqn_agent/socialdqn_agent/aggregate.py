@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -28,7 +27,7 @@ from rliable import metrics  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from socialdqn_agent.config import ConfigError, TrainConfig
-from socialdqn_agent.report import moving_stats  # noqa: E402
+from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, atomic_write_text  # noqa: E402
 
 IGNORED_KEYS = ("seed", "git_commit", "device")  # vary between seeds of one configuration, change nothing learned
@@ -269,15 +268,6 @@ def format_table(result: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, format="png", dpi=90)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
-
-
 def plot_intervals(result: dict[str, Any], path: Path) -> Path:
     groups = result["groups"]
     fig, axes = plt.subplots(1, 2, figsize=(10, 1.2 + 0.5 * len(groups)), sharey=True)
@@ -290,7 +280,7 @@ def plot_intervals(result: dict[str, Any], path: Path) -> Path:
         ax.grid(alpha=0.3, axis="x")
     axes[0].set_yticks(y, [f"{g['label']} (n={g['n']})" for g in groups])
     axes[0].invert_yaxis()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_curves(result: dict[str, Any], path: Path) -> Path:
@@ -305,7 +295,7 @@ def plot_curves(result: dict[str, Any], path: Path) -> Path:
     if ax.lines:
         ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def write_outputs(result: dict[str, Any], out: Path) -> list[Path]:

@@ -7,6 +7,7 @@ Fig. 8: action proportions per emotion group over training. Fig. 9: greedy vs ra
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 
 import matplotlib
@@ -58,7 +59,7 @@ def plot_returns(rows, out: Path, window: int = WINDOW) -> Path:
     ax.set(xlabel="episode", ylabel="episode return", title="Fig. 7A: return during training")
     ax.legend(loc="lower right")
     ax.grid(alpha=0.3)
-    return _save(fig, out / "fig7a_return.png")
+    return save_figure(fig, out / "fig7a_return.png")
 
 
 def plot_returns_per_group(rows, out: Path, window: int = WINDOW) -> Path:
@@ -72,7 +73,7 @@ def plot_returns_per_group(rows, out: Path, window: int = WINDOW) -> Path:
     ax.set(xlabel="episode", ylabel="episode return", title="Fig. 7B: return per emotion group")
     ax.legend(loc="lower right")
     ax.grid(alpha=0.3)
-    return _save(fig, out / "fig7b_return_per_group.png")
+    return save_figure(fig, out / "fig7b_return_per_group.png")
 
 
 def plot_action_proportions(rows, out: Path, window: int = WINDOW) -> Path:
@@ -91,7 +92,7 @@ def plot_action_proportions(rows, out: Path, window: int = WINDOW) -> Path:
     if rows:
         axes[-1].legend(*axes[0].get_legend_handles_labels(), loc="upper right", fontsize=8)
     fig.suptitle("Fig. 8: action proportions per emotion group during training")
-    return _save(fig, out / "fig8_actions_per_group.png")
+    return save_figure(fig, out / "fig8_actions_per_group.png")
 
 
 def plot_evaluation(metrics: dict, out: Path) -> Path | None:
@@ -113,13 +114,16 @@ def plot_evaluation(metrics: dict, out: Path) -> Path | None:
     ax_c.set_xticks(x + width * (len(policies) - 1) / 2, [k.replace("_", "\n") for k in keys])
     ax_c.set(ylabel="count (all runs)", title="Fig. 9B: successes and failures")
     ax_c.legend()
-    return _save(fig, out / "fig9_greedy_vs_random.png")
+    return save_figure(fig, out / "fig9_greedy_vs_random.png")
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Lay out, write atomically (a temporary file renamed over ``path``) and close a figure."""
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    tmp = path.with_name(f".{path.name}.tmp")
+    fig.savefig(tmp, format="png", dpi=90)
     plt.close(fig)
+    os.replace(tmp, path)
     return path
 
 
@@ -136,7 +140,7 @@ def plot_offline(rows, metrics: dict, out: Path) -> Path:
     actions = metrics.get("offline", {}).get("actions", {})
     ax_actions.bar(list(ACTIONS), [actions.get(a, 0) for a in ACTIONS], color="tab:gray")
     ax_actions.set(title=f"dataset: {metrics.get('offline', {}).get('used', 0)} transitions", ylabel="count")
-    return _save(fig, out / "offline_training.png")
+    return save_figure(fig, out / "offline_training.png")
 
 
 def make_report(run_dir: Path) -> list[Path]:

@@ -49,6 +49,7 @@ class RunSpec:
 
     @property
     def name(self) -> str:
+        """Also the run folder's path under the sweep folder."""
         return f"{self.group}/seed{self.seed}"
 
 
@@ -136,7 +137,7 @@ def run_one(out: str, run: RunSpec, threads: int) -> dict[str, Any]:
     from socialdqn_agent.train import resume_run, start_run
 
     torch.set_num_threads(threads)
-    run_dir = Path(out) / run.group / f"seed{run.seed}"
+    run_dir = Path(out) / run.name
     start = time.perf_counter()
     how = state(run_dir)
     if how == "done":  # e.g. a task Ray retried after its worker died past the evaluation
@@ -189,7 +190,7 @@ def run_sweep(out: Path, runs: list[RunSpec], cpus_per_run: int, progress: bool 
     import ray
     from ray.exceptions import RayError
 
-    states = {run: state(out / run.group / f"seed{run.seed}") for run in runs}
+    states = {run: state(out / run.name) for run in runs}
     todo = [run for run in runs if states[run] != "done"]
     print(f"sweep {out}: {len(runs)} runs, {len(runs) - len(todo)} done, {len(todo)} to run "
           f"({sum(states[run] == 'resume' for run in todo)} from a checkpoint)")
@@ -236,7 +237,7 @@ def _sweep(args: argparse.Namespace) -> int:
         return 2
     if args.dry_run:
         for run in runs:
-            print(f"{run.name}: {state(out / run.group / f'seed{run.seed}')}")
+            print(f"{run.name}: {state(out / run.name)}")
         return 0
     start_ray(args.address, args.num_cpus)
     results = run_sweep(out, runs, args.cpus_per_run, progress=not args.no_progress)
