@@ -24,8 +24,9 @@ def test_make_test_runs_the_browser_set_up_before_pytest() -> None:
 def test_without_root_or_sudo_it_stops_at_once_with_the_command_to_run(tmp_path) -> None:
     env = {"PATH": "/usr/bin:/bin", "CHROMIUM": str(tmp_path / "no-chromium"), "CHROMEDRIVER": "/usr/bin/env"}
     started = time.monotonic()
-    result = subprocess.run([shutil.which("runuser"), "-u", "nobody", "--", "bash", str(SCRIPT)], env=env,
-                            capture_output=True, text=True, timeout=30)
+    # the script on stdin: nobody may not be able to read a checkout under a root-only folder (mktemp -d)
+    result = subprocess.run([shutil.which("runuser"), "-u", "nobody", "--", "bash", "-s"], env=env,
+                            input=SCRIPT.read_text(), capture_output=True, text=True, timeout=30)
     assert result.returncode == 1
     assert "run: sudo apt-get update && sudo apt-get install -y chromium chromium-driver" in result.stderr
     assert "make test: installing" not in result.stderr and time.monotonic() - started < 10
