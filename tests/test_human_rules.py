@@ -1,4 +1,4 @@
-"""One test per gating, decision, reaction, face and robot-focus rule of ``simdrlsr-human-model.md``."""
+"""One test per gating, decision, reaction, face and robot-focus rule of ``docs/human-model.md``."""
 
 from __future__ import annotations
 

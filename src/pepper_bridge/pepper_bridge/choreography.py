@@ -17,7 +17,7 @@ from typing import Any
 from pepper_bridge.body import HEAD, NaoqiBody, choreography
 from pepper_bridge.social_events import SocialEvents
 
-MAX_OFFER_WINDOW_S = 10.0  # the offer is time-boxed (pepper-naoqi.md §6: 5 s is the reference)
+MAX_OFFER_WINDOW_S = 10.0  # the offer is time-boxed (docs/pepper.md §6: 5 s is the reference)
 
 
 @dataclass(frozen=True)

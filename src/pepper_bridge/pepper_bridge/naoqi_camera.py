@@ -1,6 +1,6 @@
 """naoqi_camera node: Pepper's top camera through ALVideoDevice, for robots without naoqi_driver2.
 
-naoqi_driver2 has no confirmed Jazzy binary (pepper-naoqi.md §1). This node publishes what it
+naoqi_driver2 has no confirmed Jazzy binary (``docs/pepper.md`` §1). This node publishes what it
 would (``/camera/front/image_raw``, rgb8 at 10 fps, frame ``CameraTop_optical_frame``, reliable
 depth 10) from ``ALVideoDevice.getImageRemote``, over the same reconnecting qi link as the bridge,
 and unsubscribes the camera on exit (NAOqi allows 6 subscriptions per name). ``resolution: vga``

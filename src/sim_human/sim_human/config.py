@@ -1,5 +1,5 @@
 """Simulator configuration: SimDRLSR's C# defaults (from ``data/parameters.json``) plus our choices
-for the values the sources leave open (``simdrlsr-human-model.md`` §10), all overridable."""
+for the values the sources leave open (``docs/human-model.md`` §10), all overridable."""
 
 from __future__ import annotations
 

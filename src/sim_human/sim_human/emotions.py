@@ -1,6 +1,6 @@
 """Emotion labels: per-frame Ekman labels, their groupings into 2, 4 or 8 classes, and the majority.
 
-The 4-class grouping is the reference one (``socialdqn-reference.md`` §1): positive = happiness
+The 4-class grouping is the reference one (``docs/reference-implementation.md`` §1): positive = happiness
 (enjoyment) and surprise; negative = anger, disgust, fear, sadness; neutral = neutral and unknown.
 """
 

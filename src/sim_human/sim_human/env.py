@@ -156,8 +156,9 @@ class SocialEnv(gym.Env):
                                           human.head_forward(robot), human.group))
 
     def face_label(self) -> str:
-        """§6: the group's Ekman label if the face is turned to the robot and in view, and then under 12 m
-        (``face_labels: distance``) or found as often as the robot's detector finds such a face (``recall``)."""
+        """``docs/human-model.md`` §6: the group's Ekman label if the face is turned to the robot and in view,
+        and then under 12 m (``face_labels: distance``) or found as often as the robot's detector finds such a
+        face (``recall``)."""
         human, robot = self.human, self.robot
         if not (human.faces(robot) and self.camera.in_view(robot.head_yaw, robot.xy, robot.yaw, human.xy)):
             return NO_FACE

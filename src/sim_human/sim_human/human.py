@@ -1,6 +1,6 @@
 """The simulated human (SimDRLSR ``AvatarBehaviors.cs``): scripted tasks plus table-driven reactions.
 
-Every rule cites ``simdrlsr-human-model.md``. Per tick, a running reaction advances; otherwise the
+Every rule cites ``docs/human-model.md`` by section. Per tick, a running reaction advances; otherwise the
 human evaluates a reaction (gating §2, decision §4) and only if none is queued does its task advance.
 """
 

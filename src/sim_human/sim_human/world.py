@@ -1,7 +1,7 @@
 """The room: robot pose, named waypoints, the human's scripted route and spawn points.
 
 SimDRLSR's ``Library.unity`` geometry is not published, so this is the recommended stand-in of
-``simdrlsr-human-model.md`` §10: a 20 x 12 m hall, the robot at one end facing in (+x), waypoints
+``docs/human-model.md`` §10: a 20 x 12 m hall, the robot at one end facing in (+x), waypoints
 1-15 m away, a ``bernadette.txt``-like loop that passes the ``Robot`` marker 1 m in front of it.
 """
 

@@ -1,4 +1,5 @@
-"""The paper's evaluation protocol (§6.3), scripted instead of repeated by hand (flaw 13).
+"""The paper's evaluation protocol (paper §6.3; ``docs/reference-implementation.md`` §3), scripted
+instead of repeated by hand (flaw 13 of ``docs/reference-implementation.md`` §5).
 
 Each run is ``steps`` consecutive steps with the environment reset on episode end. As in the paper
 the -1 time-out reward is left out of the return (``mean_return``); the return with it is reported

@@ -1,5 +1,5 @@
 # Pepper's joint limits and the four actions' keyframes, as the reference ran them on NAOqi 2.5
-# (shared/reference/pepper-naoqi.md §2 and §7: SocialDQN pepperHRI.py, MDQN robot_actions.py).
+# (docs/pepper.md §2 and §7: SocialDQN pepperHRI.py, MDQN robot_actions.py).
 # Radians; negative HeadPitch = up; the left arm mirrors the right. The bridge clamps every joint
 # target to these limits, narrowed further by what the robot's ALMotion.getLimits reports.
 joint_limits:

@@ -1,5 +1,5 @@
 # The reference run of the SocialDQN paper (results/20220209_201938/hyperparams.py, run 20220214_052339),
-# with the fixes of socialdqn-reference.md §5: target copied at start, BatchNorm synced, truncation bootstraps.
+# with the fixes of docs/reference-implementation.md §5: target copied at start, BatchNorm synced, truncation bootstraps.
 preset: paper
 seed: 0
 episodes: 15000
