@@ -1,5 +1,6 @@
 """Learner throughput at batch 64 against the bare network compute it wraps; ``--augment shift``
-adds the cost of DrQ's random shift per update, timed alternately with the plain update."""
+adds the cost of DrQ's random shift per update, and ``--precision bf16`` the bf16-autocast update,
+each timed alternately with the plain fp32 update so that load changes hit both alike."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import time
 
 import torch
 from _common import fill_replay, machine, median_time
-from socialdqn_agent.learner import AUGMENTS, DQNLearner, LearnerConfig, random_shifts, shift_frames
+from socialdqn_agent.learner import AUGMENTS, PRECISIONS, DQNLearner, LearnerConfig, random_shifts, shift_frames
 from socialdqn_agent.replay import ReplayBuffer
 
 
@@ -20,6 +21,8 @@ def main() -> None:
     parser.add_argument("--transitions", type=int, default=3000)
     parser.add_argument("--augment", choices=AUGMENTS, default="none",
                         help="shift: also time updates with learner.augment=shift (the default augment_pad)")
+    parser.add_argument("--precision", choices=PRECISIONS, default="fp32",
+                        help="bf16: also time updates with learner.precision=bf16")
     args = parser.parse_args()
     torch.manual_seed(0)
     buffer = ReplayBuffer(args.transitions, seed=0)
@@ -55,20 +58,33 @@ def main() -> None:
     print(f"acting (one state, eval mode): {act_s * 1e3:.2f} ms")
     if args.augment == "shift":
         augment_cost(learner, buffer, args.batch, args.repeats)
+    if args.precision == "bf16":
+        bf16 = DQNLearner(LearnerConfig(batch_size=args.batch, precision="bf16"), device="cpu")
+        times = alternate_updates({"fp32": learner, "bf16": bf16}, buffer, args.batch, args.repeats)
+        print(f"batch {args.batch}, precision bf16: update {times['bf16'] * 1e3:.0f} ms vs "
+              f"{times['fp32'] * 1e3:.0f} ms in fp32 ({times['fp32'] / times['bf16']:.2f}x)")
+
+
+def alternate_updates(learners: dict[str, DQNLearner], buffer: ReplayBuffer, batch_size: int,
+                      repeats: int) -> dict[str, float]:
+    """Median update time of each learner, one update of each per repeat, after two warm-up rounds."""
+    times: dict[str, list[float]] = {name: [] for name in learners}
+    for repeat in range(repeats + 2):
+        for name, learner in learners.items():
+            batch = buffer.sample(batch_size)
+            start = time.perf_counter()
+            learner.update(batch)
+            if repeat >= 2:
+                times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(values) for name, values in times.items()}
 
 
 def augment_cost(plain: DQNLearner, buffer: ReplayBuffer, batch_size: int, repeats: int) -> None:
     """Plain and shifted updates alternate (one of each per repeat) so load changes hit both alike."""
     config = LearnerConfig(batch_size=batch_size, augment="shift")
     augmented = DQNLearner(config, device="cpu")
-    times: dict[str, list[float]] = {"none": [], "shift": []}
-    for repeat in range(repeats + 2):
-        for name, learner in (("none", plain), ("shift", augmented)):
-            start = time.perf_counter()
-            learner.update(buffer.sample(batch_size))
-            if repeat >= 2:  # warm-up
-                times[name].append(time.perf_counter() - start)
-    none_s, shift_s = (statistics.median(times[name]) for name in ("none", "shift"))
+    times = alternate_updates({"none": plain, "shift": augmented}, buffer, batch_size, repeats)
+    none_s, shift_s = times["none"], times["shift"]
     frames = buffer.sample(batch_size).frames
     convert_s = median_time(lambda: plain._frames_tensor(frames), repeats)
     pad = config.augment_pad

@@ -196,6 +196,28 @@ def test_acting_uses_eval_mode_and_leaves_the_mode_as_it_was() -> None:
 
 
 def test_invalid_options_are_refused() -> None:
-    for bad in ({"loss": "l1"}, {"optimizer": "sgd"}, {"target_update": "polyak"}, {"tau": 0.0}):
+    for bad in ({"loss": "l1"}, {"optimizer": "sgd"}, {"target_update": "polyak"}, {"tau": 0.0},
+                {"precision": "fp16"}):
         with pytest.raises(ValueError):
             LearnerConfig(**bad)
+
+
+def test_a_bf16_update_stays_close_to_fp32_and_keeps_fp32_weights() -> None:
+    """bf16 autocast changes the arithmetic of the passes, not what is learned: same loss within bf16's
+    precision (8 bits of mantissa), the same weight step to a few per cent, fp32 weights and Adam state."""
+    data = batch(size=8)
+    results = {}
+    for precision in ("fp32", "bf16"):
+        agent = learner(lr=1e-3, precision=precision)
+        before = agent.online.fc1[0].weight.detach().clone()
+        stats = agent.update(data)
+        step = agent.online.fc1[0].weight.detach() - before
+        results[precision] = (stats["loss"], step)
+        assert all(p.dtype == torch.float32 for p in agent.online.parameters())
+        state = agent.optimizer.state_dict()["state"]
+        assert all(s["exp_avg"].dtype == torch.float32 for s in state.values())
+    (loss32, step32), (loss16, step16) = results["fp32"], results["bf16"]
+    assert loss16 == pytest.approx(loss32, rel=0.05)
+    assert loss16 != loss32  # autocast did run: bf16 rounding moves the loss
+    cosine = torch.nn.functional.cosine_similarity(step32.flatten(), step16.flatten(), dim=0)
+    assert cosine > 0.95

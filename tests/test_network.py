@@ -68,3 +68,27 @@ def test_wrong_frame_shapes_are_refused(shape: tuple[int, ...]) -> None:
 def test_wrong_emotion_width_is_refused() -> None:
     with pytest.raises(ValueError, match="emotion must be"):
         SocialDQN()(torch.zeros(1, 8, 198, 198, dtype=torch.uint8), torch.zeros(1, 3))
+
+
+def test_a_reused_staging_tensor_gives_each_batch_its_own_q_values() -> None:
+    torch.manual_seed(0)
+    network = SocialDQN().eval()
+    first, second = (torch.randint(0, 256, (2, 8, 198, 198), dtype=torch.uint8) for _ in range(2))
+    emotion = torch.eye(4)[:2]
+    with torch.no_grad():
+        expected_first = network(first.float() / 255.0, emotion)  # the float path stages nothing
+        expected_second = network(second.float() / 255.0, emotion)
+        torch.testing.assert_close(network(first, emotion), expected_first, rtol=1e-4, atol=1e-5)
+        torch.testing.assert_close(network(second, emotion), expected_second, rtol=1e-4, atol=1e-5)
+        torch.testing.assert_close(network(first, emotion), expected_first, rtol=1e-4, atol=1e-5)
+    assert len(network._staging) == 1  # one tensor for the shape, reused
+
+
+def test_overwriting_a_staged_batch_still_to_be_backpropagated_raises() -> None:
+    network = SocialDQN().train()
+    frames = torch.randint(0, 256, (2, 8, 198, 198), dtype=torch.uint8)
+    emotion = torch.eye(4)[:2]
+    pending = network(frames, emotion).sum()
+    network(frames, emotion)  # same shape: the staged input the first pass saved is overwritten
+    with pytest.raises(RuntimeError, match="modified by an inplace operation"):
+        pending.backward()

@@ -26,6 +26,7 @@ from socialdqn_agent.network import FRAME_SIZE, build_network
 from socialdqn_agent.replay import Batch
 
 AUGMENTS = ("none", "shift")
+PRECISIONS = ("fp32", "bf16")
 
 
 @dataclass
@@ -43,6 +44,8 @@ class LearnerConfig:
     # the defaults are the behaviour before augmentation existed, so older runs' config.yaml still resume
     augment: str = "none"  # none | shift (gradient updates only)
     augment_pad: int = 9  # largest shift in pixels: DrQ's 4 of 84 scaled to 198 (9.4)
+    # bf16: the update's forward and backward passes under autocast; weights, Adam and loss stay fp32
+    precision: str = "fp32"  # fp32 | bf16 (acting and evaluation always run in fp32)
 
     def __post_init__(self) -> None:
         if self.optimizer not in ("adam", "rmsprop"):
@@ -55,6 +58,8 @@ class LearnerConfig:
             raise ValueError("tau must be in (0, 1], target_update_every and batch_size >= 1")
         if self.augment not in AUGMENTS:
             raise ValueError(f"augment must be one of {', '.join(AUGMENTS)}, not {self.augment!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, not {self.precision!r}")
         if not 1 <= self.augment_pad < FRAME_SIZE // 2:
             raise ValueError(f"augment_pad must be between 1 and {FRAME_SIZE // 2 - 1} pixels, "
                              f"not {self.augment_pad}")
@@ -136,7 +141,8 @@ class DQNLearner:
 
     # --- learning ---
     def _frames_tensor(self, frames: np.ndarray) -> torch.Tensor:
-        return torch.from_numpy(frames).to(self.device).contiguous(memory_format=torch.channels_last)
+        """uint8 states on the device; the network converts them into its channels_last staging tensor."""
+        return torch.from_numpy(frames).to(self.device)
 
     def _update_frames(self, frames: np.ndarray) -> torch.Tensor:
         """A sampled batch of states as the gradient update sees them (shifted when ``augment`` is shift)."""
@@ -144,6 +150,10 @@ class DQNLearner:
             return self._frames_tensor(frames)
         shifts = random_shifts(len(frames), self.config.augment_pad).to(self.device)
         return shift_frames(torch.from_numpy(frames).to(self.device), shifts)
+
+    def _autocast(self):
+        """bf16 autocast on this device when ``precision`` is bf16 (CPUs with AVX-512 bf16/AMX, recent GPUs)."""
+        return torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.config.precision == "bf16")
 
     def update(self, batch: Batch) -> dict[str, float]:
         cfg = self.config
@@ -154,18 +164,19 @@ class DQNLearner:
         reward = torch.from_numpy(batch.reward).to(self.device)
         not_done = 1.0 - torch.from_numpy(batch.terminated).to(self.device)
 
-        with torch.no_grad():
-            next_q_target = self.target(next_frames, next_emotion)
+        with torch.no_grad(), self._autocast():
+            next_q_target = self.target(next_frames, next_emotion).float()
             if cfg.double_dqn:
                 with self._eval_mode():
                     best = self.online(next_frames, next_emotion).argmax(dim=1, keepdim=True)
                 next_value = next_q_target.gather(1, best).squeeze(1)
             else:
                 next_value = next_q_target.max(dim=1).values
-            target = reward + cfg.gamma * not_done * next_value
+        target = reward + cfg.gamma * not_done * next_value
 
         self.online.train()
-        q = self.online(frames, emotion).gather(1, action.unsqueeze(1)).squeeze(1)
+        with self._autocast():
+            q = self.online(frames, emotion).float().gather(1, action.unsqueeze(1)).squeeze(1)
         loss = F.mse_loss(q, target) if cfg.loss == "mse" else F.smooth_l1_loss(q, target)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()

@@ -39,6 +39,7 @@ class _ImageFeatures(nn.Module):
     def __init__(self, frames: int, frame_size: int) -> None:
         super().__init__()
         self.frames, self.frame_size = frames, frame_size
+        self._staging: dict[tuple, torch.Tensor] = {}  # see _staged
         self.features = _conv_stream(frames)
         with torch.no_grad():
             self.flat_size = self.features(torch.zeros(1, frames, frame_size, frame_size)).numel()
@@ -51,11 +52,29 @@ class _ImageFeatures(nn.Module):
             )
         if frames.dtype == torch.uint8:
             conv = self.features[0]
-            x = F.conv2d(frames.float(), conv.weight * (1.0 / 255.0), conv.bias, conv.stride, conv.padding)
+            x = F.conv2d(self._staged(frames), conv.weight * (1.0 / 255.0), conv.bias, conv.stride, conv.padding)
             x = self.features[1:](x)
         else:
             x = self.features(frames)
         return torch.flatten(x, 1)
+
+    def _staged(self, frames: torch.Tensor) -> torch.Tensor:
+        """uint8 frames converted into a tensor kept for the next call of the same shape, dtype and device.
+
+        A batch of 64 states is 80 MB as float32; glibc serves blocks that large with a fresh mmap, and
+        faulting in a new one each update cost more than the conversion itself. Under autocast the
+        frames are staged in its dtype (bf16: half the bytes, no second cast). A later call of the same
+        shape overwrites the tensor; autograd's version check raises if a pass still to be
+        backpropagated saved it.
+        """
+        device_type = frames.device.type
+        dtype = torch.get_autocast_dtype(device_type) if torch.is_autocast_enabled(device_type) else torch.float32
+        key = (tuple(frames.shape), dtype, frames.device)
+        staged = self._staging.get(key)
+        if staged is None:
+            staged = self._staging[key] = torch.empty(frames.shape, dtype=dtype, device=frames.device,
+                                                      memory_format=torch.channels_last)
+        return staged.copy_(frames)
 
     def parameter_count(self) -> int:
         return sum(p.numel() for p in self.parameters())
