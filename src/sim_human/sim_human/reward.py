@@ -70,6 +70,7 @@ def step_outcome(table: RewardTable, action: str, hand_touch: bool, eye_gaze: bo
 def timeout_penalty(table: RewardTable, truncated: bool, handshake_success: bool) -> float:
     """``ep_fail`` on a time-out without success, added to (not replacing) the last step's reward.
 
-    The reference overwrote the last reward with ep_fail even after a successful handshake (flaw 3).
+    The reference overwrote the last reward with ep_fail even after a successful handshake (flaw 3,
+    ``docs/reference-implementation.md`` §5).
     """
     return table.ep_fail if truncated and not handshake_success else 0.0

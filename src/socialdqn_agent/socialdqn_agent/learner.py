@@ -1,6 +1,6 @@
 """The DQN learner: online and target networks, the TD update, target updates and acting.
 
-Fixes the reference's flaws (``socialdqn-reference.md`` §5): the target starts as a copy of the
+Fixes the reference's flaws (``docs/reference-implementation.md`` §5): the target starts as a copy of the
 online network (1); BatchNorm is consistent (2): the target and acting passes run in eval mode and
 the target's running statistics are synced with every target update; only true terminals stop
 bootstrapping (4), since the replay stores truncation separately.

@@ -1,7 +1,8 @@
 """The SocialDQN Q-network (``network/SDQNetwork.py``) and its image-only ablation.
 
-Layers, widths and state_dict keys follow the reference exactly; two of its flaws are fixed: the
-flatten size comes from a dummy forward pass instead of being hard-coded, and the unused head is
+Layers, widths and state_dict keys follow the reference exactly; two of its flaws
+(``docs/reference-implementation.md`` §5) are fixed: the flatten size comes from a dummy forward pass instead of
+being hard-coded, and the unused head is
 dropped from the social network's checkpoints. uint8 frames are accepted directly: the 1/255
 scaling is folded into the first convolution's weights, which avoids a full-batch float division.
 """

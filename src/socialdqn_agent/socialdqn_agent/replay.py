@@ -1,7 +1,7 @@
 """Experience replay that fits the paper's 50,000 transitions of 8x198x198 frames in memory.
 
-The reference kept float32 (s, s') tensors: about 63 GB at 50k (flaw 5). Here each state's frames
-are stored once as uint8, a transition holds two state slots (its next state is usually the
+The reference kept float32 (s, s') tensors: about 63 GB at 50k (flaw 5 of ``docs/reference-implementation.md`` §5).
+Here each state's frames are stored once as uint8, a transition holds two state slots (its next state is usually the
 following transition's state), and the frame store is one of:
 
 * ``lz4``: each state LZ4-compressed in memory (the default; rendered frames shrink ~30x);

@@ -1,7 +1,7 @@
 """In-process training against the simulated human: one actor, one learner, no threads.
 
-The reference ran 10 unlocked worker threads on one network (flaw 6). Here a single loop acts,
-stores and learns, with the update-to-data ratio set by ``updates`` in the preset and logged.
+The reference ran 10 unlocked worker threads on one network (flaw 6 of ``docs/reference-implementation.md`` §5). Here
+a single loop acts, stores and learns, with the update-to-data ratio set by ``updates`` in the preset and logged.
 """
 
 from __future__ import annotations
