@@ -3,7 +3,7 @@ SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-PACKAGES := src/socialdqn_msgs src/sim_human src/socialdqn_agent src/hri_perception src/pepper_bridge
+PACKAGES := src/socialdqn_common src/sim_human src/socialdqn_agent src/hri_perception src/pepper_bridge
 STAMP := $(VENV)/.installed
 PRESET ?= fast
 

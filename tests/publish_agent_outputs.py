@@ -9,7 +9,7 @@ import sys
 import rclpy
 from bagfactory import step_record
 from rclpy.executors import ExternalShutdownException
-from socialdqn_msgs import qos, topics
+from socialdqn_common import qos, topics
 from std_msgs.msg import Float32MultiArray, String
 
 COUNT = 3

@@ -8,7 +8,7 @@ import time
 import rclpy
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
-from socialdqn_msgs import qos, topics
+from socialdqn_common import qos, topics
 from std_msgs.msg import String
 
 

@@ -8,7 +8,7 @@ import torch
 from sim_human.reward import RewardTable
 from socialdqn_agent.agent_loop import ACTING, COLLECTING, RESETTING, AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
-from socialdqn_msgs.records import ActionCommand, ActionStatus, FrameSignals
+from socialdqn_common.records import ActionCommand, ActionStatus, FrameSignals
 
 S = 1_000_000_000
 

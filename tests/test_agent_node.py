@@ -17,8 +17,8 @@ from graph import NodeProcess, readme_commands, ros_env, with_params
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
-from socialdqn_msgs import qos, topics
-from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StepRecord, split_ns
+from socialdqn_common import qos, topics
+from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StepRecord, split_ns
 from std_msgs.msg import String
 
 DOMAIN = 10 + os.getpid() % 15

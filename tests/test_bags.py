@@ -28,8 +28,8 @@ from socialdqn_agent.bag import (
     typestore,
 )
 from socialdqn_agent.dataset import build_replay, load_steps
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import StateRecord
+from socialdqn_common import topics
+from socialdqn_common.records import StateRecord
 from std_msgs.msg import String
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -217,7 +217,7 @@ def rihs01(description: dict) -> str:
 def msg_description(name: str) -> dict:
     """A msg_defs/ type's description, from its .msg file."""
     fields = []
-    for line in (ROOT / "msg_defs" / f"{name}.msg").read_text().splitlines():
+    for line in (ROOT / "msg_defs" / "socialdqn_msgs" / "msg" / f"{name}.msg").read_text().splitlines():
         if not (line := line.split("#")[0].strip()):
             continue
         field_type, field_name = line.split()

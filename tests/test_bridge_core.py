@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 from pepper_bridge.core import BridgeCore
-from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, RecordError, RobotCommand
+from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, RecordError, RobotCommand
 
 NS = 1_000_000_000
 CLOCK_NS = 42_000

@@ -7,7 +7,7 @@ backend reports, never guessed from the wording of its message.
 from __future__ import annotations
 
 from pepper_bridge.core import BridgeCore, StopResult
-from socialdqn_msgs.records import ActionCommand, ActionStatus, RobotCommand
+from socialdqn_common.records import ActionCommand, ActionStatus, RobotCommand
 
 
 class StoppableBackend:

@@ -13,9 +13,9 @@ from pathlib import Path
 from graph import NodeProcess, ros_env
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
-from socialdqn_msgs import topics
-from socialdqn_msgs.camera import DroppedFrames
-from socialdqn_msgs.records import split_ns
+from socialdqn_common import topics
+from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.records import split_ns
 
 MS = 1_000_000
 BIN = Path(sys.executable).parent

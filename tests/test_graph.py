@@ -22,8 +22,8 @@ from graph import ROOT, STEP_LINE, NodeProcess, readme_commands, ros_env, steps_
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
 from socialdqn_agent.bag import find_mcap, typestore
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionCommand, EpisodeRequest, parse
+from socialdqn_common import topics
+from socialdqn_common.records import ActionCommand, EpisodeRequest, parse
 
 BIN = Path(sys.executable).parent
 RATE = 20.0

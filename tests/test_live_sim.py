@@ -15,7 +15,7 @@ from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
 from sim_human.live import NS, LiveSim, TickOutput
 from sim_human.robot import ACTIONS
-from socialdqn_msgs.records import ActionStatus, GroundTruth, RobotCommand
+from socialdqn_common.records import ActionStatus, GroundTruth, RobotCommand
 
 START_NS = 1_700_000_000_000_000_000
 

@@ -25,8 +25,8 @@ from rclpy.qos import qos_profile_sensor_data
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from skimage import data
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionCommand, ActionStatus, FrameSignals, NaoqiExpression
+from socialdqn_common import topics
+from socialdqn_common.records import ActionCommand, ActionStatus, FrameSignals, NaoqiExpression
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("socialdqn_msgs", "sim_human", "socialdqn_agent", "hri_perception", "pepper_bridge")
+PACKAGES = ("socialdqn_common", "sim_human", "socialdqn_agent", "hri_perception", "pepper_bridge")
 
 
 @pytest.mark.parametrize("name", PACKAGES)

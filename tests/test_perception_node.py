@@ -23,8 +23,8 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image, RegionOfInterest
 from skimage import data
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import FrameSignals, NaoqiExpression
+from socialdqn_common import topics
+from socialdqn_common.records import FrameSignals, NaoqiExpression
 from std_msgs.msg import Bool, String
 
 BIN = Path(sys.executable).parent

@@ -35,7 +35,7 @@ from sim_human.config import SimConfig
 from sim_human.emotions import group_label
 from sim_human.styles import Scene
 from skimage import data
-from socialdqn_msgs.records import FrameSignals, NaoqiExpression
+from socialdqn_common.records import FrameSignals, NaoqiExpression
 
 ID = re.compile(r"^f[0-9a-f]{5}$")
 SIM_DISTANCE_M = 2.0

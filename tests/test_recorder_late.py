@@ -21,7 +21,7 @@ from mcap.stream_reader import StreamReader
 from publish_agent_outputs import COUNT, outputs
 from rosbags.highlevel import AnyReader
 from socialdqn_agent.bag import find_mcap, typestore
-from socialdqn_msgs import topics
+from socialdqn_common import topics
 
 HERE = Path(__file__).resolve().parent
 INFINITE = {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE: 2**63 - 1 ns

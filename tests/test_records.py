@@ -1,4 +1,4 @@
-"""socialdqn_msgs wire records and bag definitions: what nodes exchange must round-trip, and bad input must fail loudly.
+"""Wire records and bag definitions: what nodes exchange must round-trip, and bad input must fail loudly.
 
 A node logs a RecordError and carries on, so every malformed record has to raise it (never a
 KeyError/TypeError) with a message that names the offending field.
@@ -11,8 +11,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from socialdqn_msgs.definitions import MESSAGES, definition, definitions, type_name
-from socialdqn_msgs.records import (
+from socialdqn_common.definitions import MESSAGES, definition, definitions, type_name
+from socialdqn_common.records import (
     ROBOT_COMMANDS,
     STATUS_STATES,
     ActionStatus,
@@ -29,7 +29,7 @@ from socialdqn_msgs.records import (
     stamp_ns,
 )
 
-MSG_DEFS = Path(__file__).resolve().parents[1] / "msg_defs"
+MSG_DEFS = Path(__file__).resolve().parents[1] / "msg_defs" / "socialdqn_msgs" / "msg"
 CLASSES = ["no_face", "neutral", "positive", "negative"]
 
 
@@ -304,7 +304,7 @@ def test_definitions_dependency_order() -> None:
 
 
 def test_definitions_match_msg_defs() -> None:
-    """The packaged definitions are exactly the workspace's msg_defs/*.msg files."""
+    """The packaged definitions are exactly the workspace's msg_defs/socialdqn_msgs/msg/*.msg files."""
     on_disk = {f"socialdqn_msgs/msg/{path.stem}": path.read_text() for path in sorted(MSG_DEFS.glob("*.msg"))}
     assert definitions() == on_disk
     for message in MESSAGES:

@@ -23,8 +23,8 @@ from skimage import data
 from socialdqn_agent.bag import bag_summary, find_mcap
 from socialdqn_agent.config import build_config
 from socialdqn_agent.dataset import load_steps
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus
+from socialdqn_common import topics
+from socialdqn_common.records import ActionStatus
 
 BIN = Path(sys.executable).parent
 STEPS = 4

@@ -14,7 +14,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools", "pyyaml", "socialdqn_msgs"],
+    install_requires=["setuptools", "pyyaml", "socialdqn_common"],
     extras_require={"naoqi": ["qi"]},
     zip_safe=False,
     description="Maps SocialDQN actions to NAOqi or to the simulated human.",

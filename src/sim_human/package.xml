@@ -12,7 +12,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-skimage</exec_depend>
-  <exec_depend>socialdqn_msgs</exec_depend>
+  <exec_depend>socialdqn_common</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

@@ -14,7 +14,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    install_requires=["setuptools", "numpy", "opencv-python-headless", "gymnasium", "scikit-image", "socialdqn_msgs"],
+    install_requires=["setuptools", "numpy", "opencv-python-headless", "gymnasium", "scikit-image", "socialdqn_common"],
     zip_safe=False,
     description="SimDRLSR's simulated human for SocialDQN",
     license="GPL-3.0-only",

@@ -15,9 +15,9 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
-from socialdqn_msgs import topics
-from socialdqn_msgs.camera import FRAME_ID, image_fields
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, declare_text, run_node, steady_timer
+from socialdqn_common import topics
+from socialdqn_common.camera import FRAME_ID, image_fields
+from socialdqn_common.runtime import BadInputLog, StartupError, declare, declare_text, run_node, steady_timer
 
 CONVERSIONS = {"rgb8": cv2.COLOR_BGR2RGB, "bgr8": None, "mono8": cv2.COLOR_BGR2GRAY}  # from OpenCV's BGR
 

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from socialdqn_msgs.records import FrameSignals, NaoqiExpression
+from socialdqn_common.records import FrameSignals, NaoqiExpression
 
 from hri_perception.faces import FaceDetector, crop
 from hri_perception.fer_model import ExpressionClassifier, naoqi_expression

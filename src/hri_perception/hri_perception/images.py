@@ -9,7 +9,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-from socialdqn_msgs.camera import ENCODING_CHANNELS as CHANNELS
+from socialdqn_common.camera import ENCODING_CHANNELS as CHANNELS
 
 
 class ImageError(ValueError):

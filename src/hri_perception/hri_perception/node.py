@@ -13,10 +13,10 @@ import cv2
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, RegionOfInterest
-from socialdqn_msgs import topics
-from socialdqn_msgs.camera import DroppedFrames
-from socialdqn_msgs.records import FrameSignals, GroundTruth, NaoqiExpression, RecordError, time_ns
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, report_dropped_frames, run_node, steady_timer
+from socialdqn_common import topics
+from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.records import FrameSignals, GroundTruth, NaoqiExpression, RecordError, time_ns
+from socialdqn_common.runtime import BadInputLog, StartupError, declare, report_dropped_frames, run_node, steady_timer
 from std_msgs.msg import Bool, String, UInt8
 
 from hri_perception.expressions import UnknownExpression

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 
-from socialdqn_msgs.records import FrameSignals, GroundTruth
+from socialdqn_common.records import FrameSignals, GroundTruth
 
 from hri_perception.expressions import expression_for
 

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
-from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, RobotCommand
+from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, RobotCommand
 
 STOPPED = "emergency stop active: call /pepper/resume to accept commands again"
 

@@ -16,9 +16,9 @@ from typing import Any
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
-from socialdqn_msgs import topics
-from socialdqn_msgs.camera import FRAME_ID
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, leveled_log, run_node, steady_timer
+from socialdqn_common import topics
+from socialdqn_common.camera import FRAME_ID
+from socialdqn_common.runtime import BadInputLog, StartupError, declare, leveled_log, run_node, steady_timer
 
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
 from pepper_bridge.naoqi_params import declare_connection

@@ -6,7 +6,7 @@ import os
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from socialdqn_msgs.runtime import StartupError, declare, declare_text
+from socialdqn_common.runtime import StartupError, declare, declare_text
 
 from pepper_bridge.naoqi_link import naoqi_url
 

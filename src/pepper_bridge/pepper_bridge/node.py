@@ -7,9 +7,9 @@ import time
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, parse
-from socialdqn_msgs.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
+from socialdqn_common import topics
+from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, parse
+from socialdqn_common.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 

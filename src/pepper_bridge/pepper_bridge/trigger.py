@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from socialdqn_msgs import topics
+from socialdqn_common import topics
 
 
 def main(argv: list[str] | None = None) -> int:

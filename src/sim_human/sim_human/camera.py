@@ -17,7 +17,7 @@ from typing import Any, NamedTuple
 
 import cv2
 import numpy as np
-from socialdqn_msgs.camera import image_fields as camera_image_fields
+from socialdqn_common.camera import image_fields as camera_image_fields
 
 from sim_human.config import SimConfig
 from sim_human.styles import Scene

@@ -12,7 +12,7 @@ import uuid
 from dataclasses import dataclass, field
 
 import numpy as np
-from socialdqn_msgs.records import ActionStatus, GroundTruth, RobotCommand
+from socialdqn_common.records import ActionStatus, GroundTruth, RobotCommand
 
 from sim_human.config import SimConfig
 from sim_human.env import SocialEnv

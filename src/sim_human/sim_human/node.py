@@ -13,10 +13,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
-from socialdqn_msgs import topics
-from socialdqn_msgs.camera import FRAME_ID
-from socialdqn_msgs.records import ActionStatus, RobotCommand, parse, split_ns
-from socialdqn_msgs.runtime import StartupError, declare, run_node
+from socialdqn_common import topics
+from socialdqn_common.camera import FRAME_ID
+from socialdqn_common.records import ActionStatus, RobotCommand, parse, split_ns
+from socialdqn_common.runtime import StartupError, declare, run_node
 from std_msgs.msg import Bool, String
 
 from sim_human.camera import IMAGE_ENCODINGS, image_fields

@@ -21,7 +21,7 @@ from sim_human.camera import to_network_frame
 from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
 from sim_human.reward import RewardTable, step_outcome
 from sim_human.robot import ACTIONS
-from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StateRecord, StepRecord
+from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StateRecord, StepRecord
 
 from socialdqn_agent.policy import SAFE_ACTION, Decision, Policy
 

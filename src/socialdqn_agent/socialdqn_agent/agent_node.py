@@ -16,9 +16,9 @@ from hri_perception.images import ImageError, image_to_gray
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
-from socialdqn_msgs import qos, topics
-from socialdqn_msgs.camera import DroppedFrames
-from socialdqn_msgs.records import (
+from socialdqn_common import qos, topics
+from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.records import (
     ActionCommand,
     ActionStatus,
     EpisodeRequest,
@@ -27,7 +27,7 @@ from socialdqn_msgs.records import (
     parse,
     time_ns,
 )
-from socialdqn_msgs.runtime import (
+from socialdqn_common.runtime import (
     BadInputLog,
     StartupError,
     declare,

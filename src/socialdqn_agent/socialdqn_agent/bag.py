@@ -28,9 +28,9 @@ from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 from sim_human.robot import ACTIONS
-from socialdqn_msgs import topics
-from socialdqn_msgs.definitions import definitions, type_name
-from socialdqn_msgs.records import StateRecord, StepRecord, split_ns, stamp_ns
+from socialdqn_common import topics
+from socialdqn_common.definitions import definitions, type_name
+from socialdqn_common.records import StateRecord, StepRecord, split_ns, stamp_ns
 
 from socialdqn_agent.runs import atomic_write_text
 
@@ -61,7 +61,7 @@ class BagError(ValueError):
 
 @cache
 def typestore() -> Typestore:
-    """ROS 2 Jazzy types plus ``socialdqn_msgs`` (from ``msg_defs/``)."""
+    """ROS 2 Jazzy types plus ``socialdqn_msgs`` (from ``msg_defs/socialdqn_msgs/``)."""
     store = get_typestore(Stores.ROS2_JAZZY)
     types: dict[str, Any] = {}
     for name, text in definitions().items():

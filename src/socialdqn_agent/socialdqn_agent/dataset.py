@@ -25,8 +25,8 @@ from sim_human.camera import to_network_frame
 from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
 from sim_human.reward import RewardTable, action_reward, timeout_penalty
 from sim_human.robot import ACTIONS
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, FrameSignals, RecordError, time_ns
+from socialdqn_common import topics
+from socialdqn_common.records import ActionStatus, FrameSignals, RecordError, time_ns
 from tqdm import tqdm
 
 from socialdqn_agent.bag import BagError, cdr_stamp_ns, decode_cdr, typestore

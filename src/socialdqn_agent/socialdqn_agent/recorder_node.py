@@ -19,10 +19,10 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from socialdqn_msgs import qos, topics
-from socialdqn_msgs.camera import DroppedFrames
-from socialdqn_msgs.records import StepRecord, parse
-from socialdqn_msgs.runtime import StartupError, declare, report_dropped_frames, run_node, steady_timer
+from socialdqn_common import qos, topics
+from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.records import StepRecord, parse
+from socialdqn_common.runtime import StartupError, declare, report_dropped_frames, run_node, steady_timer
 from std_msgs.msg import String
 
 from socialdqn_agent.bag import (

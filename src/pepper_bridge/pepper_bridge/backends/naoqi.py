@@ -22,10 +22,10 @@ from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus as Status
-from socialdqn_msgs.records import FrameSignals, NaoqiExpression, RecordError, RobotCommand
-from socialdqn_msgs.runtime import StartupError, declare, leveled_log, steady_timer
+from socialdqn_common import topics
+from socialdqn_common.records import ActionStatus as Status
+from socialdqn_common.records import FrameSignals, NaoqiExpression, RecordError, RobotCommand
+from socialdqn_common.runtime import StartupError, declare, leveled_log, steady_timer
 from std_msgs.msg import Bool, String
 
 from pepper_bridge.body import Cancelled, JointLimits, MotionGate, NaoqiBody, Stopped, halt, stop_face_tracking

@@ -6,8 +6,8 @@ from collections.abc import Callable
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionStatus, RobotCommand, parse
+from socialdqn_common import topics
+from socialdqn_common.records import ActionStatus, RobotCommand, parse
 from std_msgs.msg import String
 
 from pepper_bridge.core import StopResult

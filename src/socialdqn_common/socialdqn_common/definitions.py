@@ -1,14 +1,14 @@
-"""The bag-only message definitions of ``msg_defs/`` (shipped in this package as ``msg/``).
+"""The ``socialdqn_msgs`` message definitions of ``msg_defs/socialdqn_msgs/msg/`` (shipped here as ``msg/``).
 
-They never travel on the wire (no rosidl build is needed); the recorder registers them with the
-rosbags typestore and embeds them as ``ros2msg`` schemas in every bag.
+The recorder registers them with the rosbags typestore and embeds them as ``ros2msg`` schemas in
+every bag, so a bag decodes where the interface package is not installed.
 """
 
 from __future__ import annotations
 
 from importlib import resources
 
-PACKAGE = "socialdqn_msgs"
+PACKAGE = "socialdqn_msgs"  # the interface package that owns the types
 MESSAGES = ("StateRef", "Transition")  # dependencies first
 
 
@@ -17,7 +17,7 @@ def type_name(message: str) -> str:
 
 
 def definition(message: str) -> str:
-    return (resources.files(PACKAGE) / "msg" / f"{message}.msg").read_text()
+    return (resources.files(__package__) / "msg" / f"{message}.msg").read_text()
 
 
 def definitions() -> dict[str, str]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from socialdqn_msgs import topics
+from socialdqn_common import topics
 
 AGENT_HISTORY = 100  # the agent's recent outputs kept for late joiners: minutes of steps at real time
 # what the agent publishes with agent_output()

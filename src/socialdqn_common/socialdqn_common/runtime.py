@@ -11,7 +11,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from socialdqn_msgs.records import capped
+from socialdqn_common.records import capped
 
 
 class StartupError(RuntimeError):
@@ -134,7 +134,7 @@ class BadInputLog:
 
 def report_dropped_frames(node: Any, counter: Any, period_s: float) -> None:
     """Warn every ``period_s`` wall seconds about camera frames ``counter`` (a
-    :class:`socialdqn_msgs.camera.DroppedFrames`) found missing; silent while none are."""
+    :class:`socialdqn_common.camera.DroppedFrames`) found missing; silent while none are."""
     if period_s <= 0:
         return
 

@@ -1,8 +1,6 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
-PACKAGE = "socialdqn_msgs"
+PACKAGE = "socialdqn_common"
 
 setup(
     name=PACKAGE,
@@ -12,11 +10,10 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/msg", glob("socialdqn_msgs/msg/*.msg")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,
-    description="The SocialDQN topic contract: topic names, JSON wire records and bag message definitions.",
+    description="The vocabulary the SocialDQN nodes share: topic names, wire records, QoS, the node runtime.",
     license="GPL-3.0-only",
     python_requires=">=3.10",
 )
