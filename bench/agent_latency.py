@@ -22,8 +22,8 @@ import rclpy
 from _common import machine
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals
+from socialdqn_common import topics
+from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals
 from std_msgs.msg import String
 
 ROOT = Path(__file__).resolve().parents[1]

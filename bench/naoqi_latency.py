@@ -23,8 +23,8 @@ import rclpy
 from _common import machine
 from pepper_bridge.standin import NaoqiStandIn
 from rclpy.qos import QoSProfile
-from socialdqn_msgs import topics
-from socialdqn_msgs.records import ActionCommand, ActionStatus
+from socialdqn_common import topics
+from socialdqn_common.records import ActionCommand, ActionStatus
 from std_msgs.msg import String
 
 FIRST_CALL = {"look": ("ALBasicAwareness", "setEngagementMode"), "handshake": ("ALMotion", "angleInterpolation"),

@@ -18,7 +18,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from sim_human.env import SocialEnv
 from socialdqn_agent.bag import BagWriter
-from socialdqn_msgs import topics
+from socialdqn_common import topics
 from std_msgs.msg import String
 
 IMAGES = 3000
