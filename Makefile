@@ -15,13 +15,18 @@ export ROS_DOMAIN_ID ?= 42
 
 install: $(STAMP)
 
-$(STAMP): requirements.txt requirements-nodeps.txt $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
+# The interface packages (rosidl) built from msg_defs/ into the venv.
+INTERFACES := $(wildcard msg_defs/*/package.xml msg_defs/*/CMakeLists.txt msg_defs/*/msg/*.msg)
+
+$(STAMP): requirements.txt requirements-nodeps.txt tools/build-interfaces.sh $(INTERFACES) \
+          $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { \
 	  echo "error: could not create $(VENV); on Debian/Ubuntu: apt-get install python3-venv" >&2; exit 1; }
 	$(BIN)/python -m pip install --disable-pip-version-check -q --upgrade pip
 	$(BIN)/python -m pip install --disable-pip-version-check -r requirements.txt
 	$(BIN)/python -m pip install --disable-pip-version-check --no-deps -r requirements-nodeps.txt
 	$(BIN)/python -m pip install --disable-pip-version-check --no-deps $(foreach p,$(PACKAGES),-e $(p))
+	tools/build-interfaces.sh $(VENV)
 	@touch $@
 
 run: $(STAMP)
