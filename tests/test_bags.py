@@ -192,7 +192,7 @@ def test_recovery_keeps_what_the_publishers_offered(tmp_path: Path) -> None:
 
 
 def test_a_type_the_bag_cannot_describe_is_refused_by_name() -> None:
-    with pytest.raises(BagError, match="my_msgs/msg/Thing: not a ROS 2 Jazzy or socialdqn_msgs type"):
+    with pytest.raises(BagError, match="my_msgs/msg/Thing: not a ROS 2 Jazzy, socialdqn_msgs or hri_msgs type"):
         message_definition("my_msgs/msg/Thing")
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from graph import NodeProcess, ros_env, wait_for
+from hri_msgs.msg import Gaze
 from pepper_bridge.body import JointLimits
 from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS
 from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn, is_offer
@@ -291,10 +292,14 @@ def test_safety_settings_are_opt_in_and_restored_on_exit(tmp_path):
         ros.until(lambda: expressions, "ALFaceCharacteristics' estimate on /pepper/face_expression")
         estimate = NaoqiExpression.from_json(expressions[-1].data)
         assert estimate.person_id == 42 and estimate.properties == pytest.approx([0.1, 0.8, 0.05, 0.03, 0.02])
-        gazing = ros.node.create_publisher(String, topics.GAZING, 50)
+        gazing = ros.node.create_publisher(Gaze, topics.GAZING, 50)
         ros.until(lambda: gazing.get_subscription_count() > 0, "the bridge's gazing subscription")
-        # perception publishes, per frame, that face fab12 looks at the robot
-        timer = ros.node.create_timer(0.1, lambda: gazing.publish(String(data="fab12:")))
+        # a gaze between two people is not mutual gaze with the robot
+        timer = ros.node.create_timer(0.1, lambda: gazing.publish(Gaze(sender="fab12", receiver="fcd34")))
+        assert not ros.act("wave").eye_gaze
+        ros.node.destroy_timer(timer)
+        # perception publishes, per frame, that face fab12 looks at the robot (the empty receiver)
+        timer = ros.node.create_timer(0.1, lambda: gazing.publish(Gaze(sender="fab12", receiver="")))
         assert ros.act("wave").eye_gaze
         ros.node.destroy_timer(timer)
         (off,) = bridge.calls("ALMotion", "setExternalCollisionProtectionEnabled")

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 import pytest
 from graph import ROOT, NodeProcess, ros_env
+from hri_msgs.msg import EngagementLevel, Expression, Gaze, IdsList
 from photos import qvga
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from ros_probe import RosProbe
@@ -115,9 +116,29 @@ def test_haar_fer_node_finds_the_happy_face_and_survives_bad_images(ros: Ros, st
         image(1, pixels=astronaut)))
     assert [rois[0].x_offset, rois[0].y_offset, rois[0].width, rois[0].height] == face.roi
 
+    # the REP-155 topics in ROS4HRI's types, stamped and framed as the image
+    rep155: dict[str, list] = {"tracked": [], "expression": [], "engagement": [], "gazing": []}
+    for key, msg_type, topic in (
+            ("tracked", IdsList, topics.FACES_TRACKED),
+            ("expression", Expression, topics.face_topic(face.face_id, "expression")),
+            ("engagement", EngagementLevel, topics.person_topic(face.face_id, "engagement_status")),
+            ("gazing", Gaze, topics.GAZING)):
+        ros.node.create_subscription(msg_type, topic, rep155[key].append, QoSProfile(depth=50))
+    ros.until(lambda: all(rep155.values()), "the REP-155 messages", every=lambda: camera.publish(
+        image(1, pixels=astronaut)))
+    for messages in rep155.values():
+        assert (messages[-1].header.stamp.sec, messages[-1].header.frame_id) == (1, "CameraTop_optical_frame")
+    assert list(rep155["tracked"][-1].ids) == [face.face_id]
+    assert rep155["expression"][-1].expression == Expression.HAPPY
+    assert rep155["expression"][-1].confidence == pytest.approx(face.confidence, abs=1e-6)
+    assert rep155["engagement"][-1].level == EngagementLevel.ENGAGED
+    assert (rep155["gazing"][-1].sender, rep155["gazing"][-1].receiver) == (face.face_id, "")
+
     ros.until(lambda: 2 in signals.by_sec, "chelsea's FrameSignals", every=lambda: camera.publish(
         image(2, pixels=chelsea)))
     assert signals.by_sec[2] == FrameSignals(stamp_ns=2_000_000_000, image_width=320, image_height=240)
+    ros.until(lambda: rep155["tracked"][-1].header.stamp.sec == 2, "the tracked faces of chelsea's frame")
+    assert list(rep155["tracked"][-1].ids) == []  # no face tracked
 
     bad = {"unsupported encoding 'yuv422'": image(3, "yuv422", width=320, height=240, step=640, size=320 * 240 * 2),
            "empty image 0x0": image(4, "rgb8")}

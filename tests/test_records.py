@@ -29,7 +29,7 @@ from socialdqn_common.records import (
     stamp_ns,
 )
 
-MSG_DEFS = Path(__file__).resolve().parents[1] / "msg_defs" / "socialdqn_msgs" / "msg"
+MSG_DEFS = Path(__file__).resolve().parents[1] / "msg_defs"
 CLASSES = ["no_face", "neutral", "positive", "negative"]
 
 
@@ -298,17 +298,19 @@ def test_stamp_split_round_trip(value: int) -> None:
 
 def test_definitions_dependency_order() -> None:
     """rosbags needs StateRef registered before Transition, which uses it."""
-    names = list(definitions())
+    names = [name for name in definitions() if name.startswith("socialdqn_msgs/")]
     assert names == ["socialdqn_msgs/msg/StateRef", "socialdqn_msgs/msg/Transition"]
     assert names == [type_name(message) for message in MESSAGES]
 
 
 def test_definitions_match_msg_defs() -> None:
-    """The packaged definitions are exactly the workspace's msg_defs/socialdqn_msgs/msg/*.msg files."""
-    on_disk = {f"socialdqn_msgs/msg/{path.stem}": path.read_text() for path in sorted(MSG_DEFS.glob("*.msg"))}
+    """The packaged definitions are exactly the workspace's msg_defs/<package>/msg/*.msg files."""
+    on_disk = {f"{path.parents[1].name}/msg/{path.stem}": path.read_text()
+               for package in ("socialdqn_msgs", "hri_msgs")
+               for path in sorted((MSG_DEFS / package / "msg").glob("*.msg"))}
     assert definitions() == on_disk
     for message in MESSAGES:
-        assert definition(message) == (MSG_DEFS / f"{message}.msg").read_text()
+        assert definition(message) == (MSG_DEFS / "socialdqn_msgs" / "msg" / f"{message}.msg").read_text()
 
 
 def test_transition_definition_uses_state_ref() -> None:

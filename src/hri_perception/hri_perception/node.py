@@ -10,6 +10,7 @@ import sys
 import time
 
 import cv2
+from hri_msgs.msg import EngagementLevel, Expression, Gaze, IdsList
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, RegionOfInterest
@@ -17,8 +18,9 @@ from socialdqn_common import topics
 from socialdqn_common.camera import DroppedFrames
 from socialdqn_common.records import FrameSignals, GroundTruth, NaoqiExpression, RecordError, time_ns
 from socialdqn_common.runtime import BadInputLog, StartupError, declare, report_dropped_frames, run_node, steady_timer
-from std_msgs.msg import Bool, String, UInt8
+from std_msgs.msg import Bool, String
 
+from hri_perception import rep155
 from hri_perception.expressions import UnknownExpression
 from hri_perception.images import ImageError, image_to_gray
 from hri_perception.relay import GroundTruthRelay
@@ -39,8 +41,9 @@ class PerceptionNode(Node):
         self.bad_input = BadInputLog(self.get_logger())
         reliable = QoSProfile(depth=50)
         self.signals_pub = self.create_publisher(String, topics.FRAME_SIGNALS, reliable)
-        self.tracked_pub = self.create_publisher(String, topics.FACES_TRACKED, reliable)
-        self.gazing_pub = self.create_publisher(String, topics.GAZING, reliable)
+        self.tracked_pub = self.create_publisher(IdsList, topics.FACES_TRACKED, reliable)
+        self.gazing_pub = self.create_publisher(Gaze, topics.GAZING, reliable)
+        self.camera_frame = ""  # the last image's frame_id, for the REP-155 headers
         self.face_pubs: dict[str, tuple] = {}
         self.relay = GroundTruthRelay()
         self.pipeline = None
@@ -99,6 +102,7 @@ class PerceptionNode(Node):
         except ImageError as error:
             self.bad_input("dropping camera image", error)
             return
+        self.camera_frame = msg.header.frame_id
         if self.pipeline is None:
             self._emit(self.relay.add_image(time_ns(msg.header.stamp)))
         else:
@@ -144,17 +148,18 @@ class PerceptionNode(Node):
         if signals is None:
             return
         self.signals_pub.publish(String(data=signals.to_json()))
-        self.tracked_pub.publish(String(data=signals.face_id))
+        frame = self.camera_frame
+        self.tracked_pub.publish(rep155.tracked_faces(signals, frame))
         if not signals.face_id:
             return
         publishers = self._face_publishers(signals.face_id)
-        publishers[0].publish(String(data=signals.expression))
-        publishers[1].publish(UInt8(data=signals.engagement))
+        publishers[0].publish(rep155.expression(signals, frame))
+        publishers[1].publish(rep155.engagement(signals, frame))
         if len(publishers) > 2 and signals.roi:
             x, y, w, h = signals.roi
             publishers[2].publish(RegionOfInterest(x_offset=x, y_offset=y, width=w, height=h))
         if signals.gazing:
-            self.gazing_pub.publish(String(data=f"{signals.face_id}:"))  # empty receiver = the robot
+            self.gazing_pub.publish(rep155.gaze_at_robot(signals, frame))
 
     def _face_publishers(self, face_id: str) -> tuple:
         """expression, engagement_status and (haar_fer) roi publishers of one face id."""
@@ -163,8 +168,8 @@ class PerceptionNode(Node):
                 for publisher in self.face_pubs.pop(old):
                     self.destroy_publisher(publisher)
             publishers = [
-                self.create_publisher(String, topics.face_topic(face_id, "expression"), 10),
-                self.create_publisher(UInt8, topics.person_topic(face_id, "engagement_status"), 10),
+                self.create_publisher(Expression, topics.face_topic(face_id, "expression"), 10),
+                self.create_publisher(EngagementLevel, topics.person_topic(face_id, "engagement_status"), 10),
             ]
             if self.pipeline is not None:
                 publishers.append(self.create_publisher(RegionOfInterest, topics.face_topic(face_id, "roi"), 10))

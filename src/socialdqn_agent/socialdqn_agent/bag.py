@@ -45,8 +45,8 @@ RECORDED_TOPICS: dict[str, str] = {
     topics.LOOKING_AT_ROBOT: "std_msgs/msg/Bool",  # robot sessions (naoqi backend)
     topics.NAOQI_EXPRESSION: "std_msgs/msg/String",  # robot sessions with face_characteristics
     topics.FRAME_SIGNALS: "std_msgs/msg/String",
-    topics.FACES_TRACKED: "std_msgs/msg/String",
-    topics.GAZING: "std_msgs/msg/String",
+    topics.FACES_TRACKED: "hri_msgs/msg/IdsList",
+    topics.GAZING: "hri_msgs/msg/Gaze",
     topics.ACTION: "std_msgs/msg/String",
     topics.Q_VALUES: "std_msgs/msg/Float32MultiArray",
     topics.ACTION_STATUS: "std_msgs/msg/String",
@@ -61,7 +61,7 @@ class BagError(ValueError):
 
 @cache
 def typestore() -> Typestore:
-    """ROS 2 Jazzy types plus ``socialdqn_msgs`` (from ``msg_defs/socialdqn_msgs/``)."""
+    """ROS 2 Jazzy types plus ``socialdqn_msgs`` and the ``hri_msgs`` subset (from ``msg_defs/``)."""
     store = get_typestore(Stores.ROS2_JAZZY)
     types: dict[str, Any] = {}
     for name, text in definitions().items():
@@ -176,7 +176,7 @@ def message_definition(msgtype: str, definition: str | None = None) -> tuple[str
         store.register(get_types_from_msg(definition, msgtype))
         return definition, store.hash_rihs01(msgtype)
     except Exception as error:  # noqa: BLE001 - rosbags raises several kinds for an unknown type
-        raise BagError(f"{msgtype}: not a ROS 2 Jazzy or socialdqn_msgs type ({error})") from error
+        raise BagError(f"{msgtype}: not a ROS 2 Jazzy, socialdqn_msgs or hri_msgs type ({error})") from error
 
 
 class _PlainDumper(yaml.SafeDumper):

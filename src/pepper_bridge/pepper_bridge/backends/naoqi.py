@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from hri_msgs.msg import Gaze
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from socialdqn_common import topics
@@ -92,7 +93,7 @@ class NaoqiBackend:
         self.expression_pub = node.create_publisher(String, topics.NAOQI_EXPRESSION, 10) if p["face_characteristics"] \
             else None
         if p["gaze_source"] == "perception":
-            node.create_subscription(String, topics.GAZING, lambda _: self.events.gaze_seen(), QoSProfile(depth=50))
+            node.create_subscription(Gaze, topics.GAZING, self._on_gaze, QoSProfile(depth=50))
         # also with the tracker: a robot without ALTracker falls back to head pointing when it connects
         node.create_subscription(String, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
         keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS] if p["gaze_source"] == "naoqi" else [])
@@ -189,6 +190,11 @@ class NaoqiBackend:
 
     def _announce_touch(self, touched: bool) -> None:
         self._post(lambda: self.touch_pub.publish(Bool(data=touched)))
+
+    def _on_gaze(self, msg: Gaze) -> None:
+        """Mutual gaze is someone looking at the robot: the empty receiver (gazes between people do not count)."""
+        if not msg.receiver:
+            self.events.gaze_seen()
 
     def _on_signals(self, msg: String) -> None:
         try:
