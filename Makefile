@@ -11,7 +11,7 @@ PRESET ?= fast
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 
-.PHONY: install run test browser lint bench paper clean
+.PHONY: install run test browser foxglove lint bench paper clean
 
 install: $(STAMP)
 
@@ -37,8 +37,17 @@ run: $(STAMP)
 paper: PRESET = paper
 paper: run
 
-test: $(STAMP) browser
+test: $(STAMP) browser foxglove
 	$(BIN)/python -m pytest
+
+# Foxglove's bag reader stack (npm, exact versions from the lock file) for the test that opens a
+# recorded bag with it; reinstalled when the lock file changes.
+FOXGLOVE := tools/foxglove-reader
+foxglove: $(FOXGLOVE)/node_modules/.package-lock.json
+
+$(FOXGLOVE)/node_modules/.package-lock.json: $(FOXGLOVE)/package.json $(FOXGLOVE)/package-lock.json
+	@command -v npm >/dev/null || { echo "error: npm is needed for the bag tests; on Debian/Ubuntu: apt-get install nodejs npm" >&2; exit 1; }
+	npm ci --prefix $(FOXGLOVE) --no-fund --no-audit --loglevel=error
 
 # Debian's chromium and chromedriver for the referee page's browser tests (installed when missing).
 browser:

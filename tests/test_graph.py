@@ -18,6 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from foxglove import read_with_foxglove
 from graph import ROOT, STEP_LINE, NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params
 from mcap_ros2.reader import read_ros2_messages
 from rosbags.highlevel import AnyReader
@@ -171,6 +172,13 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
     assert {t.action for t in transitions} == {"wait", "look", "wave", "handshake"}  # exploring agent
     decoded = Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(bag))))
     assert decoded[topics.TRANSITIONS] == len(transitions) and decoded[topics.CAMERA] == counts[topics.CAMERA]
+    # and by Foxglove's reader stack, what people open bags with: every message of every topic
+    foxglove = read_with_foxglove(find_mcap(bag))
+    assert {topic: entry["count"] for topic, entry in foxglove.items()} == {t: n for t, n in counts.items() if n}
+    assert foxglove[topics.FACES_TRACKED]["type"] == "hri_msgs/msg/IdsList"
+    last = foxglove[topics.TRANSITIONS]["last"]
+    assert (last["episode"], last["step"], last["action"]) == (transitions[-1].episode, transitions[-1].step,
+                                                              transitions[-1].action)
     assert " 0 gaps" in graph.logs("socialdqn_recorder")  # KEEP_ALL: no step record was lost
     # the start of the run is in the bag: the first agent's first episode request, action and Q-values
     token = re.search(r"agent (a[0-9a-f]{6}) acting with", graph.agents()[0].text()).group(1)
