@@ -299,7 +299,7 @@ def test_stamp_split_round_trip(value: int) -> None:
 def test_definitions_dependency_order() -> None:
     """rosbags needs StateRef registered before Transition, which uses it."""
     names = [name for name in definitions() if name.startswith("socialdqn_msgs/")]
-    assert names == ["socialdqn_msgs/msg/StateRef", "socialdqn_msgs/msg/Transition"]
+    assert names.index("socialdqn_msgs/msg/StateRef") < names.index("socialdqn_msgs/msg/Transition")
     assert names == [type_name(message) for message in MESSAGES]
 
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 from importlib import resources
 
 PACKAGE = "socialdqn_msgs"  # the interface package that owns the project's types
-MESSAGES = ("StateRef", "Transition")  # dependencies first
+MESSAGES = ("StateRef", "Transition", "GroundTruth", "FrameSignals", "RobotCommand", "ActionStatus",
+            "ActionCommand", "EpisodeRequest", "NaoqiExpression")  # dependencies first
 HRI_PACKAGE = "hri_msgs"  # ROS4HRI's types, the subset the REP-155 topics use
 HRI_MESSAGES = ("EngagementLevel", "Expression", "Gaze", "IdsList")
 
