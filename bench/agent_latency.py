@@ -23,8 +23,9 @@ from _common import machine
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_common import topics
+from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals
-from std_msgs.msg import String
+from socialdqn_msgs import msg as wire
 
 ROOT = Path(__file__).resolve().parents[1]
 S = 1_000_000_000
@@ -50,25 +51,25 @@ def main() -> int:
     node = rclpy.create_node("agent_latency_bench")
     reliable = QoSProfile(depth=100)
     image_pub = node.create_publisher(Image, topics.CAMERA, QoSProfile(depth=10))
-    signals_pub = node.create_publisher(String, topics.FRAME_SIGNALS, reliable)
-    status_pub = node.create_publisher(String, topics.ACTION_STATUS, reliable)
+    signals_pub = node.create_publisher(wire.FrameSignals, topics.FRAME_SIGNALS, reliable)
+    status_pub = node.create_publisher(wire.ActionStatus, topics.ACTION_STATUS, reliable)
     state = {"request": None, "action": None, "t_action": 0.0}
 
-    def on_episode(msg: String) -> None:
-        state["request"] = EpisodeRequest.from_json(msg.data).request
+    def on_episode(msg: wire.EpisodeRequest) -> None:
+        state["request"] = from_message(EpisodeRequest, msg).request
 
-    def on_action(msg: String) -> None:
-        state["action"], state["t_action"] = ActionCommand.from_json(msg.data), time.perf_counter()
+    def on_action(msg: wire.ActionCommand) -> None:
+        state["action"], state["t_action"] = from_message(ActionCommand, msg), time.perf_counter()
 
-    node.create_subscription(String, topics.EPISODE, on_episode, reliable)
-    node.create_subscription(String, topics.ACTION, on_action, QoSProfile(depth=10))
+    node.create_subscription(wire.EpisodeRequest, topics.EPISODE, on_episode, reliable)
+    node.create_subscription(wire.ActionCommand, topics.ACTION, on_action, QoSProfile(depth=10))
     gray = np.random.default_rng(0).integers(0, 255, (240, 320), dtype=np.uint8).tobytes()
     now = 1000 * S
     counter = 0
 
     def status(command: str, phase: str, **extra) -> None:
-        status_pub.publish(String(data=ActionStatus(id=f"bench-{counter}", command=command, state=phase,
-                                                    stamp_ns=now, **extra).to_json()))
+        status_pub.publish(to_message(ActionStatus(id=f"bench-{counter}", command=command, state=phase,
+                                                   stamp_ns=now, **extra)))
 
     def spin_until(condition, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
@@ -94,7 +95,7 @@ def main() -> int:
             image.header.stamp.sec, image.header.stamp.nanosec = divmod(now, S)
             image_pub.publish(image)
             t_sent = time.perf_counter()
-            signals_pub.publish(String(data=FrameSignals(stamp_ns=now, face_id="f1", expression="happy").to_json()))
+            signals_pub.publish(to_message(FrameSignals(stamp_ns=now, face_id="f1", expression="happy")))
             rclpy.spin_once(node, timeout_sec=0.002)
         if not spin_until(lambda: state["action"] is not None, 2.0):
             continue  # a message was lost to discovery: the agent starts over, so do we

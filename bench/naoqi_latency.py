@@ -24,8 +24,9 @@ from _common import machine
 from pepper_bridge.standin import NaoqiStandIn
 from rclpy.qos import QoSProfile
 from socialdqn_common import topics
+from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import ActionCommand, ActionStatus
-from std_msgs.msg import String
+from socialdqn_msgs import msg as wire
 
 FIRST_CALL = {"look": ("ALBasicAwareness", "setEngagementMode"), "handshake": ("ALMotion", "angleInterpolation"),
               "wave": ("ALMotion", "angleInterpolation")}
@@ -63,10 +64,10 @@ def main() -> int:
         stderr=open(args.bridge_log, "w") if args.bridge_log else subprocess.DEVNULL)  # noqa: SIM115 - lives with it
     rclpy.init()
     node = rclpy.create_node("naoqi_latency_bench")
-    action_pub = node.create_publisher(String, topics.ACTION, QoSProfile(depth=10))
+    action_pub = node.create_publisher(wire.ActionCommand, topics.ACTION, QoSProfile(depth=10))
     finished: list[ActionStatus] = []
-    node.create_subscription(String, topics.ACTION_STATUS,
-                             lambda msg: finished.append(ActionStatus.from_json(msg.data)), QoSProfile(depth=100))
+    node.create_subscription(wire.ActionStatus, topics.ACTION_STATUS,
+                             lambda msg: finished.append(from_message(ActionStatus, msg)), QoSProfile(depth=100))
     try:
         deadline = time.monotonic() + 30
         while (action_pub.get_subscription_count() == 0 or not standin.log.of("ALMotion", "wakeUp")) \
@@ -77,7 +78,7 @@ def main() -> int:
 
         while True:  # the bridge accepts commands once it has set the robot up, a moment after wakeUp
             done = len(finished)
-            action_pub.publish(String(data=ActionCommand(id=f"warmup-{done}", action="wait", agent="bench").to_json()))
+            action_pub.publish(to_message(ActionCommand(id=f"warmup-{done}", action="wait", agent="bench")))
             while final(done) is None and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.05)
             if final(done) is not None and final(done).state == "finished":
@@ -92,8 +93,7 @@ def main() -> int:
                 seen = len(arrivals.get(key, []))
                 done = len(finished)
                 sent = time.monotonic()
-                action_pub.publish(String(data=ActionCommand(id=f"bench-{done}", action=name,
-                                                             agent="bench").to_json()))
+                action_pub.publish(to_message(ActionCommand(id=f"bench-{done}", action=name, agent="bench")))
                 with arrived:
                     if not arrived.wait_for(lambda key=key, seen=seen: len(arrivals.get(key, [])) > seen, timeout=10):
                         raise RuntimeError(f"{name}: no {key} call within 10 s; statuses {finished[done:]}")

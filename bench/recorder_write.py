@@ -19,7 +19,8 @@ from sensor_msgs.msg import Image
 from sim_human.env import SocialEnv
 from socialdqn_agent.bag import BagWriter
 from socialdqn_common import topics
-from std_msgs.msg import String
+from socialdqn_common.messages import to_message
+from socialdqn_common.records import FrameSignals
 
 IMAGES = 3000
 
@@ -34,8 +35,8 @@ def sample_messages() -> tuple[list[bytes], bytes]:
         msg = Image(height=240, width=320, encoding="mono8", step=320, data=gray.tobytes())
         msg.header.stamp.sec = i
         images.append(serialize_message(msg))
-    small = serialize_message(String(data='{"stamp_ns":1797173000000000000,"face_id":"f3a9c1","expression":"happy",'
-                                          '"gazing":false,"engagement":3}'))
+    small = serialize_message(to_message(FrameSignals(stamp_ns=1797173000000000000, face_id="f3a9c1",
+                                                      expression="happy", engagement=3)))
     return images, small
 
 
@@ -49,7 +50,7 @@ def run(compression: str, images: list[bytes], small: bytes) -> tuple[float, flo
         writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", i * 100_000_000, data)
         count, size = count + 1, size + len(data)
         for _ in range(3):
-            writer.write_raw(topics.FRAME_SIGNALS, "std_msgs/msg/String", i * 100_000_000, small)
+            writer.write_raw(topics.FRAME_SIGNALS, "socialdqn_msgs/msg/FrameSignals", i * 100_000_000, small)
             count, size = count + 1, size + len(small)
         if i % 100 == 0:
             writer.flush()

@@ -9,6 +9,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from socialdqn_agent.bag import BagWriter, transition_message
 from socialdqn_common import topics
+from socialdqn_common.messages import to_message
 from socialdqn_common.records import ActionStatus, FrameSignals, StateRecord, StepRecord
 from std_msgs.msg import String
 
@@ -34,9 +35,21 @@ def step_record(episode: int, step: int, first: int, **changes) -> StepRecord:
     return StepRecord(**fields)
 
 
+def _record(writer: BagWriter, topic: str, stamp: int, record, json_records: bool) -> None:
+    """A record as the recorder writes it now (its socialdqn_msgs message) or, with ``json_records``,
+    as recorders before the typed topics did (JSON in a std_msgs/String)."""
+    if json_records:
+        writer.write_raw(topic, "std_msgs/msg/String", stamp, serialize_message(String(data=record.to_json())))
+    else:
+        message = to_message(record)
+        writer.write_raw(topic, f"socialdqn_msgs/msg/{type(message).__name__}", stamp, serialize_message(message))
+
+
 def write_bag(path: Path, records: list[StepRecord], skip_frames: set[int] = frozenset(),
-              statuses: dict[str, bool] | None = None, expressions: dict[int, str] | None = None) -> Path:
-    """``expressions``: what perception saw per frame stamp (default "happy"; "" = no face)."""
+              statuses: dict[str, bool] | None = None, expressions: dict[int, str] | None = None,
+              json_records: bool = False) -> Path:
+    """``expressions``: what perception saw per frame stamp (default "happy"; "" = no face);
+    ``json_records``: the bag of a recorder from before the typed topics."""
     writer = BagWriter(path)
     stamps = sorted({s for r in records for s in (*r.state.stamps_ns, *r.next_state.stamps_ns)})
     for stamp in stamps:
@@ -44,14 +57,12 @@ def write_bag(path: Path, records: list[StepRecord], skip_frames: set[int] = fro
             writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", stamp, image(stamp, stamp // S % 250))
         expression = (expressions or {}).get(stamp, "happy")
         signals = FrameSignals(stamp_ns=stamp, face_id="f1" if expression else "", expression=expression)
-        writer.write_raw(topics.FRAME_SIGNALS, "std_msgs/msg/String", stamp,
-                         serialize_message(String(data=signals.to_json())))
+        _record(writer, topics.FRAME_SIGNALS, stamp, signals, json_records)
     for record in records:
         touch = (statuses or {}).get(record.action_id, record.hand_touch)
         status = ActionStatus(id=record.action_id, command=record.action, state="finished",
                               stamp_ns=record.finished_ns, hand_touch=touch)
-        writer.write_raw(topics.ACTION_STATUS, "std_msgs/msg/String", record.finished_ns,
-                         serialize_message(String(data=status.to_json())))
+        _record(writer, topics.ACTION_STATUS, record.finished_ns, status, json_records)
         writer.write_message(topics.TRANSITIONS, "socialdqn_msgs/msg/Transition", record.finished_ns,
                              transition_message(record))
     writer.close()

@@ -10,7 +10,9 @@ import rclpy
 from bagfactory import step_record
 from rclpy.executors import ExternalShutdownException
 from socialdqn_common import qos, topics
-from std_msgs.msg import Float32MultiArray, String
+from socialdqn_common.messages import to_message
+from socialdqn_common.records import ActionCommand, EpisodeRequest
+from std_msgs.msg import Float32MultiArray
 
 COUNT = 3
 
@@ -18,10 +20,13 @@ COUNT = 3
 def outputs() -> dict[str, list]:
     """What is published on each agent output topic, in order."""
     return {
-        topics.EPISODE: [String(data=f'{{"episode": {k + 1}}}') for k in range(COUNT)],
-        topics.ACTION: [String(data=f"action {k + 1}") for k in range(COUNT)],
+        topics.EPISODE: [to_message(EpisodeRequest(request=f"late:{k + 1}", episode=k + 1, agent="late"))
+                         for k in range(COUNT)],
+        topics.ACTION: [to_message(ActionCommand(id=f"late-{k + 1}", action="look", agent="late"))
+                        for k in range(COUNT)],
         topics.Q_VALUES: [Float32MultiArray(data=[k, k + 0.25, k + 0.5, -k]) for k in range(COUNT)],
-        topics.STEP: [String(data=step_record(1, k + 1, 12 * k).to_json()) for k in range(COUNT)],
+        topics.STEP: [to_message(step_record(1, k + 1, 12 * k), camera_topic=topics.CAMERA, action_index=3)
+                      for k in range(COUNT)],
     }
 
 

@@ -1,7 +1,12 @@
-"""Publishes malformed messages into a running graph (run as its own process by test_graph.py)."""
+"""Publishes malformed messages into a running graph (run as its own process by test_graph.py).
+
+The typed messages cannot be malformed on the wire, so these are well-formed but invalid: what
+the records' validation refuses (unknown names, empty ids, non-finite numbers, broken pairings).
+"""
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -9,7 +14,7 @@ import rclpy
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_common import qos, topics
-from std_msgs.msg import String
+from socialdqn_msgs import msg as wire
 
 
 def image(encoding: str, width: int, height: int, size: int) -> Image:
@@ -24,15 +29,14 @@ BAD = [
     (Image, topics.CAMERA, image("yuv422", 320, 240, 320 * 240 * 2), 4),
     (Image, topics.CAMERA, image("mono8", 100, 100, 100 * 100), 4),
     (Image, topics.CAMERA, image("mono8", 320, 240, 1000), 4),
-    (String, topics.FRAME_SIGNALS, String(data="not json"), 3),
-    (String, topics.FRAME_SIGNALS, String(data='{"stamp_ns": 1, "face_id": "f1", "expression": "grumpy"}'), 3),
-    (String, topics.SIM_GROUND_TRUTH, String(data='{"stamp_ns": "x"}'), 3),
-    (String, topics.ACTION_STATUS, String(data='{"id": "z", "command": "fly", "state": "finished", "stamp_ns": 1}'),
-     3),
-    (String, topics.SIM_COMMAND, String(data="{}"), 1),
-    (String, topics.ACTION, String(data="dance"), 3),
-    (String, topics.ACTION, String(data=f'{{"id": "g-1", "action": "{"x" * 10_000}", "agent": "g"}}'), 3),
-    (String, topics.EPISODE, String(data="[1, 2]"), 3),
+    (wire.FrameSignals, topics.FRAME_SIGNALS, wire.FrameSignals(face_id="f1", expression=""), 3),
+    (wire.FrameSignals, topics.FRAME_SIGNALS, wire.FrameSignals(face_id="f1", expression="grumpy"), 3),
+    (wire.GroundTruth, topics.SIM_GROUND_TRUTH, wire.GroundTruth(face="no_face", distance_m=math.nan), 3),
+    (wire.ActionStatus, topics.ACTION_STATUS, wire.ActionStatus(id="z", command="fly", state="finished"), 3),
+    (wire.RobotCommand, topics.SIM_COMMAND, wire.RobotCommand(), 1),
+    (wire.ActionCommand, topics.ACTION, wire.ActionCommand(id="", action="wave", agent="g"), 3),
+    (wire.ActionCommand, topics.ACTION, wire.ActionCommand(id="g-1", action="x" * 10_000, agent="g"), 3),
+    (wire.EpisodeRequest, topics.EPISODE, wire.EpisodeRequest(request="", episode=1, agent="g"), 3),
 ]
 
 

@@ -18,8 +18,9 @@ from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
 from socialdqn_common import qos, topics
+from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StepRecord, split_ns
-from std_msgs.msg import String
+from socialdqn_msgs import msg as wire
 
 DOMAIN = 10 + os.getpid() % 15
 S = 1_000_000_000
@@ -40,21 +41,21 @@ class FakeRobot(RosProbe):
 
     def __init__(self) -> None:
         super().__init__("agent_node_test", DOMAIN)
-        self.status_pub = self.node.create_publisher(String, topics.ACTION_STATUS, 100)
+        self.status_pub = self.node.create_publisher(wire.ActionStatus, topics.ACTION_STATUS, 100)
         self.image_pub = self.node.create_publisher(Image, topics.CAMERA, 20)
-        self.signals_pub = self.node.create_publisher(String, topics.FRAME_SIGNALS, 100)
-        self.episodes = self.collect(String, topics.EPISODE, qos.agent_output())
-        self.actions = self.collect(String, topics.ACTION, qos.agent_output())
-        self.steps = self.collect(String, topics.STEP, qos.agent_output())
+        self.signals_pub = self.node.create_publisher(wire.FrameSignals, topics.FRAME_SIGNALS, 100)
+        self.episodes = self.collect(wire.EpisodeRequest, topics.EPISODE, qos.agent_output())
+        self.actions = self.collect(wire.ActionCommand, topics.ACTION, qos.agent_output())
+        self.steps = self.collect(wire.Transition, topics.STEP, qos.agent_output())
         self.now = 1000 * S
         self.answered = 0
 
     def answer(self, command: str, request: str, *states: str) -> None:
         self.answered += 1
         for state in states:
-            self.status_pub.publish(String(data=ActionStatus(
+            self.status_pub.publish(to_message(ActionStatus(
                 id=f"bridge-{self.answered}", command=command, state=state, stamp_ns=self.now,
-                request=request).to_json()))
+                request=request)))
 
     def frames(self, count: int) -> None:
         """``count`` camera frames, each with its face signals, ``FRAME_S`` apart."""
@@ -63,17 +64,16 @@ class FakeRobot(RosProbe):
             image = Image(height=240, width=320, encoding="mono8", step=320, data=bytes(320 * 240))
             image.header.stamp.sec, image.header.stamp.nanosec = split_ns(self.now)
             self.image_pub.publish(image)
-            self.signals_pub.publish(String(data=FrameSignals(stamp_ns=self.now, face_id="f1",
-                                                              expression="happy").to_json()))
+            self.signals_pub.publish(to_message(FrameSignals(stamp_ns=self.now, face_id="f1", expression="happy")))
             self.spin(0.02)
 
     def episode(self, index: int) -> EpisodeRequest:
         self.until(lambda: len(self.episodes) > index, f"episode request {index + 1}")
-        return EpisodeRequest.from_json(self.episodes[index].data)
+        return from_message(EpisodeRequest, self.episodes[index])
 
     def action(self, index: int) -> ActionCommand:
         self.until(lambda: len(self.actions) > index, f"action {index + 1}")
-        return ActionCommand.from_json(self.actions[index].data)
+        return from_message(ActionCommand, self.actions[index])
 
 
 @pytest.fixture
@@ -103,7 +103,9 @@ def test_agent_survives_a_warning_then_an_error_and_keeps_acting(tmp_path: Path,
         robot.until(lambda: "non-finite Q-values from the network" in agent.text(), "the error line", 10)
         robot.answer("wait", fallback.id, "started", "finished")
         robot.frames(8)  # the step is reported and the next action chosen: the node lives on
-        (step,) = [StepRecord.from_json(m.data) for m in robot.until(lambda: robot.steps, "step 1")]
+        (message,) = robot.until(lambda: robot.steps, "step 1")
+        step = from_message(StepRecord, message)
+        assert (message.camera_topic, message.action_index) == (topics.CAMERA, 0)  # wait
         assert (step.step, step.action, step.fallback, step.action_id) == (1, "wait", "non-finite Q-values",
                                                                            "bridge-4")
         assert robot.action(2).id not in {stale_wait.id, fallback.id}

@@ -48,8 +48,10 @@ def test_transitions_round_trip_through_both_readers(tmp_path: Path) -> None:
     assert "transitions: 3 in 1 episodes" in bag_summary(bag)
 
 
-def test_consistent_bag_rebuilds_one_chain(tmp_path: Path) -> None:
-    steps, frames, report = load_steps([write_bag(tmp_path / "bag", chain())], 4, RewardTable(), progress=False)
+@pytest.mark.parametrize("json_records", [False, True], ids=["typed", "json-records"])
+def test_consistent_bag_rebuilds_one_chain(tmp_path: Path, json_records: bool) -> None:
+    bag = write_bag(tmp_path / "bag", chain(), json_records=json_records)
+    steps, frames, report = load_steps([bag], 4, RewardTable(), progress=False)
     assert report.used == 3 and not report.dropped and report.reward_differs == 0
     replay, chains = build_replay(steps, frames, 4)
     assert chains == 1 and len(replay) == 3
@@ -70,9 +72,12 @@ def test_consistent_bag_rebuilds_one_chain(tmp_path: Path) -> None:
                   next_state=StateRecord([(12 + k) * S for k in range(8)], ["happiness"] * 8, 1))],
      set(), None, "emotion classes differ from the config"),
 ])
-def test_inconsistent_records_are_dropped_with_the_reason(tmp_path: Path, records, skip, statuses, reason) -> None:
+@pytest.mark.parametrize("json_records", [False, True], ids=["typed", "json-records"])
+def test_inconsistent_records_are_dropped_with_the_reason(tmp_path: Path, records, skip, statuses, reason,
+                                                          json_records: bool) -> None:
+    """Typed bags and bags of recorders from before the typed topics (JSON records) are checked alike."""
     good = step_record(2, 1, 100, action_id="g-1")
-    bag = write_bag(tmp_path / "bag", [*records, good], skip, statuses)
+    bag = write_bag(tmp_path / "bag", [*records, good], skip, statuses, json_records=json_records)
     steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
     assert report.dropped == {reason: 1} and [s.episode for s in steps] == [2]
 

@@ -21,10 +21,12 @@ import pytest
 from foxglove import read_with_foxglove
 from graph import ROOT, STEP_LINE, NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params
 from mcap_ros2.reader import read_ros2_messages
+from ros_probe import RosProbe
 from rosbags.highlevel import AnyReader
 from socialdqn_agent.bag import find_mcap, typestore
 from socialdqn_common import topics
-from socialdqn_common.records import ActionCommand, EpisodeRequest, parse
+from socialdqn_common.messages import parse_message
+from socialdqn_common.records import ActionCommand, EpisodeRequest
 
 BIN = Path(sys.executable).parent
 RATE = 20.0
@@ -109,16 +111,43 @@ def test_actions_flow_through_the_graph(graph: Graph) -> None:
     assert "acting with checkpoint" in graph.logs("socialdqn_agent")
 
 
+def test_every_topic_is_typed_on_the_ros_graph(graph: Graph) -> None:
+    """What `ros2 topic list -t` shows on the running graph: no structured data as std_msgs/String,
+    the REP-155 topics in ROS4HRI's hri_msgs types."""
+    probe = RosProbe("topic_listing", graph.domain)
+    try:
+        def listing() -> dict[str, list[str]]:
+            found = dict(probe.node.get_topic_names_and_types())
+            faces = [t for t in found if t.startswith("/humans/faces/") and t.endswith("/expression")]
+            return found if faces and topics.STEP in found else {}
+
+        types = probe.until(listing, "the graph's topics, a face's among them", 60)
+    finally:
+        probe.close()
+    assert not [topic for topic, names in types.items() if "std_msgs/msg/String" in names]
+    assert types[topics.FACES_TRACKED] == ["hri_msgs/msg/IdsList"]
+    assert types[topics.GAZING] == ["hri_msgs/msg/Gaze"]
+    for topic, names in types.items():
+        if topic.startswith("/humans/faces/") and topic.endswith("/expression"):
+            assert names == ["hri_msgs/msg/Expression"], topic
+        if topic.startswith("/humans/persons/"):
+            assert names == ["hri_msgs/msg/EngagementLevel"], topic
+    assert types[topics.FRAME_SIGNALS] == ["socialdqn_msgs/msg/FrameSignals"]
+    assert types[topics.STEP] == ["socialdqn_msgs/msg/Transition"]
+
+
 def test_bad_input_is_logged_and_survived(graph: Graph) -> None:
     before = graph.steps()
     subprocess.run([sys.executable, ROOT / "tests" / "publish_bad_inputs.py"], env=graph.env, check=True,
                    timeout=60, capture_output=True)
     expected = {
         "socialdqn_agent": ["unsupported encoding 'yuv422'", "image is 100x100, expected 320x240",
-                            "do not fit", "frame_signals: not JSON", "unknown expression 'grumpy'"],
-        "hri_perception": ["unsupported encoding", "dropping ground truth"],
-        "pepper_bridge": ["ignoring action: action_command: not JSON", "ignoring episode request",
-                          "characters in all)"],
+                            "do not fit", "face_id and expression must both be set", "unknown expression 'grumpy'",
+                            "action_status.command must be one of"],
+        "hri_perception": ["unsupported encoding", "dropping ground truth: ground_truth.distance_m must be a finite"],
+        "pepper_bridge": ["ignoring action: action_command: id and agent must not be empty",
+                          "ignoring action: action_command.action must be one of", "characters in all)",
+                          "ignoring episode request: episode_request: request must not be empty"],
         "sim_human": ["ignoring robot command"],
     }
     for name, needles in expected.items():
@@ -182,7 +211,7 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
     assert " 0 gaps" in graph.logs("socialdqn_recorder")  # KEEP_ALL: no step record was lost
     # the start of the run is in the bag: the first agent's first episode request, action and Q-values
     token = re.search(r"agent (a[0-9a-f]{6}) acting with", graph.agents()[0].text()).group(1)
-    records = {topic: [parse(kind, m.ros_msg.data, lambda _: None)  # the bad-input test's garbage is there too
+    records = {topic: [parse_message(kind, m.ros_msg, lambda _: None)  # the bad-input test's garbage is there too
                        for m in read_ros2_messages(str(find_mcap(bag)), topics=[topic])]
                for topic, kind in ((topics.EPISODE, EpisodeRequest), (topics.ACTION, ActionCommand))}
     assert f"{token}:1" in [request.request for request in records[topics.EPISODE] if request]

@@ -27,8 +27,10 @@ from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from skimage import data
 from socialdqn_common import topics
+from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import ActionCommand, ActionStatus, FrameSignals, NaoqiExpression
-from std_msgs.msg import Bool, String
+from socialdqn_msgs import msg as wire
+from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 BIN = Path(sys.executable).parent
@@ -76,9 +78,9 @@ class Ros(RosProbe):
     def __init__(self, domain: int = DOMAIN) -> None:
         super().__init__("naoqi_bridge_test", domain)
         self.domain = domain
-        self.action_pub = self.node.create_publisher(String, topics.ACTION, 10)
+        self.action_pub = self.node.create_publisher(wire.ActionCommand, topics.ACTION, 10)
         self.sent = 0
-        self.statuses = self.collect(String, topics.ACTION_STATUS)
+        self.statuses = self.collect(wire.ActionStatus, topics.ACTION_STATUS)
         self.touches = self.collect(Bool, topics.HAND_TOUCH)
         self.looking = self.collect(Bool, topics.LOOKING_AT_ROBOT)
 
@@ -86,7 +88,7 @@ class Ros(RosProbe):
         """Publish one action command as the agent does, with an id of its own."""
         self.sent += 1
         command = ActionCommand(id=f"test-{self.sent}", action=action, agent="test")
-        self.action_pub.publish(String(data=command.to_json()))
+        self.action_pub.publish(to_message(command))
         return command
 
     def act(self, action: str, timeout: float = 20.0) -> ActionStatus:
@@ -95,7 +97,7 @@ class Ros(RosProbe):
 
         def final():
             for msg in self.statuses:
-                status = ActionStatus.from_json(msg.data)
+                status = from_message(ActionStatus, msg)
                 if status.request == command.id and status.state != "started":
                     return status
             return None
@@ -167,12 +169,12 @@ def test_wave_success_is_someone_looking_at_the_robot(bridge, ros):
 def test_emergency_stop_stops_motion_and_refuses_actions_until_resume(bridge, ros):
     seen = len(ros.statuses)
     ros.send("handshake")
-    ros.until(lambda: any(ActionStatus.from_json(m.data).state == "started" for m in ros.statuses[seen:]),
+    ros.until(lambda: any(m.state == "started" for m in ros.statuses[seen:]),
               "the handshake to start")
     kills_before = len(bridge.calls("ALMotion", "killAll"))
     answer = ros.call(Trigger, topics.EMERGENCY_STOP)
     assert answer.success and answer.message == "all motion stopped, arms to rest"
-    ros.until(lambda: any(ActionStatus.from_json(m.data).state == "aborted" for m in ros.statuses[seen:]),
+    ros.until(lambda: any(m.state == "aborted" for m in ros.statuses[seen:]),
               "the handshake to be aborted")
     kills = bridge.calls("ALMotion", "killAll")[kills_before:]
     rest = bridge.calls("ALMotion", "setAngles")[-1]
@@ -223,11 +225,11 @@ def test_a_robot_without_altracker_looks_by_pointing_the_head_at_perceptions_fac
     bridge = Bridge(tmp_path, ros, "notracker", version="2.9")
     try:
         assert "ALTracker is not served" in bridge.process.text()
-        signals = ros.node.create_publisher(String, topics.FRAME_SIGNALS, 50)
+        signals = ros.node.create_publisher(wire.FrameSignals, topics.FRAME_SIGNALS, 50)
         ros.until(lambda: signals.get_subscription_count() > 0, "the bridge's frame-signals subscription")
         face = FrameSignals(stamp_ns=1, face_id="f1", expression="neutral", roi=[40, 60, 40, 40], image_width=320,
                             image_height=240)  # left of the image centre and above it
-        timer = ros.node.create_timer(0.05, lambda: signals.publish(String(data=face.to_json())))
+        timer = ros.node.create_timer(0.05, lambda: signals.publish(to_message(face)))
         status = ros.act("look")
         ros.node.destroy_timer(timer)
         assert status.state == "finished" and "head pointing" in status.detail, status
@@ -283,14 +285,14 @@ def test_safety_settings_are_opt_in_and_restored_on_exit(tmp_path):
     """Collision protection off only by request and back on at exit; the watchdog rests an idle robot;
     handshakes are rate limited; exit rests the robot and restores autonomous life."""
     ros = Ros(OTHER_DOMAIN)
-    expressions = ros.collect(String, topics.NAOQI_EXPRESSION)
+    expressions = ros.collect(wire.NaoqiExpression, topics.NAOQI_EXPRESSION)
     bridge = Bridge(tmp_path, ros, "optin", disable_arm_collision_protection=True, idle_rest_s=1.5,
                     handshake_min_interval_s=60.0, offer_window_s=1.0, gaze_source="perception",
                     face_characteristics=True, face_characteristics_period_s=0.2)
     try:
         bridge.standin.memory.data["PeoplePerception/PeopleList"] = [42]  # NAOqi sees person 42
         ros.until(lambda: expressions, "ALFaceCharacteristics' estimate on /pepper/face_expression")
-        estimate = NaoqiExpression.from_json(expressions[-1].data)
+        estimate = from_message(NaoqiExpression, expressions[-1])
         assert estimate.person_id == 42 and estimate.properties == pytest.approx([0.1, 0.8, 0.05, 0.03, 0.02])
         gazing = ros.node.create_publisher(Gaze, topics.GAZING, 50)
         ros.until(lambda: gazing.get_subscription_count() > 0, "the bridge's gazing subscription")
@@ -326,7 +328,7 @@ def test_safety_settings_are_opt_in_and_restored_on_exit(tmp_path):
 
 
 def test_unknown_action_and_backend_errors_are_reported(bridge, ros):
-    ros.action_pub.publish(String(data='{"id": "t-0", "action": "dance", "agent": "test"}'))
+    ros.action_pub.publish(wire.ActionCommand(id="t-0", action="dance", agent="test"))
     wait_for(lambda: "action_command.action must be one of" in bridge.process.text(), 10,
              "the bridge to log the bad action")
     assert bridge.process.process.poll() is None

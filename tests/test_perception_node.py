@@ -25,8 +25,10 @@ from ros_probe import RosProbe
 from sensor_msgs.msg import Image, RegionOfInterest
 from skimage import data
 from socialdqn_common import topics
+from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import FrameSignals, NaoqiExpression
-from std_msgs.msg import Bool, String
+from socialdqn_msgs import msg as wire
+from std_msgs.msg import Bool
 
 BIN = Path(sys.executable).parent
 DOMAIN = int(os.environ["ROS_DOMAIN_ID"])  # the caller's (make test's) domain; conftest sets one otherwise
@@ -83,10 +85,12 @@ class Signals:
 
     def __init__(self, ros: Ros) -> None:
         self.by_sec: dict[int, FrameSignals] = {}
-        self.sub = ros.node.create_subscription(String, topics.FRAME_SIGNALS, self.on_msg, QoSProfile(depth=50))
+        self.sub = ros.node.create_subscription(wire.FrameSignals, topics.FRAME_SIGNALS, self.on_msg,
+                                                QoSProfile(depth=50))
 
-    def on_msg(self, msg: String) -> None:
-        record = FrameSignals.from_json(msg.data)
+    def on_msg(self, msg: wire.FrameSignals) -> None:
+        assert msg.header.frame_id == "CameraTop_optical_frame"  # the image's
+        record = from_message(FrameSignals, msg)
         self.by_sec[record.stamp_ns // 1_000_000_000] = record
 
 
@@ -160,7 +164,7 @@ def test_naoqi_sources_are_used_and_bad_records_survived(ros: Ros, start) -> Non
                        "-p", "naoqi_max_age_s:=30.0")
     signals = Signals(ros)
     camera = ros.node.create_publisher(Image, topics.CAMERA, QoSProfile(depth=10))
-    expression = ros.node.create_publisher(String, topics.NAOQI_EXPRESSION, QoSProfile(depth=10))
+    expression = ros.node.create_publisher(wire.NaoqiExpression, topics.NAOQI_EXPRESSION, QoSProfile(depth=10))
     looking = ros.node.create_publisher(Bool, topics.LOOKING_AT_ROBOT, QoSProfile(depth=10))
     ros.until(lambda: alive(perception) and all(p.get_subscription_count() for p in (camera, expression, looking))
               and signals.sub.get_publisher_count(), "hri_perception to subscribe to the NAOqi topics")
@@ -170,12 +174,12 @@ def test_naoqi_sources_are_used_and_bad_records_survived(ros: Ros, start) -> Non
         image(11, pixels=astronaut)))
     assert signals.by_sec[11].expression == "happy" and not signals.by_sec[11].gazing  # fer fallback; no gaze
 
-    ros.until(lambda: "dropping naoqi expression" in perception.text(), "the bad-JSON log line",
-              every=lambda: expression.publish(String(data="not json")))
-    sad = NaoqiExpression(stamp_ns=1, person_id=7, properties=[0.1, 0.0, 0.0, 0.0, 0.8]).to_json()
+    ros.until(lambda: "dropping naoqi expression" in perception.text(), "the bad record's log line",
+              every=lambda: expression.publish(wire.NaoqiExpression(properties=[0.5, 2.0])))  # 2 values, one > 1
+    sad = to_message(NaoqiExpression(stamp_ns=1, person_id=7, properties=[0.1, 0.0, 0.0, 0.0, 0.8]))
 
     def feed() -> None:
-        expression.publish(String(data=sad))
+        expression.publish(sad)
         looking.publish(Bool(data=True))
         camera.publish(image(12, pixels=astronaut))
 

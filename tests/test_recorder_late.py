@@ -30,8 +30,8 @@ INFINITE = {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE: 2**6
 OFFERED = {"history": "unknown", "depth": 0, "reliability": "reliable", "durability": "transient_local",
            "deadline": INFINITE, "lifespan": INFINITE, "liveliness": "automatic",
            "liveliness_lease_duration": INFINITE, "avoid_ros_namespace_conventions": False}
-TYPES = {topics.ACTION: "std_msgs/msg/String", topics.EPISODE: "std_msgs/msg/String",
-         topics.STEP: "std_msgs/msg/String", topics.Q_VALUES: "std_msgs/msg/Float32MultiArray"}
+TYPES = {topics.ACTION: "socialdqn_msgs/msg/ActionCommand", topics.EPISODE: "socialdqn_msgs/msg/EpisodeRequest",
+         topics.STEP: "socialdqn_msgs/msg/Transition", topics.Q_VALUES: "std_msgs/msg/Float32MultiArray"}
 
 
 def shipped_hash(msgtype: str) -> str:
@@ -85,8 +85,10 @@ def test_a_late_recorder_gets_the_agents_first_outputs_and_their_qos(tmp_path: P
         got: dict[str, list] = {}
         for connection, _, raw in reader.messages():
             got.setdefault(connection.topic, []).append(reader.deserialize(raw, connection.msgtype))
-    for topic in (topics.ACTION, topics.EPISODE, topics.STEP):
-        assert [m.data for m in got[topic]] == [m.data for m in published[topic]], topic
+    assert [m.id for m in got[topics.ACTION]] == [m.id for m in published[topics.ACTION]] == ["late-1", "late-2",
+                                                                                              "late-3"]
+    assert [m.request for m in got[topics.EPISODE]] == ["late:1", "late:2", "late:3"]
+    assert [m.step for m in got[topics.STEP]] == [1, 2, 3]
     assert [list(m.data) for m in got[topics.Q_VALUES]] == [[0, 0.25, 0.5, 0], [1, 1.25, 1.5, -1], [2, 2.25, 2.5, -2]]
     assert [m.step for m in got[topics.TRANSITIONS]] == [1, 2, 3]
 

@@ -19,7 +19,7 @@ EXPRESSIONS = {"neutral": ("neutral", "neutral"), "positive": ("happy", "happine
                "negative": ("sad", "sadness"), "no_face": ("", "no_face")}
 
 
-def mixed_bag(path: Path, per_cell: int = 2) -> Path:
+def mixed_bag(path: Path, per_cell: int = 2, json_records: bool = False) -> Path:
     """Episodes covering every action x emotion cell, ``per_cell`` steps each, consistent throughout."""
     records, expressions, first = [], {}, 0
     for emotion in CLASSES:
@@ -38,7 +38,7 @@ def mixed_bag(path: Path, per_cell: int = 2) -> Path:
                     state=StateRecord(stamps, [label] * 8, index),
                     next_state=StateRecord(following, [label] * 8, index)))
                 first += 24
-    return write_bag(path, records, expressions=expressions)
+    return write_bag(path, records, expressions=expressions, json_records=json_records)
 
 
 def test_export_is_stratified_self_contained_and_seeded(tmp_path: Path, checkpoint: Path) -> None:
@@ -65,9 +65,13 @@ def test_export_is_stratified_self_contained_and_seeded(tmp_path: Path, checkpoi
     assert [s["policies"] for s in again["scenarios"]] == [s["policies"] for s in scenarios]
 
 
-def test_fewer_transitions_than_asked_exports_them_all(tmp_path: Path) -> None:
-    manifest = export_study([mixed_bag(tmp_path / "bag", per_cell=1)], tmp_path / "s", n=100, progress=False)
+@pytest.mark.parametrize("json_records", [False, True], ids=["typed", "json-records"])
+def test_fewer_transitions_than_asked_exports_them_all(tmp_path: Path, json_records: bool) -> None:
+    """Also from a bag of a recorder before the typed topics (its records JSON in std_msgs/String)."""
+    bag = mixed_bag(tmp_path / "bag", per_cell=1, json_records=json_records)
+    manifest = export_study([bag], tmp_path / "s", n=100, progress=False)
     assert len(manifest["scenarios"]) == 16
+    assert Counter(s["emotion"] for s in manifest["scenarios"]) == dict.fromkeys(CLASSES, 4)
 
 
 def test_stratified_takes_round_robin_from_every_cell() -> None:

@@ -24,6 +24,7 @@ from socialdqn_agent.bag import bag_summary, find_mcap
 from socialdqn_agent.config import build_config
 from socialdqn_agent.dataset import load_steps
 from socialdqn_common import topics
+from socialdqn_common.messages import from_message
 from socialdqn_common.records import ActionStatus
 
 BIN = Path(sys.executable).parent
@@ -95,7 +96,7 @@ def test_the_robot_rehearsal_runs_and_records_a_trainable_bag(tmp_path: Path, ch
 
     bag = tmp_path / "bags" / "robot"
     assert find_mcap(bag).exists() and "/pepper/action_status" in bag_summary(bag)
-    statuses = [ActionStatus.from_json(m.ros_msg.data)
+    statuses = [from_message(ActionStatus, m.ros_msg)
                 for m in read_ros2_messages(str(find_mcap(bag)), topics=[topics.ACTION_STATUS])]
     assert statuses and {s.backend for s in statuses} == {"naoqi"}
     config = build_config("fast")

@@ -16,9 +16,11 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, RegionOfInterest
 from socialdqn_common import topics
 from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import FrameSignals, GroundTruth, NaoqiExpression, RecordError, time_ns
 from socialdqn_common.runtime import BadInputLog, StartupError, declare, report_dropped_frames, run_node, steady_timer
-from std_msgs.msg import Bool, String
+from socialdqn_msgs import msg as wire
+from std_msgs.msg import Bool
 
 from hri_perception import rep155
 from hri_perception.expressions import UnknownExpression
@@ -40,7 +42,7 @@ class PerceptionNode(Node):
         self.expect_size = (width, height) if width and height else None
         self.bad_input = BadInputLog(self.get_logger())
         reliable = QoSProfile(depth=50)
-        self.signals_pub = self.create_publisher(String, topics.FRAME_SIGNALS, reliable)
+        self.signals_pub = self.create_publisher(wire.FrameSignals, topics.FRAME_SIGNALS, reliable)
         self.tracked_pub = self.create_publisher(IdsList, topics.FACES_TRACKED, reliable)
         self.gazing_pub = self.create_publisher(Gaze, topics.GAZING, reliable)
         self.camera_frame = ""  # the last image's frame_id, for the REP-155 headers
@@ -50,7 +52,7 @@ class PerceptionNode(Node):
         if self.detector == "haar_fer":
             self._start_haar_fer(reliable)
         else:
-            self.create_subscription(String, topics.SIM_GROUND_TRUTH, self.on_truth, reliable)
+            self.create_subscription(wire.GroundTruth, topics.SIM_GROUND_TRUTH, self.on_truth, reliable)
         # sensor-data QoS (best effort) matches both reliable and best-effort camera publishers
         self.create_subscription(Image, topics.CAMERA, self.on_image, qos_profile_sensor_data)
         self.dropped = DroppedFrames()
@@ -86,7 +88,7 @@ class PerceptionNode(Node):
         except (CascadeError, ModelUnavailable, ValueError) as error:
             raise StartupError(f"hri_perception cannot start haar_fer: {error}") from error
         if expression_source == "naoqi":
-            self.create_subscription(String, topics.NAOQI_EXPRESSION, self.on_naoqi_expression, reliable)
+            self.create_subscription(wire.NaoqiExpression, topics.NAOQI_EXPRESSION, self.on_naoqi_expression, reliable)
         if gaze_source == "naoqi":
             self.create_subscription(Bool, topics.LOOKING_AT_ROBOT, self.on_looking, reliable)
         self.reported = (time.monotonic(), 0)
@@ -108,15 +110,15 @@ class PerceptionNode(Node):
         else:
             self._emit(self.pipeline.process(gray, time_ns(msg.header.stamp)))
 
-    def on_truth(self, msg: String) -> None:
+    def on_truth(self, msg: wire.GroundTruth) -> None:
         try:
-            self._emit(self.relay.add_truth(GroundTruth.from_json(msg.data)))
+            self._emit(self.relay.add_truth(from_message(GroundTruth, msg)))
         except (RecordError, UnknownExpression) as error:
             self.bad_input("dropping ground truth", error)
 
-    def on_naoqi_expression(self, msg: String) -> None:
+    def on_naoqi_expression(self, msg: wire.NaoqiExpression) -> None:
         try:
-            self.pipeline.set_naoqi_expression(NaoqiExpression.from_json(msg.data))
+            self.pipeline.set_naoqi_expression(from_message(NaoqiExpression, msg))
         except RecordError as error:
             self.bad_input("dropping naoqi expression", error)
 
@@ -147,8 +149,10 @@ class PerceptionNode(Node):
     def _emit(self, signals: FrameSignals | None) -> None:
         if signals is None:
             return
-        self.signals_pub.publish(String(data=signals.to_json()))
         frame = self.camera_frame
+        message = to_message(signals)
+        message.header.frame_id = frame
+        self.signals_pub.publish(message)
         self.tracked_pub.publish(rep155.tracked_faces(signals, frame))
         if not signals.face_id:
             return

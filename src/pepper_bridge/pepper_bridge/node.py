@@ -8,9 +8,10 @@ import time
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from socialdqn_common import topics
-from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, parse
+from socialdqn_common.messages import parse_message, to_message
+from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest
 from socialdqn_common.runtime import BadInputLog, StartupError, declare, run_node, steady_timer
-from std_msgs.msg import String
+from socialdqn_msgs import msg as wire
 from std_srvs.srv import Trigger
 
 from pepper_bridge.core import BridgeCore
@@ -24,7 +25,7 @@ class BridgeNode(Node):
         backend = declare(self, "backend", "sim", f"robot backend: one of {BACKENDS}")
         timeout = declare(self, "action_timeout_s", 20.0, "wall seconds before an unfinished command is aborted")
         reliable = QoSProfile(depth=100)
-        self.status_pub = self.create_publisher(String, topics.ACTION_STATUS, reliable)
+        self.status_pub = self.create_publisher(wire.ActionStatus, topics.ACTION_STATUS, reliable)
         self.core = BridgeCore(self.publish_status, lambda: self.get_clock().now().nanoseconds, timeout,
                                agents_on_graph=lambda: self.count_publishers(topics.EPISODE))
         self.bad_input = BadInputLog(self.get_logger())
@@ -38,23 +39,24 @@ class BridgeNode(Node):
             self.core.backend = NaoqiBackend(self, self.core.on_backend_status)
         else:
             raise StartupError(f"pepper_bridge: backend {backend!r} is not available; choose one of {BACKENDS}")
-        self.create_subscription(String, topics.ACTION, self.on_action, reliable)
-        self.create_subscription(String, topics.EPISODE, self.on_episode, reliable)
+        self.create_subscription(wire.ActionCommand, topics.ACTION, self.on_action, reliable)
+        self.create_subscription(wire.EpisodeRequest, topics.EPISODE, self.on_episode, reliable)
         steady_timer(self, 0.5, self.on_watchdog)
         self.create_service(Trigger, topics.EMERGENCY_STOP, self.on_emergency_stop)
         self.create_service(Trigger, topics.RESUME, self.on_resume)
         self.get_logger().info(f"bridge ready, backend {backend}")
 
     def publish_status(self, status: ActionStatus) -> None:
-        self.status_pub.publish(String(data=status.to_json()))
+        self.status_pub.publish(to_message(status))
 
-    def on_action(self, msg: String) -> None:
-        action = parse(ActionCommand, msg.data, lambda error: self.bad_input("ignoring action", error))
+    def on_action(self, msg: wire.ActionCommand) -> None:
+        action = parse_message(ActionCommand, msg, lambda error: self.bad_input("ignoring action", error))
         if action is not None:
             self.log_agent(self.core.on_action(action, time.monotonic_ns()))
 
-    def on_episode(self, msg: String) -> None:
-        request = parse(EpisodeRequest, msg.data, lambda error: self.bad_input("ignoring episode request", error))
+    def on_episode(self, msg: wire.EpisodeRequest) -> None:
+        request = parse_message(EpisodeRequest, msg,
+                                lambda error: self.bad_input("ignoring episode request", error))
         if request is not None:
             self.log_agent(self.core.on_episode(request, time.monotonic_ns()))
 

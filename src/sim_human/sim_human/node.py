@@ -15,9 +15,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from socialdqn_common import topics
 from socialdqn_common.camera import FRAME_ID
-from socialdqn_common.records import ActionStatus, RobotCommand, parse, split_ns
+from socialdqn_common.messages import parse_message, to_message
+from socialdqn_common.records import ActionStatus, RobotCommand, split_ns
 from socialdqn_common.runtime import StartupError, declare, run_node
-from std_msgs.msg import Bool, String
+from socialdqn_msgs import msg as wire
+from std_msgs.msg import Bool
 
 from sim_human.camera import IMAGE_ENCODINGS, image_fields
 from sim_human.config import IDLE_ACTION_RULES, ROBOT_PLACEMENT_MODES, SimConfig
@@ -68,10 +70,10 @@ class SimHumanNode(Node):
         reliable = QoSProfile(depth=1000)
         self.clock_pub = self.create_publisher(Clock, topics.CLOCK, 10)
         self.image_pub = self.create_publisher(Image, topics.CAMERA, image_qos)
-        self.truth_pub = self.create_publisher(String, topics.SIM_GROUND_TRUTH, reliable)
-        self.status_pub = self.create_publisher(String, topics.SIM_STATUS, reliable)
+        self.truth_pub = self.create_publisher(wire.GroundTruth, topics.SIM_GROUND_TRUTH, reliable)
+        self.status_pub = self.create_publisher(wire.ActionStatus, topics.SIM_STATUS, reliable)
         self.touch_pub = self.create_publisher(Bool, topics.HAND_TOUCH, reliable)
-        self.create_subscription(String, topics.SIM_COMMAND, self.on_command, reliable)
+        self.create_subscription(wire.RobotCommand, topics.SIM_COMMAND, self.on_command, reliable)
         self.tick_s = config.tick_s
         self._wall0 = time.perf_counter()
         self._ticks_done = 0
@@ -80,9 +82,9 @@ class SimHumanNode(Node):
                                f"{style} style, room_scale {config.room_scale:g}, idle_action_rule "
                                f"{config.idle_action_rule}, robot_placement {config.robot_placement}")
 
-    def on_command(self, msg: String) -> None:
-        command = parse(RobotCommand, msg.data,
-                        lambda error: self.get_logger().error(f"ignoring robot command: {error}"))
+    def on_command(self, msg: wire.RobotCommand) -> None:
+        command = parse_message(RobotCommand, msg,
+                                lambda error: self.get_logger().error(f"ignoring robot command: {error}"))
         if command is not None:
             self._publish_statuses(self.sim.handle(command))
 
@@ -102,7 +104,9 @@ class SimHumanNode(Node):
                 image = Image(**image_fields(out.frame, self.encoding))
                 image.header.stamp = clock.clock
                 image.header.frame_id = FRAME_ID
-                self.truth_pub.publish(String(data=out.truth.to_json()))
+                truth = to_message(out.truth)
+                truth.header.frame_id = FRAME_ID
+                self.truth_pub.publish(truth)
                 self.image_pub.publish(image)
             if out.hand_touch is not None:
                 self.touch_pub.publish(Bool(data=out.hand_touch))
@@ -110,7 +114,7 @@ class SimHumanNode(Node):
 
     def _publish_statuses(self, statuses: list[ActionStatus]) -> None:
         for status in statuses:
-            self.status_pub.publish(String(data=status.to_json()))
+            self.status_pub.publish(to_message(status))
 
 
 def main(args: list[str] | None = None) -> int:

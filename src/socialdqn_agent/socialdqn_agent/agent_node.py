@@ -18,13 +18,14 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from socialdqn_common import qos, topics
 from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.messages import parse_message, to_message
 from socialdqn_common.records import (
+    SOCIAL_ACTIONS,
     ActionCommand,
     ActionStatus,
     EpisodeRequest,
     FrameSignals,
     StepRecord,
-    parse,
     time_ns,
 )
 from socialdqn_common.runtime import (
@@ -36,7 +37,8 @@ from socialdqn_common.runtime import (
     run_node,
     steady_timer,
 )
-from std_msgs.msg import Float32MultiArray, String
+from socialdqn_msgs import msg as wire
+from std_msgs.msg import Float32MultiArray
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint
@@ -95,10 +97,10 @@ class AgentNode(Node):
             raise StartupError(f"socialdqn_agent cannot start: {error}") from error
         self.expect_size = (width, height) if width and height else None
         # all transient local: a recorder that starts with the agent, or joins later, still gets the first ones
-        self.action_pub = self.create_publisher(String, topics.ACTION, qos.agent_output())
+        self.action_pub = self.create_publisher(wire.ActionCommand, topics.ACTION, qos.agent_output())
         self.q_pub = self.create_publisher(Float32MultiArray, topics.Q_VALUES, qos.agent_output())
-        self.step_pub = self.create_publisher(String, topics.STEP, qos.agent_output())
-        self.episode_pub = self.create_publisher(String, topics.EPISODE, qos.agent_output())
+        self.step_pub = self.create_publisher(wire.Transition, topics.STEP, qos.agent_output())
+        self.episode_pub = self.create_publisher(wire.EpisodeRequest, topics.EPISODE, qos.agent_output())
         self.loop = AgentLoop(loop_config, policy, config.rewards,
                               Callbacks(self.publish_action, self.publish_episode, self.publish_step,
                                         leveled_log(self.get_logger())),
@@ -106,9 +108,9 @@ class AgentNode(Node):
         image_qos = QoSProfile(depth=20)
         image_qos.reliability = (ReliabilityPolicy.RELIABLE if camera_qos == "reliable"
                                  else ReliabilityPolicy.BEST_EFFORT)
-        self.create_subscription(Image, topics.CAMERA, self.on_image, image_qos)
-        self.create_subscription(String, topics.FRAME_SIGNALS, self.on_signals, QoSProfile(depth=1000))
-        self.create_subscription(String, topics.ACTION_STATUS, self.on_status, QoSProfile(depth=100))
+        self.camera_sub = self.create_subscription(Image, topics.CAMERA, self.on_image, image_qos)
+        self.create_subscription(wire.FrameSignals, topics.FRAME_SIGNALS, self.on_signals, QoSProfile(depth=1000))
+        self.create_subscription(wire.ActionStatus, topics.ACTION_STATUS, self.on_status, QoSProfile(depth=100))
         self.started = False
         self.bad_input = BadInputLog(self.get_logger())
         self.dropped = DroppedFrames()
@@ -122,14 +124,16 @@ class AgentNode(Node):
 
     # --- outputs ---
     def publish_action(self, command: ActionCommand, decision: Decision) -> None:
-        self.action_pub.publish(String(data=command.to_json()))
+        self.action_pub.publish(to_message(command))
         self.q_pub.publish(Float32MultiArray(data=[float(q) for q in decision.q_values]))
 
     def publish_episode(self, request: EpisodeRequest) -> None:
-        self.episode_pub.publish(String(data=request.to_json()))
+        self.episode_pub.publish(to_message(request))
 
     def publish_step(self, record: StepRecord) -> None:
-        self.step_pub.publish(String(data=record.to_json()))
+        # the bag's Transition: the camera topic (as remapped) its states' stamps refer to, the action's index
+        self.step_pub.publish(to_message(record, camera_topic=self.camera_sub.topic_name,
+                                         action_index=SOCIAL_ACTIONS.index(record.action)))
         end = " (episode end)" if record.terminated or record.truncated else ""
         self.get_logger().info(f"episode {record.episode} step {record.step}: {record.action} "
                                f"reward {record.reward:+.2f}{end}")
@@ -145,16 +149,16 @@ class AgentNode(Node):
             return
         self.loop.add_frame(stamp, gray, time.monotonic())
 
-    def on_signals(self, msg: String) -> None:
-        signals = parse(FrameSignals, msg.data, lambda error: self.bad_input("dropping frame signals", error))
+    def on_signals(self, msg: wire.FrameSignals) -> None:
+        signals = parse_message(FrameSignals, msg, lambda error: self.bad_input("dropping frame signals", error))
         if signals is None:
             return
         error = self.loop.on_signals(signals, time.monotonic())
         if error:
             self.bad_input("frame signals", f"{error}; the frame's label is ignored")
 
-    def on_status(self, msg: String) -> None:
-        status = parse(ActionStatus, msg.data, lambda error: self.bad_input("dropping action status", error))
+    def on_status(self, msg: wire.ActionStatus) -> None:
+        status = parse_message(ActionStatus, msg, lambda error: self.bad_input("dropping action status", error))
         if status is not None:
             self.loop.on_status(status, time.monotonic())
 

@@ -40,18 +40,18 @@ STATEREF_TYPE = type_name("StateRef")
 # What the recorder subscribes to by default: topic -> ROS type.
 RECORDED_TOPICS: dict[str, str] = {
     topics.CAMERA: "sensor_msgs/msg/Image",
-    topics.SIM_GROUND_TRUTH: "std_msgs/msg/String",
+    topics.SIM_GROUND_TRUTH: "socialdqn_msgs/msg/GroundTruth",
     topics.HAND_TOUCH: "std_msgs/msg/Bool",
     topics.LOOKING_AT_ROBOT: "std_msgs/msg/Bool",  # robot sessions (naoqi backend)
-    topics.NAOQI_EXPRESSION: "std_msgs/msg/String",  # robot sessions with face_characteristics
-    topics.FRAME_SIGNALS: "std_msgs/msg/String",
+    topics.NAOQI_EXPRESSION: "socialdqn_msgs/msg/NaoqiExpression",  # robot sessions with face_characteristics
+    topics.FRAME_SIGNALS: "socialdqn_msgs/msg/FrameSignals",
     topics.FACES_TRACKED: "hri_msgs/msg/IdsList",
     topics.GAZING: "hri_msgs/msg/Gaze",
-    topics.ACTION: "std_msgs/msg/String",
+    topics.ACTION: "socialdqn_msgs/msg/ActionCommand",
     topics.Q_VALUES: "std_msgs/msg/Float32MultiArray",
-    topics.ACTION_STATUS: "std_msgs/msg/String",
-    topics.EPISODE: "std_msgs/msg/String",
-    topics.STEP: "std_msgs/msg/String",
+    topics.ACTION_STATUS: "socialdqn_msgs/msg/ActionStatus",
+    topics.EPISODE: "socialdqn_msgs/msg/EpisodeRequest",
+    topics.STEP: "socialdqn_msgs/msg/Transition",
 }
 
 

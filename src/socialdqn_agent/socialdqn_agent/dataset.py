@@ -10,7 +10,6 @@ config's table (the one :mod:`sim_human.reward`), and differences from the recor
 from __future__ import annotations
 
 import contextlib
-import json
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -26,6 +25,7 @@ from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
 from sim_human.reward import RewardTable, action_reward, timeout_penalty
 from sim_human.robot import ACTIONS
 from socialdqn_common import topics
+from socialdqn_common.messages import bag_record
 from socialdqn_common.records import ActionStatus, FrameSignals, RecordError, time_ns
 from tqdm import tqdm
 
@@ -94,31 +94,28 @@ class _BagScan:
         small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS}
         connections = [c for c in reader.connections if c.topic in small_topics]
         self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
-        signal_texts: dict[int, str] = {}
+        signals: dict[int, FrameSignals] = {}
         for connection, _, raw in reader.messages(connections=connections):
             message = decode_cdr(reader.typestore, raw, connection.msgtype)
-            if connection.topic == topics.FRAME_SIGNALS:
-                # only the stamp now (the frames transitions use are validated below); a bad record
-                # is skipped, as the agent skipped it and gave the frame the empty label
-                with contextlib.suppress(ValueError, KeyError, TypeError):
-                    signal_texts[int(json.loads(message.data)["stamp_ns"])] = message.data
-            elif connection.topic == topics.TRANSITIONS:
+            if connection.topic == topics.TRANSITIONS:
                 self.transitions.append(message)
                 self.camera_topic = message.camera_topic
-            else:
-                try:
-                    status = ActionStatus.from_json(message.data)
-                except RecordError:
-                    continue
-                if status.state == "finished":
-                    self.statuses[status.id] = status
+                continue
+            try:  # typed, or JSON in bags recorded before the typed topics
+                if connection.topic == topics.FRAME_SIGNALS:
+                    record = bag_record(FrameSignals, message, connection.msgtype)
+                    signals[record.stamp_ns] = record
+                else:
+                    status = bag_record(ActionStatus, message, connection.msgtype)
+                    if status.state == "finished":
+                        self.statuses[status.id] = status
+            except RecordError:  # skipped, as the agent skipped it (the frame got the empty label)
+                continue
         wanted = {time_ns(s) for m in self.transitions for ref in (m.state, m.next_state) for s in ref.stamps}
         self.labels: dict[int, str] = {}
-        for stamp in wanted & signal_texts.keys():
-            try:
-                self.labels[stamp] = label_for(FrameSignals.from_json(signal_texts[stamp]).expression)
-            except (RecordError, UnknownExpression):
-                continue
+        for stamp in wanted & signals.keys():
+            with contextlib.suppress(UnknownExpression):
+                self.labels[stamp] = label_for(signals[stamp].expression)
 
 
 def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: RewardTable, bag: str

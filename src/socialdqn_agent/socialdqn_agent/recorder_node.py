@@ -21,9 +21,10 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from socialdqn_common import qos, topics
 from socialdqn_common.camera import DroppedFrames
-from socialdqn_common.records import StepRecord, parse
+from socialdqn_common.messages import parse_message
+from socialdqn_common.records import StepRecord
 from socialdqn_common.runtime import StartupError, declare, report_dropped_frames, run_node, steady_timer
-from std_msgs.msg import String
+from socialdqn_msgs.msg import Transition
 
 from socialdqn_agent.bag import (
     RECORDED_TOPICS,
@@ -34,7 +35,6 @@ from socialdqn_agent.bag import (
     message_definition,
     offered_qos,
     ros_message_class,
-    transition_message,
 )
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
@@ -124,13 +124,22 @@ class RecorderNode(Node):
                 with contextlib.suppress(BagError):  # an encapsulation we cannot read is still recorded
                     self.dropped.add(cdr_stamp_ns(data))
             elif topic == topics.STEP:
-                self.on_step(deserialize_message(data, String))
+                self.on_step(data)
 
         return write
 
-    def on_step(self, msg: String) -> None:
-        record = parse(StepRecord, msg.data,
-                       lambda error: self.get_logger().error(f"step record not recorded as a transition: {error}"))
+    def on_step(self, data: bytes) -> None:
+        """A valid step from the agent (already a Transition) goes to the transitions topic as it came."""
+        def refuse(error: object) -> None:
+            self.get_logger().error(f"step record not recorded as a transition: {error}")
+
+        try:
+            message = deserialize_message(data, Transition)
+        except Exception as error:  # noqa: BLE001 - rclpy raises several kinds for undecodable bytes
+            self.gaps += 1
+            refuse(error)
+            return
+        record = parse_message(StepRecord, message, refuse)
         if record is None:
             return
         episode = (record.run, record.episode)
@@ -140,13 +149,6 @@ class RecorderNode(Node):
             self.get_logger().warning(f"transition gap: episode {record.episode} step {record.step} "
                                       f"arrived after step {expected - 1}")
         self.last_step[episode] = record.step
-        try:
-            message = transition_message(record)
-            data = self.bag.store.serialize_cdr(message, TRANSITION_TYPE)
-        except Exception as error:  # noqa: BLE001 - a record that cannot be encoded must not stop the recording
-            self.gaps += 1
-            self.get_logger().error(f"step record not recorded as a transition: {error}")
-            return
         self.bag.write_raw(topics.TRANSITIONS, TRANSITION_TYPE, self.get_clock().now().nanoseconds, data)
         self.transitions += 1
 

@@ -140,3 +140,14 @@ def parse_message(cls: type[R], message: Any, on_error: Callable[[RecordError], 
     except RecordError as error:
         on_error(RecordError(capped(str(error))))
         return None
+
+
+JSON_TYPE = "std_msgs/msg/String"  # how every record travelled before the typed topics (2026-12-16)
+
+
+def bag_record(cls: type[R], message: Any, msgtype: str) -> R:
+    """The record of a message read from a bag: a ``socialdqn_msgs`` message, or in bags recorded
+    before the typed topics the JSON record inside a ``std_msgs/String``; RecordError if invalid."""
+    if msgtype == JSON_TYPE:
+        return cls.from_json(message.data)
+    return from_message(cls, message)

@@ -1,7 +1,9 @@
-"""JSON records carried in ``std_msgs/String`` where common_interfaces has no fitting type.
+"""The records the nodes exchange, as dataclasses with their validation.
 
-Every record is a dataclass with ``to_json`` and a validating ``from_json``: a malformed record
-raises :class:`RecordError` saying which field is wrong, so a node can log it and carry on.
+They travel as ``socialdqn_msgs`` messages (:mod:`socialdqn_common.messages` maps one to the
+other); ``to_json``/``from_json`` remain for bags recorded before the typed topics, where each
+record was JSON in a ``std_msgs/String``. An invalid record raises :class:`RecordError` saying which
+field is wrong, so a node can log it and carry on.
 """
 
 from __future__ import annotations
@@ -216,6 +218,10 @@ class EpisodeRequest(Record):
     episode: int
     reason: str = ""
     agent: str = ""  # the sending agent instance ("" in bags recorded before commands carried it)
+
+    def validate(self) -> None:
+        if not self.request:
+            raise RecordError("episode_request: request must not be empty")
 
 
 NAOQI_EXPRESSIONS = ("neutral", "happy", "surprised", "angry", "sad")  # ALFaceCharacteristics' order

@@ -24,10 +24,12 @@ from hri_msgs.msg import Gaze
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from socialdqn_common import topics
+from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import ActionStatus as Status
 from socialdqn_common.records import FrameSignals, NaoqiExpression, RecordError, RobotCommand
 from socialdqn_common.runtime import StartupError, declare, leveled_log, steady_timer
-from std_msgs.msg import Bool, String
+from socialdqn_msgs import msg as wire
+from std_msgs.msg import Bool
 
 from pepper_bridge.body import Cancelled, JointLimits, MotionGate, NaoqiBody, Stopped, halt, stop_face_tracking
 from pepper_bridge.choreography import REST_SPEED, Choreographer, Options, rest_pose, rest_targets
@@ -90,12 +92,12 @@ class NaoqiBackend:
         reliable = QoSProfile(depth=1000)
         self.touch_pub = node.create_publisher(Bool, topics.HAND_TOUCH, reliable)
         self.looking_pub = node.create_publisher(Bool, topics.LOOKING_AT_ROBOT, reliable)
-        self.expression_pub = node.create_publisher(String, topics.NAOQI_EXPRESSION, 10) if p["face_characteristics"] \
-            else None
+        self.expression_pub = node.create_publisher(wire.NaoqiExpression, topics.NAOQI_EXPRESSION, 10) \
+            if p["face_characteristics"] else None
         if p["gaze_source"] == "perception":
             node.create_subscription(Gaze, topics.GAZING, self._on_gaze, QoSProfile(depth=50))
         # also with the tracker: a robot without ALTracker falls back to head pointing when it connects
-        node.create_subscription(String, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
+        node.create_subscription(wire.FrameSignals, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
         keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS] if p["gaze_source"] == "naoqi" else [])
         self.log_any = leveled_log(node.get_logger())  # usable from the action, link and poll threads alike
         self.link = NaoqiLink(self.url, p["user"], self._password, keys, self._on_event, self._on_connected,
@@ -196,9 +198,9 @@ class NaoqiBackend:
         if not msg.receiver:
             self.events.gaze_seen()
 
-    def _on_signals(self, msg: String) -> None:
+    def _on_signals(self, msg: wire.FrameSignals) -> None:
         try:
-            signals = FrameSignals.from_json(msg.data)
+            signals = from_message(FrameSignals, msg)
         except RecordError:
             return  # perception's own topic; the agent reports malformed ones
         if signals.roi and signals.image_width and signals.image_height:
@@ -335,7 +337,7 @@ class NaoqiBackend:
             except (NotConnected, RuntimeError, RecordError, TypeError, ValueError) as error:
                 self.log_any("warn", self.link.redact(f"ALFaceCharacteristics: {error}"))
                 continue
-            self._post(lambda record=record: self.expression_pub.publish(String(data=record.to_json())))
+            self._post(lambda record=record: self.expression_pub.publish(to_message(record)))
 
     # --- safety -----------------------------------------------------------------------------------
 

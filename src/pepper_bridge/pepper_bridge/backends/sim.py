@@ -7,8 +7,9 @@ from collections.abc import Callable
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from socialdqn_common import topics
-from socialdqn_common.records import ActionStatus, RobotCommand, parse
-from std_msgs.msg import String
+from socialdqn_common.messages import parse_message, to_message
+from socialdqn_common.records import ActionStatus, RobotCommand
+from socialdqn_msgs import msg as wire
 
 from pepper_bridge.core import StopResult
 
@@ -20,15 +21,15 @@ class SimBackend:
         self.node = node
         self.report = report
         reliable = QoSProfile(depth=100)
-        self.command_pub = node.create_publisher(String, topics.SIM_COMMAND, reliable)
-        node.create_subscription(String, topics.SIM_STATUS, self.on_status, reliable)
+        self.command_pub = node.create_publisher(wire.RobotCommand, topics.SIM_COMMAND, reliable)
+        node.create_subscription(wire.ActionStatus, topics.SIM_STATUS, self.on_status, reliable)
 
     def execute(self, command: RobotCommand) -> None:
-        self.command_pub.publish(String(data=command.to_json()))
+        self.command_pub.publish(to_message(command))
 
-    def on_status(self, msg: String) -> None:
-        status = parse(ActionStatus, msg.data,
-                       lambda error: self.node.get_logger().error(f"ignoring simulator status: {error}"))
+    def on_status(self, msg: wire.ActionStatus) -> None:
+        status = parse_message(ActionStatus, msg,
+                               lambda error: self.node.get_logger().error(f"ignoring simulator status: {error}"))
         if status is not None:
             self.report(status)
 
