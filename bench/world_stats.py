@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 from _common import machine
 from sim_human.config import SimConfig
-from sim_human.emotions import NO_FACE
 from sim_human.env import SocialEnv
 from sim_human.human import SimHuman
-from sim_human.robot import ACTIONS
 from socialdqn_agent.evaluate import EVAL_SEED_OFFSET
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import NO_FACE
 from tqdm import tqdm
 
 BANDS = ("close", "middle", "far")

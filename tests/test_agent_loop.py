@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from sim_human.reward import RewardTable
 from socialdqn_agent.agent_loop import ACTING, COLLECTING, RESETTING, AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
 from socialdqn_common.records import ActionCommand, ActionStatus, FrameSignals
+from socialdqn_common.reward import RewardTable
 
 S = 1_000_000_000
 

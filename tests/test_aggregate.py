@@ -11,7 +11,7 @@ import pytest
 import yaml
 from socialdqn_agent.aggregate import AggregateError, aggregate, format_table
 from socialdqn_agent.cli import main as socialdqn
-from socialdqn_agent.config import load_preset
+from socialdqn_agent.presets import load_preset
 
 LOG_HEADER = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss", "n_wait",
               "n_look", "n_wave", "n_handshake", "handshake_success", "handshake_fail", "wave_success", "wave_fail",

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
-from socialdqn_agent.config import ConfigError, build_config
+from socialdqn_agent.config import build_config
 from socialdqn_agent.learner import DQNLearner, LearnerConfig, shift_frames
+from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.replay import Batch
 
 SIZE, PAD = 198, 9

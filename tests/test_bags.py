@@ -17,7 +17,6 @@ from mcap_ros2.reader import read_ros2_messages
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosReliability
-from sim_human.reward import RewardTable
 from socialdqn_agent.bag import (
     BagError,
     BagWriter,
@@ -30,6 +29,7 @@ from socialdqn_agent.bag import (
 from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_common import topics
 from socialdqn_common.records import StateRecord
+from socialdqn_common.reward import RewardTable
 from std_msgs.msg import String
 
 ROOT = Path(__file__).resolve().parents[1]

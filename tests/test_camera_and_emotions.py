@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from sim_human.camera import Camera, to_network_frame
+from sim_human.camera import Camera
 from sim_human.config import SimConfig
-from sim_human.emotions import CLASS_NAMES, NO_FACE, group_label, majority_class, one_hot, override_group
 from sim_human.styles import Scene
+from socialdqn_common.emotions import CLASS_NAMES, NO_FACE, group_label, majority_class, one_hot, override_group
+from socialdqn_common.state import to_network_frame
 
 ROBOT = (0.0, 0.0)
 FACING = math.pi  # a person on the +x axis facing the robot at the origin
@@ -196,8 +197,16 @@ def test_unknown_emotion_override_is_refused() -> None:
 
 def test_a_vga_frame_is_averaged_to_the_training_size_before_the_network_resize() -> None:
     """The robot's 640x480 frame gives the network what the simulator's 320x240 frame of the same view does."""
-    from sim_human.camera import to_network_frame
+    from socialdqn_common.state import to_network_frame
 
     qvga = np.random.default_rng(4).integers(0, 256, (240, 320), dtype=np.uint8)
     vga = np.repeat(np.repeat(qvga, 2, axis=0), 2, axis=1)  # each QVGA pixel as a 2x2 block
     np.testing.assert_array_equal(to_network_frame(vga), to_network_frame(qvga))
+
+
+def test_the_simulator_captures_frames_as_the_state_spec_says() -> None:
+    """SimDRLSR's capture interval (its parameters.json) is the spacing the agent node builds states with."""
+    from sim_human.config import SimConfig
+    from socialdqn_common.state import FRAME_INTERVAL_S
+
+    assert SimConfig().frame_interval_s == FRAME_INTERVAL_S == 1.0

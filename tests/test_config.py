@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 from sim_human.config import SimConfig
-from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
+from socialdqn_agent.config import TrainConfig, build_config
+from socialdqn_agent.presets import ConfigError, preset_names
 
 
 def test_both_presets_exist_and_validate() -> None:

@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 import pytest
 from sim_human.config import SimConfig
-from sim_human.emotions import CLASS_NAMES, majority_class
 from sim_human.env import SocialEnv
-from sim_human.reward import RewardTable, step_outcome
-from sim_human.robot import ACTIONS
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import CLASS_NAMES, majority_class
+from socialdqn_common.reward import RewardTable, step_outcome
 
 Policy = Callable[[dict[str, np.ndarray], dict[str, Any]], int]
 INFO_KEYS = {"hand_touch", "eye_gaze", "emotion_group", "human_distance"}

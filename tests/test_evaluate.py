@@ -9,8 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from sim_human.config import SimConfig
-from sim_human.reward import RewardTable
-from sim_human.robot import ACTIONS
 from socialdqn_agent.cli import main
 from socialdqn_agent.evaluate import (
     emotion_only,
@@ -21,6 +19,8 @@ from socialdqn_agent.evaluate import (
     run_protocol,
 )
 from socialdqn_agent.report import moving_stats
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.reward import RewardTable
 
 
 def wait_then_wave(steps: int):

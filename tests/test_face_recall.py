@@ -19,7 +19,6 @@ from hri_perception.faces import FaceDetector
 from pepper_bridge import naoqi_camera
 from sim_human.camera import HEAD_RADIUS_M, Camera
 from sim_human.config import SimConfig
-from sim_human.emotions import NO_FACE
 from sim_human.env import SocialEnv
 from sim_human.face_recall import (
     CSV_COLUMNS,
@@ -31,6 +30,7 @@ from sim_human.face_recall import (
 )
 from sim_human.styles import Scene
 from skimage import data
+from socialdqn_common.emotions import NO_FACE
 
 HEADER = ",".join(CSV_COLUMNS)
 # heights 10 and 20 px, yaws 0 and 60 degrees; recall 0/4, 2/4 at yaw 0 and 0/4, 1/4 at yaw 60

@@ -8,13 +8,13 @@ from collections.abc import Callable
 
 import pytest
 from sim_human.config import SimConfig
-from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE
 from sim_human.env import SocialEnv
 from sim_human.human import Reaction, SimHuman
-from sim_human.reward import RewardTable, action_reward
 from sim_human.robot import SimRobot
 from sim_human.tables import DECISIONS, EMOTION_GROUPS, PERCEIVED_ACTIONS, TABLE_MODES, ReactionTables
 from sim_human.world import DEFAULT_ROUTE, WAYPOINTS, TaskCommand, bearing_to, distance, wrap_angle
+from socialdqn_common.emotions import GROUP_TO_EKMAN, NO_FACE
+from socialdqn_common.reward import RewardTable, action_reward
 
 DT = 0.1
 

@@ -14,7 +14,7 @@ import pytest
 from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
 from sim_human.live import NS, LiveSim, TickOutput
-from sim_human.robot import ACTIONS
+from socialdqn_common.actions import ACTIONS
 from socialdqn_common.records import ActionStatus, GroundTruth, RobotCommand
 
 START_NS = 1_700_000_000_000_000_000

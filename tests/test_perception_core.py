@@ -21,7 +21,7 @@ from hri_perception.expressions import (
 from hri_perception.images import ImageError, image_to_gray
 from hri_perception.relay import DISENGAGED, ENGAGED, GroundTruthRelay, signals_from_truth
 from sim_human.camera import image_fields
-from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, group_label
+from socialdqn_common.emotions import GROUP_TO_EKMAN, NO_FACE, group_label
 from socialdqn_common.records import FrameSignals, GroundTruth
 
 

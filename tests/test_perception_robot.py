@@ -32,9 +32,9 @@ from hri_perception.tracker import FaceTracker, new_face_id
 from photos import qvga
 from sim_human.camera import HEAD_RADIUS_M, PERSON_HEIGHT_M, Camera
 from sim_human.config import SimConfig
-from sim_human.emotions import group_label
 from sim_human.styles import Scene
 from skimage import data
+from socialdqn_common.emotions import group_label
 from socialdqn_common.records import FrameSignals, NaoqiExpression
 
 ID = re.compile(r"^f[0-9a-f]{5}$")

@@ -10,9 +10,9 @@ from pathlib import Path
 import cv2
 import pytest
 from bagfactory import CLASSES, S, step_record, write_bag
-from sim_human.robot import ACTIONS
 from socialdqn_agent.referee.cli import add_parser  # noqa: F401 - the CLI wiring imports cleanly
 from socialdqn_agent.referee.export import ExportError, export_study, stratified
+from socialdqn_common.actions import ACTIONS
 from socialdqn_common.records import StateRecord
 
 EXPRESSIONS = {"neutral": ("neutral", "neutral"), "positive": ("happy", "happiness"),

@@ -8,7 +8,6 @@ import random
 from pathlib import Path
 
 import pytest
-from sim_human.robot import ACTIONS
 from socialdqn_agent.referee.score import (
     CSV_HEADER,
     StudyError,
@@ -22,6 +21,7 @@ from socialdqn_agent.referee.score import (
     write_results,
 )
 from socialdqn_agent.referee.study import load_manifest
+from socialdqn_common.actions import ACTIONS
 
 ORACLE = "oracle/v2"  # always right; the slash must not reach a file name
 # Per scenario: the recorded (shown) action, the oracle's action, and each referee's vote (None: no answer).

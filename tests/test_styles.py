@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 from sim_human.config import SimConfig
-from socialdqn_agent.config import ConfigError, build_config, preset_names
+from socialdqn_agent.config import build_config
+from socialdqn_agent.presets import ConfigError, preset_names
 
 
 @pytest.mark.parametrize("preset", preset_names())

@@ -10,8 +10,9 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>sim_human</exec_depend>
   <exec_depend>socialdqn_common</exec_depend>
+  <exec_depend>socialdqn_msgs</exec_depend>
+  <exec_depend>hri_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -14,6 +14,8 @@
   <!-- the naoqi backend also needs the PyPI package qi (LibQi; no rosdep key): see requirements.txt -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>socialdqn_common</exec_depend>
+  <exec_depend>socialdqn_msgs</exec_depend>
+  <exec_depend>hri_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -16,8 +16,10 @@ setup(
     ],
     # Unversioned, as requirements.txt explains, except a floor where this package needs an API that older
     # releases lack: bag.py flushes through mcap's public Writer.flush (the recorder's bounded loss on SIGKILL).
-    install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "matplotlib", "lz4", "rosbags", "mcap>=1.6",
-                      "flask", "ray", "rliable", "sim_human", "hri_perception", "socialdqn_common"],
+    # what the robot runs (agent and recorder nodes); training and the referee study are extras
+    install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "lz4", "rosbags", "mcap>=1.6",
+                      "hri_perception", "socialdqn_common"],
+    extras_require={"training": ["sim_human", "matplotlib", "ray", "rliable", "pandas"], "referee": ["flask"]},
     zip_safe=False,
     description="SocialDQN: Q-network, replay, DQN learner, training/evaluation CLI and the agent and recorder nodes.",
     license="GPL-3.0-only",

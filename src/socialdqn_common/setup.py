@@ -11,7 +11,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
-    install_requires=["setuptools"],
+    install_requires=["setuptools", "numpy", "opencv-python-headless"],
     zip_safe=False,
     description="The vocabulary the SocialDQN nodes share: topic names, wire records, QoS, the node runtime.",
     license="GPL-3.0-only",

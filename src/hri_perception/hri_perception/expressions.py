@@ -1,12 +1,12 @@
 """REP-155 Expression constants and their mapping to the emotion labels the agent groups.
 
-The simulator speaks Ekman names (``sim_human.emotions``); ROS4HRI speaks Expression constants.
+The simulator speaks Ekman names (``socialdqn_common.emotions``); ROS4HRI speaks Expression constants.
 The agent turns a frame's expression back into a label that ``majority_class`` understands.
 """
 
 from __future__ import annotations
 
-from sim_human.emotions import NO_FACE
+from socialdqn_common.emotions import NO_FACE
 
 EXPRESSIONS = ("neutral", "happy", "sad", "angry", "surprised", "disgusted", "scared")
 

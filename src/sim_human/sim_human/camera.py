@@ -225,20 +225,6 @@ class Camera:
         return abs(wrap_angle(bearing - robot_yaw - head_yaw)) <= self.half_fov
 
 
-TRAINING_FRAME = (240, 320)  # (height, width): what the simulator renders and the network learned from
-
-
-def to_network_frame(frame: np.ndarray, size: int = 198) -> np.ndarray:
-    """Resize a camera frame to the Q-network's input: bilinear, aspect ratio ignored (as SocialDQN).
-
-    A larger frame (the robot's 640x480 mode) is first averaged down to the simulator's 320x240, so
-    the network sees what it saw in training rather than a bilinear 640 -> 198 resize, which aliases.
-    """
-    if frame.shape[0] > TRAINING_FRAME[0] and frame.shape[1] > TRAINING_FRAME[1]:
-        frame = cv2.resize(frame, TRAINING_FRAME[::-1], interpolation=cv2.INTER_AREA)
-    return cv2.resize(frame, (size, size), interpolation=cv2.INTER_LINEAR)
-
-
 IMAGE_ENCODINGS = {"mono8": 1, "rgb8": 3}
 
 

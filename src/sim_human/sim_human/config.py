@@ -4,13 +4,13 @@ for the values the sources leave open (``docs/human-model.md`` §10), all overri
 from __future__ import annotations
 
 import json
-import types
-import typing
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from functools import cache
-from typing import Any, TypeVar
+from typing import Any
 
-from sim_human.emotions import override_group
+from socialdqn_common.emotions import override_group
+from socialdqn_common.settings import dataclass_from_dict
+
 from sim_human.face_recall import FACE_LABELS, RESOLUTIONS
 from sim_human.styles import STYLES
 from sim_human.tables import data_dir
@@ -35,48 +35,6 @@ PRE_CALIBRATION_WORLD = {"room_scale": 1.0, "idle_action_rule": "robot_last"}
 _FACE = "face_detection_EventDetector_1b1af88"
 _ROBOT = "robot_RobotInteraction_2917947b"
 _CAPTURE = "camera_capture_ConfigureSaveImage_RLAgent"
-
-
-T = TypeVar("T")
-
-
-def _coerce(value: Any, hint: Any, name: str) -> Any:
-    """Convert a YAML/CLI value to the annotated type (YAML reads ``1e-4`` as a string)."""
-    options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else ()
-    if options:
-        if value is None and type(None) in options:
-            return None
-        hint = next(option for option in options if option is not type(None))
-    try:
-        if hint is bool:
-            if isinstance(value, bool):
-                return value
-            raise TypeError
-        if hint in (int, float):
-            if isinstance(value, bool):
-                raise TypeError
-            converted = hint(float(value)) if hint is int else float(value)
-            if hint is int and float(value) != converted:
-                raise TypeError
-            return converted
-        if hint is str:
-            if not isinstance(value, str):
-                raise TypeError
-            return value
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {getattr(hint, '__name__', hint)}, not {value!r}") from None
-    return value
-
-
-def dataclass_from_dict(cls: type[T], values: dict[str, Any] | None, section: str) -> T:
-    """Build a config dataclass from a mapping: unknown keys and badly typed values fail loudly."""
-    values = dict(values or {})
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ValueError(f"unknown {section} option(s): {', '.join(unknown)}")
-    hints = typing.get_type_hints(cls)
-    return cls(**{key: _coerce(value, hints[key], f"{section}.{key}") for key, value in values.items()})
 
 
 # Accepted ranges of the randomized style's fields (SimConfig.dr_*): all ranges stay within what
@@ -160,7 +118,7 @@ class SimConfig:
     # --- the agent-facing episode ---
     max_steps: int = 25  # SocialDQN's t_steps: truncation (not termination) after this many steps
     frame_size: int = 198  # the Q-network's input size (bilinear resize, aspect ratio ignored)
-    num_emotion_classes: int = 4  # 2, 4 or 8 (see sim_human.emotions)
+    num_emotion_classes: int = 4  # 2, 4 or 8 (see socialdqn_common.emotions)
 
     def __post_init__(self) -> None:
         if self.num_emotion_classes not in (2, 4, 8):

@@ -14,14 +14,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot, override_group
+from socialdqn_common.reward import RewardTable, step_outcome
+from socialdqn_common.state import to_network_frame
 
-from sim_human.camera import HEAD_RADIUS_M, Camera, to_network_frame
+from sim_human.camera import HEAD_RADIUS_M, Camera
 from sim_human.config import SimConfig
-from sim_human.emotions import GROUP_TO_EKMAN, NO_FACE, majority_class, one_hot, override_group
 from sim_human.face_recall import face_height_qvga_px, face_view, shipped_curve
 from sim_human.human import SimHuman
-from sim_human.reward import RewardTable, step_outcome
-from sim_human.robot import ACTIONS, SimRobot
+from sim_human.robot import SimRobot
 from sim_human.styles import Scene, make_renderer
 from sim_human.tables import EMOTION_GROUPS, ReactionTables
 from sim_human.world import ROBOT_YAW_JITTER, bearing_to, distance, wrap_angle

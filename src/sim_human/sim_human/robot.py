@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 import random
 
+from socialdqn_common.actions import ACTIONS
+
 from sim_human.config import SimConfig
 from sim_human.world import ROBOT_XY, ROBOT_YAW, bearing_to, wrap_angle
-
-ACTIONS = ("wait", "look", "wave", "handshake")
 
 
 class SimRobot:

@@ -4,7 +4,7 @@ An episode starts with a reset request. After the reset (or an action) finishes,
 is 8 camera frames taken ``frame_interval_s`` apart by their header stamps, each with the face
 label perception gave it. The Q-network then chooses an action; once that action finishes and
 the next state is complete, the step is reported with its reward from the shared
-:func:`sim_human.reward.step_outcome`. Watchdogs on the wall clock cover everything that can go
+:func:`socialdqn_common.reward.step_outcome`. Watchdogs on the wall clock cover everything that can go
 quiet: no answer to a reset or an action, or input that stops (then the agent waits, warns and
 starts over rather than acting on old frames).
 """
@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from hri_perception.expressions import UnknownExpression, label_for
-from sim_human.camera import to_network_frame
-from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
-from sim_human.reward import RewardTable, step_outcome
-from sim_human.robot import ACTIONS
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import CLASS_NAMES, majority_class, one_hot
 from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StateRecord, StepRecord
+from socialdqn_common.reward import RewardTable, step_outcome
+from socialdqn_common.state import FRAME_INTERVAL_S, FRAME_SIZE, FRAMES, to_network_frame
 
 from socialdqn_agent.policy import SAFE_ACTION, Decision, Policy
 
@@ -32,9 +32,9 @@ RECENT_FRAMES = 64  # frames kept in case an action's finished status arrives af
 
 @dataclass
 class LoopConfig:
-    frame_interval_s: float = 1.0  # SimDRLSR: 1 s of simulated time between the 8 frames
-    frames_per_state: int = 8
-    frame_size: int = 198
+    frame_interval_s: float = FRAME_INTERVAL_S
+    frames_per_state: int = FRAMES
+    frame_size: int = FRAME_SIZE
     max_steps: int = 25
     num_emotion_classes: int = 4
     stale_timeout_s: float = 3.0  # wall seconds without usable input while collecting

@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 import time
 import uuid
+from dataclasses import dataclass
 
 import torch
 from hri_perception.images import ImageError, image_to_gray
@@ -18,6 +19,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from socialdqn_common import qos, topics
 from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.messages import parse_message, to_message
 from socialdqn_common.records import (
     SOCIAL_ACTIONS,
@@ -28,6 +30,7 @@ from socialdqn_common.records import (
     StepRecord,
     time_ns,
 )
+from socialdqn_common.reward import RewardTable
 from socialdqn_common.runtime import (
     BadInputLog,
     StartupError,
@@ -37,29 +40,55 @@ from socialdqn_common.runtime import (
     run_node,
     steady_timer,
 )
+from socialdqn_common.state import FRAME_INTERVAL_S
 from socialdqn_msgs import msg as wire
 from std_msgs.msg import Float32MultiArray
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint
-from socialdqn_agent.config import ConfigError, TrainConfig, build_config
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
+from socialdqn_agent.presets import ConfigError, load_preset
+
+
+@dataclass(frozen=True)
+class ActingConfig:
+    """What acting needs of a run's config, read from the checkpoint's (or a preset's) mapping without
+    the simulator's config classes, so a robot install needs no ``sim_human``."""
+
+    social: bool
+    num_emotion_classes: int
+    max_steps: int
+    rewards: RewardTable
+
+    @classmethod
+    def from_mapping(cls, config: dict) -> ActingConfig:
+        try:
+            env = config["env"]
+            acting = cls(social=config.get("social", True), num_emotion_classes=env["num_emotion_classes"],
+                         max_steps=env["max_steps"], rewards=RewardTable.from_dict(config.get("rewards")))
+        except (KeyError, TypeError, ValueError) as error:
+            raise ConfigError(f"the run's config cannot drive the agent: {error!r}") from error
+        if not isinstance(acting.social, bool) or acting.num_emotion_classes not in CLASS_NAMES \
+                or not isinstance(acting.max_steps, int) or acting.max_steps < 1:
+            raise ConfigError(f"the run's config cannot drive the agent: social {acting.social!r}, "
+                              f"{acting.num_emotion_classes!r} emotion classes, max_steps {acting.max_steps!r}")
+        return acting
 
 
 def load_policy_and_config(checkpoint: str, preset: str, schedule: EpsilonSchedule, seed: int, device: str
-                           ) -> tuple[Policy, TrainConfig, str]:
+                           ) -> tuple[Policy, ActingConfig, str]:
     """The acting network and the config it was trained with; without a checkpoint an untrained net."""
     if checkpoint:
         data = load_checkpoint(checkpoint, device)
-        config = TrainConfig.from_dict(data["config"])
-        network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
+        config = ActingConfig.from_mapping(data["config"])
+        network, _ = network_from_checkpoint(data, device, expect_emotions=config.num_emotion_classes)
         source = f"checkpoint {checkpoint}"
     else:
-        config = build_config(preset, seed=seed)
+        config = ActingConfig.from_mapping(load_preset(preset))
         torch.manual_seed(seed)
-        network = build_network(config.social, config.env.num_emotion_classes)
+        network = build_network(config.social, config.num_emotion_classes)
         source = f"an UNTRAINED network (no checkpoint; preset {preset})"
     return Policy(network, schedule, seed, device), config, source
 
@@ -72,7 +101,8 @@ class AgentNode(Node):
         epsilon = declare(self, "epsilon", 0.0, "exploration rate at the start (0 = greedy)")
         epsilon_end = declare(self, "epsilon_end", -1.0, "exploration rate at the end (-1 = same as epsilon)")
         decay = declare(self, "epsilon_decay_steps", 0, "decisions over which epsilon moves linearly to epsilon_end")
-        interval = declare(self, "frame_interval_s", 1.0, "seconds (ROS time of the frame stamps) between frames")
+        interval = declare(self, "frame_interval_s", FRAME_INTERVAL_S,
+                           "seconds (ROS time of the frame stamps) between frames")
         stale = declare(self, "stale_timeout_s", 3.0, "wall seconds without input before waiting instead")
         action_timeout = declare(self, "action_timeout_s", 20.0, "wall seconds to wait for an action to finish")
         reset_timeout = declare(self, "reset_timeout_s", 5.0, "wall seconds to wait for a reset, then retry")
@@ -90,8 +120,8 @@ class AgentNode(Node):
             schedule = EpsilonSchedule(epsilon, epsilon if epsilon_end < 0 else epsilon_end, decay)
             device = str(default_device()) if device == "auto" else device
             policy, config, source = load_policy_and_config(checkpoint, preset, schedule, seed, device)
-            loop_config = LoopConfig(frame_interval_s=interval, max_steps=max_steps or config.env.max_steps,
-                                     num_emotion_classes=config.env.num_emotion_classes, stale_timeout_s=stale,
+            loop_config = LoopConfig(frame_interval_s=interval, max_steps=max_steps or config.max_steps,
+                                     num_emotion_classes=config.num_emotion_classes, stale_timeout_s=stale,
                                      action_timeout_s=action_timeout, reset_timeout_s=reset_timeout)
         except (CheckpointError, ConfigError, ValueError) as error:
             raise StartupError(f"socialdqn_agent cannot start: {error}") from error
@@ -118,7 +148,7 @@ class AgentNode(Node):
         steady_timer(self, 0.05, self.on_watchdog)
         self.get_logger().info(
             f"agent {self.loop.token} acting with {source}: {type(policy.network).__name__}, "
-            f"{config.env.num_emotion_classes} emotion classes, max {loop_config.max_steps} steps, "
+            f"{config.num_emotion_classes} emotion classes, max {loop_config.max_steps} steps, "
             f"epsilon {schedule.start:g}->{schedule.end:g} over {schedule.decay_steps} decisions, "
             f"frames every {interval:g} s")
 

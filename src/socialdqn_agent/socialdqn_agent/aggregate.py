@@ -26,7 +26,8 @@ from rliable import library as rly  # noqa: E402
 from rliable import metrics  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from socialdqn_agent.config import ConfigError, TrainConfig
+from socialdqn_agent.config import TrainConfig
+from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, atomic_write_text  # noqa: E402
 

@@ -27,8 +27,8 @@ from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
-from sim_human.robot import ACTIONS
 from socialdqn_common import topics
+from socialdqn_common.actions import ACTIONS
 from socialdqn_common.definitions import definitions, type_name
 from socialdqn_common.records import StateRecord, StepRecord, split_ns, stamp_ns
 

@@ -12,7 +12,7 @@ from sim_human.styles import STYLES
 
 from socialdqn_agent.bag import BagError
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, resolve_checkpoint
-from socialdqn_agent.config import ConfigError, TrainConfig, build_config, preset_names
+from socialdqn_agent.config import TrainConfig, build_config
 from socialdqn_agent.evaluate import (
     DEFAULT_POLICIES,
     POLICIES,
@@ -24,6 +24,7 @@ from socialdqn_agent.evaluate import (
     run_protocol,
 )
 from socialdqn_agent.learner import default_device
+from socialdqn_agent.presets import ConfigError, preset_names
 from socialdqn_agent.referee.errors import RefereeError
 from socialdqn_agent.runs import new_run_dir, read_metrics, write_metrics
 

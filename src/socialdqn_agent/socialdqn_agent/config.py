@@ -8,56 +8,19 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import yaml
-from sim_human.config import PRE_CALIBRATION_WORLD, SimConfig, dataclass_from_dict
-from sim_human.reward import RewardTable
+from sim_human.config import PRE_CALIBRATION_WORLD, SimConfig
 from sim_human.styles import TRAINING_STYLES
+from socialdqn_common.reward import RewardTable
+from socialdqn_common.settings import dataclass_from_dict
 
 from socialdqn_agent.learner import LearnerConfig, default_device
+from socialdqn_agent.presets import ConfigError, apply_override, load_preset
 
-
-class ConfigError(ValueError):
-    """A configuration that cannot be used, with the reason."""
-
-
-PRESETS_DIR = Path(str(resources.files("socialdqn_agent") / "presets"))
 _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
              "exploration", "checkpoint_every", "evaluation", "offline", "bags", "init", "git_commit"}
-
-
-def preset_names() -> list[str]:
-    return sorted(path.stem for path in PRESETS_DIR.glob("*.yaml"))
-
-
-def load_preset(name_or_path: str) -> dict[str, Any]:
-    path = Path(name_or_path)
-    if not path.suffix:
-        path = PRESETS_DIR / f"{name_or_path}.yaml"
-        if not path.exists():
-            raise ConfigError(f"unknown preset {name_or_path!r}; choose one of {', '.join(preset_names())}")
-    with open(path) as handle:
-        data = yaml.safe_load(handle)
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: a preset must be a mapping")
-    return data
-
-
-def apply_override(config: dict[str, Any], assignment: str) -> None:
-    """Apply ``a.b.c=value`` (the value parsed as YAML) in place."""
-    key, sep, raw = assignment.partition("=")
-    if not sep or not key:
-        raise ConfigError(f"override {assignment!r} must look like section.key=value")
-    parts = key.strip().split(".")
-    node = config
-    for part in parts[:-1]:
-        node = node.setdefault(part, {})
-        if not isinstance(node, dict):
-            raise ConfigError(f"override {assignment!r}: {part} is not a section")
-    node[parts[-1]] = yaml.safe_load(raw)
 
 
 @dataclass

@@ -4,7 +4,7 @@ Each ``/socialdqn/transitions`` record references its 8 + 8 frames by camera hea
 record is used only if every frame is on the camera topic and decodes, the stored labels match
 what perception published for those frames, the emotion is their majority, and the events agree
 with the bridge's action status. The reward is recomputed from the events with the training
-config's table (the one :mod:`sim_human.reward`), and differences from the recorded one counted.
+config's table (the one :mod:`socialdqn_common.reward`), and differences from the recorded one counted.
 """
 
 from __future__ import annotations
@@ -20,13 +20,13 @@ import numpy as np
 from hri_perception.expressions import UnknownExpression, label_for
 from hri_perception.images import ImageError, image_to_gray
 from rosbags.highlevel import AnyReader
-from sim_human.camera import to_network_frame
-from sim_human.emotions import CLASS_NAMES, majority_class, one_hot
-from sim_human.reward import RewardTable, action_reward, timeout_penalty
-from sim_human.robot import ACTIONS
 from socialdqn_common import topics
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import CLASS_NAMES, majority_class, one_hot
 from socialdqn_common.messages import bag_record
 from socialdqn_common.records import ActionStatus, FrameSignals, RecordError, time_ns
+from socialdqn_common.reward import RewardTable, action_reward, timeout_penalty
+from socialdqn_common.state import to_network_frame
 from tqdm import tqdm
 
 from socialdqn_agent.bag import BagError, cdr_stamp_ns, decode_cdr, typestore

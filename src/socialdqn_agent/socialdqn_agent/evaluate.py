@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 from sim_human.config import SimConfig
-from sim_human.emotions import CLASS_NAMES
 from sim_human.env import SocialEnv
-from sim_human.reward import RewardTable
-from sim_human.robot import ACTIONS
 from sim_human.styles import FLAT
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import CLASS_NAMES
+from socialdqn_common.reward import RewardTable
 from tqdm import tqdm
 
 from socialdqn_agent.metrics import new_event_counts, record_events

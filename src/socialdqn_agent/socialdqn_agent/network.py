@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import torch
 import torch.nn.functional as F
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.state import FRAME_SIZE, FRAMES
 from torch import nn
 
-NUM_ACTIONS = 4
-FRAMES = 8
-FRAME_SIZE = 198
+NUM_ACTIONS = len(ACTIONS)
 
 
 def _conv_stream(in_channels: int) -> nn.Sequential:

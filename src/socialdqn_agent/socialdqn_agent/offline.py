@@ -32,9 +32,10 @@ from socialdqn_agent.checkpoint import (
     resolve_checkpoint,
     save_checkpoint,
 )
-from socialdqn_agent.config import ConfigError, TrainConfig, dump_yaml
+from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_agent.learner import DQNLearner
+from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.runs import CONFIG_NAME, atomic_write_text, git_commit, read_metrics, write_metrics
 from socialdqn_agent.train import seed_everything
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from sim_human.robot import ACTIONS
+from socialdqn_common.actions import ACTIONS
 
 SAFE_ACTION = ACTIONS.index("wait")
 

@@ -15,8 +15,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from sim_human.robot import ACTIONS  # noqa: E402
 from sim_human.tables import EMOTION_GROUPS  # noqa: E402
+from socialdqn_common.actions import ACTIONS  # noqa: E402
 
 from socialdqn_agent.runs import LOG_NAME, PLOTS_DIR, read_metrics  # noqa: E402
 

@@ -26,7 +26,8 @@ import yaml
 from tqdm import tqdm
 
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
-from socialdqn_agent.config import ConfigError, build_config, preset_names
+from socialdqn_agent.config import build_config
+from socialdqn_agent.presets import ConfigError, preset_names
 from socialdqn_agent.runs import METRICS_NAME, atomic_write_text, read_metrics
 
 MANIFEST = "sweep.yaml"

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 import yaml
 from sim_human.env import SocialEnv
-from sim_human.robot import ACTIONS
+from socialdqn_common.actions import ACTIONS
 from tqdm import tqdm
 
 from socialdqn_agent.checkpoint import (

@@ -15,8 +15,10 @@ from dataclasses import MISSING, asdict, dataclass, field, fields
 from functools import cache
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
-ROBOT_COMMANDS = ("wait", "look", "wave", "handshake", "reset")
-SOCIAL_ACTIONS = ROBOT_COMMANDS[:4]
+from socialdqn_common.actions import ACTIONS
+
+ROBOT_COMMANDS = (*ACTIONS, "reset")
+SOCIAL_ACTIONS = ACTIONS
 STATUS_STATES = ("started", "finished", "rejected", "aborted")
 UINT32_MAX = 2**32 - 1
 

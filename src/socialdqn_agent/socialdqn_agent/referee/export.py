@@ -21,9 +21,9 @@ from typing import Any
 
 import cv2
 import numpy as np
-from sim_human.camera import to_network_frame
-from sim_human.emotions import CLASS_NAMES, one_hot
-from sim_human.robot import ACTIONS
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import CLASS_NAMES, one_hot
+from socialdqn_common.state import to_network_frame
 
 from socialdqn_agent.checkpoint import load_network, resolve_checkpoint
 from socialdqn_agent.config import build_config

@@ -21,7 +21,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from sim_human.robot import ACTIONS  # noqa: E402
+from socialdqn_common.actions import ACTIONS  # noqa: E402
 
 from socialdqn_agent.referee.errors import StudyError
 from socialdqn_agent.referee.study import (

@@ -17,10 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from flask import Flask, Response, abort, jsonify, request, send_from_directory
+from socialdqn_common.state import FRAMES
 
 from socialdqn_agent.referee.study import (
     ANSWERS_FORMAT,
-    FRAMES,
     NAME_RULE,
     REFEREE_NAME,
     load_manifest,

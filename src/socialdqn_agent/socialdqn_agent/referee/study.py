@@ -16,7 +16,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import IO, Any
 
-from sim_human.robot import ACTIONS
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.state import FRAMES
 from werkzeug.security import safe_join
 
 from socialdqn_agent.referee.errors import StudyError
@@ -26,7 +27,6 @@ ANSWERS_FORMAT = "socialdqn-referee-answers/1"
 SCENARIO_ID = re.compile(r"s[0-9]{3,}")  # use with fullmatch
 REFEREE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,31}")  # use with fullmatch; no path can be built from it
 NAME_RULE = "a letter, then up to 31 letters, digits, '_' or '-'"
-FRAMES = 8
 
 
 def now_utc() -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from sim_human.config import dataclass_from_dict
+from socialdqn_common.settings import dataclass_from_dict
 
 
 @dataclass(frozen=True)
