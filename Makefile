@@ -3,7 +3,8 @@ SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-PACKAGES := src/socialdqn_common src/sim_human src/socialdqn_agent src/hri_perception src/pepper_bridge
+PACKAGES := src/socialdqn_common src/sim_human src/hri_perception src/pepper_bridge src/socialdqn_data src/socialdqn_agent \
+            src/socialdqn_referee
 STAMP := $(VENV)/.installed
 PRESET ?= fast
 

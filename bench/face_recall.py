@@ -47,7 +47,7 @@ from sim_human.camera import HEAD_RADIUS_M, Camera
 from sim_human.config import SimConfig
 from sim_human.face_recall import CSV_COLUMNS, RESOLUTIONS
 from skimage import data
-from socialdqn_agent.runs import atomic_write_text
+from socialdqn_common.files import atomic_write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "src/hri_perception/config"

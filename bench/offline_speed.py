@@ -13,8 +13,9 @@ from pathlib import Path
 import torch
 from _common import machine
 from socialdqn_agent.config import build_config
-from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_agent.learner import DQNLearner
+from socialdqn_agent.offline import build_replay
+from socialdqn_data.dataset import load_steps
 
 
 def main() -> int:

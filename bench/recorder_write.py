@@ -17,10 +17,10 @@ from _common import machine
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from sim_human.env import SocialEnv
-from socialdqn_agent.bag import BagWriter
 from socialdqn_common import topics
 from socialdqn_common.messages import to_message
 from socialdqn_common.records import FrameSignals
+from socialdqn_data.bag import BagWriter
 
 IMAGES = 3000
 

@@ -7,10 +7,10 @@ from pathlib import Path
 
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
-from socialdqn_agent.bag import BagWriter, transition_message
 from socialdqn_common import topics
 from socialdqn_common.messages import to_message
 from socialdqn_common.records import ActionStatus, FrameSignals, StateRecord, StepRecord
+from socialdqn_data.bag import BagWriter, transition_message
 from std_msgs.msg import String
 
 S = 1_000_000_000

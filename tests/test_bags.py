@@ -17,7 +17,11 @@ from mcap_ros2.reader import read_ros2_messages
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosReliability
-from socialdqn_agent.bag import (
+from socialdqn_agent.offline import build_replay
+from socialdqn_common import topics
+from socialdqn_common.records import StateRecord
+from socialdqn_common.reward import RewardTable
+from socialdqn_data.bag import (
     BagError,
     BagWriter,
     bag_summary,
@@ -26,10 +30,7 @@ from socialdqn_agent.bag import (
     recover_bag,
     typestore,
 )
-from socialdqn_agent.dataset import build_replay, load_steps
-from socialdqn_common import topics
-from socialdqn_common.records import StateRecord
-from socialdqn_common.reward import RewardTable
+from socialdqn_data.dataset import load_steps
 from std_msgs.msg import String
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,9 +9,9 @@ import bagfactory
 import numpy as np
 import pytest
 from bagfactory import S, chain, write_bag
-from socialdqn_agent.bag import BagError, cdr_stamp_ns, decode_cdr, encapsulation, typestore
-from socialdqn_agent.dataset import load_steps
 from socialdqn_common.reward import RewardTable
+from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, encapsulation, typestore
+from socialdqn_data.dataset import load_steps
 
 KINDS = {"CDR_BE": 0x00, "CDR_LE": 0x01, "CDR2_BE": 0x06, "CDR2_LE": 0x07}
 

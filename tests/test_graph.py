@@ -23,10 +23,10 @@ from graph import ROOT, STEP_LINE, NodeProcess, readme_commands, ros_env, steps_
 from mcap_ros2.reader import read_ros2_messages
 from ros_probe import RosProbe
 from rosbags.highlevel import AnyReader
-from socialdqn_agent.bag import find_mcap, typestore
 from socialdqn_common import topics
 from socialdqn_common.messages import parse_message
 from socialdqn_common.records import ActionCommand, EpisodeRequest
+from socialdqn_data.bag import find_mcap, typestore
 
 BIN = Path(sys.executable).parent
 RATE = 20.0
@@ -264,7 +264,7 @@ def _mismatched_checkpoint(path: Path) -> None:
     from socialdqn_agent.network import build_network
 
     save_checkpoint(path, model_state=build_network(social=False).state_dict(), meta=network_meta(True, 4),
-                    config={})
+                    config={"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25}})
 
 
 @pytest.mark.parametrize(("make", "reason"), [

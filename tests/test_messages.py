@@ -8,7 +8,6 @@ from dataclasses import fields
 import pytest
 from bagfactory import step_record
 from rclpy.serialization import serialize_message
-from socialdqn_agent.bag import typestore
 from socialdqn_common.messages import MESSAGE_CLASS, RENAMED, from_message, message_field, parse_message, to_message
 from socialdqn_common.records import (
     ROBOT_COMMANDS,
@@ -24,6 +23,7 @@ from socialdqn_common.records import (
     RobotCommand,
     StepRecord,
 )
+from socialdqn_data.bag import typestore
 from socialdqn_msgs import msg as wire
 
 # values float32 holds exactly, so a round trip compares equal

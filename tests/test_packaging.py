@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import os
 import shutil
 import subprocess
@@ -12,7 +13,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("socialdqn_common", "sim_human", "socialdqn_agent", "hri_perception", "pepper_bridge")
+PACKAGES = ("socialdqn_common", "sim_human", "socialdqn_agent", "socialdqn_data", "socialdqn_referee", "hri_perception",
+            "pepper_bridge")
 
 
 @pytest.mark.parametrize("name", PACKAGES)
@@ -33,7 +35,8 @@ def test_package_metadata(name: str) -> None:
 def test_colcon_builds_the_workspace(tmp_path: Path) -> None:
     colcon = shutil.which("colcon", path=str(Path(sys.executable).parent))
     result = subprocess.run(
-        [colcon, "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(ROOT / "src"),
+        [colcon, "--log-base", str(tmp_path / "log"), "build",
+         "--base-paths", str(ROOT / "msg_defs"), str(ROOT / "src"),
          "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
         capture_output=True, text=True, timeout=300, cwd=tmp_path,
         env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
@@ -49,7 +52,31 @@ def test_colcon_builds_the_workspace(tmp_path: Path) -> None:
     assert len(tables) == 3 and presets
     # the robot side's data and the referee page ship inside the installed packages too
     assert list((install / "pepper_bridge").rglob("pepper_bridge/data/pepper.yaml"))
-    assert list((install / "socialdqn_agent").rglob("referee/web/index.html"))
+    assert list((install / "socialdqn_referee").rglob("socialdqn_referee/web/index.html"))
     for script in ("pepper_bridge", "naoqi_standin", "naoqi_camera", "pepper_trigger"):
         assert (install / "pepper_bridge" / "lib" / "pepper_bridge" / script).is_file(), script
     assert (install / "hri_perception" / "lib" / "hri_perception" / "camera_publisher").is_file()
+
+
+# Each package imports only packages of a lower layer (or its own): the shared vocabulary at the bottom,
+# the agent and its learning at the top.
+LAYERS = {"socialdqn_common": 0, "sim_human": 1, "hri_perception": 1, "pepper_bridge": 1, "socialdqn_data": 2,
+          "socialdqn_agent": 3, "socialdqn_referee": 4}
+
+
+def imported_packages(folder: Path) -> set[str]:
+    found = set()
+    for path in folder.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                found |= {alias.name.split(".")[0] for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                found.add(node.module.split(".")[0])
+    return found & set(LAYERS)
+
+
+@pytest.mark.parametrize("name", sorted(LAYERS))
+def test_no_package_imports_a_higher_one(name: str) -> None:
+    upward = {other for other in imported_packages(ROOT / "src" / name / name) - {name}
+              if LAYERS[other] >= LAYERS[name]}
+    assert not upward, f"{name} imports {sorted(upward)}"

@@ -20,8 +20,8 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 from publish_agent_outputs import COUNT, outputs
 from rosbags.highlevel import AnyReader
-from socialdqn_agent.bag import find_mcap, typestore
 from socialdqn_common import topics
+from socialdqn_data.bag import find_mcap, typestore
 
 HERE = Path(__file__).resolve().parent
 INFINITE = {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE: 2**63 - 1 ns

@@ -10,10 +10,10 @@ from pathlib import Path
 import cv2
 import pytest
 from bagfactory import CLASSES, S, step_record, write_bag
-from socialdqn_agent.referee.cli import add_parser  # noqa: F401 - the CLI wiring imports cleanly
-from socialdqn_agent.referee.export import ExportError, export_study, stratified
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.records import StateRecord
+from socialdqn_referee.cli import add_parser  # noqa: F401 - the CLI wiring imports cleanly
+from socialdqn_referee.export import ExportError, export_study, stratified
 
 EXPRESSIONS = {"neutral": ("neutral", "neutral"), "positive": ("happy", "happiness"),
                "negative": ("sad", "sadness"), "no_face": ("", "no_face")}

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from socialdqn_agent.cli import main
-from socialdqn_agent.referee.server import create_app
+from socialdqn_referee.server import create_app
 from test_referee_export import mixed_bag
 
 

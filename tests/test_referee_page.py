@@ -19,9 +19,9 @@ import cv2
 import numpy as np
 import pytest
 from flask import Flask
-from socialdqn_agent.referee.errors import StudyError
-from socialdqn_agent.referee.server import create_app, load_study, referee_order
-from socialdqn_agent.referee.study import FRAMES
+from socialdqn_referee.errors import StudyError
+from socialdqn_referee.server import create_app, load_study, referee_order
+from socialdqn_referee.study import FRAMES
 from werkzeug.serving import make_server
 
 ACTIONS = ["wait", "look", "wave", "handshake"]

@@ -8,7 +8,8 @@ import random
 from pathlib import Path
 
 import pytest
-from socialdqn_agent.referee.score import (
+from socialdqn_common.actions import ACTIONS
+from socialdqn_referee.score import (
     CSV_HEADER,
     StudyError,
     fleiss_kappa,
@@ -20,8 +21,7 @@ from socialdqn_agent.referee.score import (
     score_study,
     write_results,
 )
-from socialdqn_agent.referee.study import load_manifest
-from socialdqn_common.actions import ACTIONS
+from socialdqn_referee.study import load_manifest
 
 ORACLE = "oracle/v2"  # always right; the slash must not reach a file name
 # Per scenario: the recorded (shown) action, the oracle's action, and each referee's vote (None: no answer).

@@ -19,13 +19,13 @@ from graph import NodeProcess, readme_commands, ros_env, steps_logged, wait_for,
 from mcap_ros2.reader import read_ros2_messages
 from photos import qvga
 from skimage import data
-from socialdqn_agent.bag import bag_summary, find_mcap
 from socialdqn_agent.config import build_config
-from socialdqn_agent.dataset import load_steps
 from socialdqn_common import topics
 from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.messages import from_message
 from socialdqn_common.records import ActionStatus
+from socialdqn_data.bag import bag_summary, find_mcap
+from socialdqn_data.dataset import load_steps
 
 BIN = Path(sys.executable).parent
 STEPS = 4

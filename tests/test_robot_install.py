@@ -2,8 +2,7 @@
 Flask nor matplotlib: its packages do not declare them, and its nodes start without them.
 
 Not done here: installing just those packages into a fresh venv (the pip ROS wheels and torch are
-~1 GB; the import guard below checks the same property in this venv). A lower package never
-imports a higher one: socialdqn_common < hri_perception, pepper_bridge < socialdqn_agent.
+about 1 GB); the import guard below checks the same property in this venv.
 """
 
 from __future__ import annotations
@@ -20,7 +19,7 @@ from robot_side import TRAINING_SIDE
 
 HERE = Path(__file__).resolve().parent
 DOMAIN = 50 + os.getpid() % 10
-ROBOT_PACKAGES = ("socialdqn_common", "hri_perception", "pepper_bridge", "socialdqn_agent")
+ROBOT_PACKAGES = ("socialdqn_common", "hri_perception", "pepper_bridge", "socialdqn_data", "socialdqn_agent")
 
 
 def base_requirements(dist: str) -> set[str]:
@@ -49,7 +48,7 @@ def test_robot_packages_do_not_declare_the_training_side() -> None:
 
 @pytest.mark.parametrize(("module", "args", "ready"), [
     ("socialdqn_agent.agent_node", ["-p", "preset:=fast"], "acting with an UNTRAINED network"),
-    ("socialdqn_agent.recorder_node", ["-p", "bag_name:=robot"], "recording"),
+    ("socialdqn_data.recorder_node", ["-p", "bag_name:=robot"], "recording"),
     ("hri_perception.node", ["-p", "detector:=haar_fer"], "perception ready, detector haar_fer"),
     ("pepper_bridge.node", ["-p", "backend:=sim"], "bridge ready, backend sim"),
 ], ids=lambda value: value if isinstance(value, str) and "." in value else None)

@@ -8,25 +8,23 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={PACKAGE: ["presets/*.yaml", "referee/web/*"]},
+    package_data={PACKAGE: ["presets/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
-    # Unversioned, as requirements.txt explains, except a floor where this package needs an API that older
-    # releases lack: bag.py flushes through mcap's public Writer.flush (the recorder's bounded loss on SIGKILL).
-    # what the robot runs (agent and recorder nodes); training and the referee study are extras
-    install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "lz4", "rosbags", "mcap>=1.6",
-                      "hri_perception", "socialdqn_common"],
-    extras_require={"training": ["sim_human", "matplotlib", "ray", "rliable", "pandas"], "referee": ["flask"]},
+    # Unversioned, as requirements.txt explains. What the robot runs (the agent node) is the base;
+    # training is an extra (the referee study is the socialdqn_referee package).
+    install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "lz4", "hri_perception", "socialdqn_common",
+                      "socialdqn_data"],
+    extras_require={"training": ["sim_human", "matplotlib", "ray", "rliable", "pandas"]},
     zip_safe=False,
-    description="SocialDQN: Q-network, replay, DQN learner, training/evaluation CLI and the agent and recorder nodes.",
+    description="SocialDQN: Q-network, replay, DQN learner, training/evaluation CLI and the agent node.",
     license="GPL-3.0-only",
     python_requires=">=3.10",
     entry_points={"console_scripts": [
         "socialdqn = socialdqn_agent.cli:main",
         "socialdqn_agent = socialdqn_agent.agent_node:main",
-        "socialdqn_recorder = socialdqn_agent.recorder_node:main",
     ]},
 )

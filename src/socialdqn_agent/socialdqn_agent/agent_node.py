@@ -66,7 +66,7 @@ class ActingConfig:
     def from_mapping(cls, config: dict) -> ActingConfig:
         try:
             env = config["env"]
-            acting = cls(social=config.get("social", True), num_emotion_classes=env["num_emotion_classes"],
+            acting = cls(social=config["social"], num_emotion_classes=env["num_emotion_classes"],
                          max_steps=env["max_steps"], rewards=RewardTable.from_dict(config.get("rewards")))
         except (KeyError, TypeError, ValueError) as error:
             raise ConfigError(f"the run's config cannot drive the agent: {error!r}") from error

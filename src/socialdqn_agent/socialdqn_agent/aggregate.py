@@ -24,12 +24,13 @@ import scipy.stats  # noqa: E402
 import yaml  # noqa: E402
 from rliable import library as rly  # noqa: E402
 from rliable import metrics  # noqa: E402
+from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm  # noqa: E402
 
 from socialdqn_agent.config import TrainConfig
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
-from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, atomic_write_text  # noqa: E402
+from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME  # noqa: E402
 
 IGNORED_KEYS = ("seed", "git_commit", "device")  # vary between seeds of one configuration, change nothing learned
 CONFIDENCE = 0.95

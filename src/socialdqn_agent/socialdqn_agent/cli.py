@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 from dataclasses import replace
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 from sim_human.styles import STYLES
+from socialdqn_common.errors import CommandError
+from socialdqn_data.bag import BagError
 
-from socialdqn_agent.bag import BagError
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, resolve_checkpoint
 from socialdqn_agent.config import TrainConfig, build_config
 from socialdqn_agent.evaluate import (
@@ -25,8 +27,9 @@ from socialdqn_agent.evaluate import (
 )
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.presets import ConfigError, preset_names
-from socialdqn_agent.referee.errors import RefereeError
 from socialdqn_agent.runs import new_run_dir, read_metrics, write_metrics
+
+COMMANDS = "socialdqn.commands"  # entry points of other packages' subcommands: add_parser(subparsers)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -109,14 +112,14 @@ def _train_offline(args: argparse.Namespace) -> int:
 
 
 def _bag_info(args: argparse.Namespace) -> int:
-    from socialdqn_agent.bag import bag_summary
+    from socialdqn_data.bag import bag_summary
 
     print(bag_summary(Path(args.bag)))
     return 0
 
 
 def _bag_recover(args: argparse.Namespace) -> int:
-    from socialdqn_agent.bag import recover_bag
+    from socialdqn_data.bag import recover_bag
 
     output, counts = recover_bag(Path(args.bag), Path(args.output) if args.output else None)
     print(f"recovered {sum(counts.values())} messages on {len(counts)} topics into {output}")
@@ -222,11 +225,11 @@ def parser() -> argparse.ArgumentParser:
     aggregate.add_argument("--no-progress", action="store_true")
     aggregate.set_defaults(func=_aggregate)
 
-    from socialdqn_agent.referee.cli import add_parser as add_referee
     from socialdqn_agent.sweep import add_parser as add_sweep
 
-    add_referee(sub)
     add_sweep(sub)
+    for entry in metadata.entry_points(group=COMMANDS):  # e.g. `socialdqn referee` from socialdqn_referee
+        entry.load()(sub)
     return main
 
 
@@ -234,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, CheckpointError, BagError, FileNotFoundError, RefereeError) as error:
+    except (ConfigError, CheckpointError, BagError, FileNotFoundError, CommandError) as error:
         print(f"socialdqn {args.command}: error: {error}", file=sys.stderr)
         return 2
 

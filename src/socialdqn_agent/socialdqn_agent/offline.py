@@ -22,6 +22,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from socialdqn_common.emotions import one_hot
+from socialdqn_common.files import atomic_write_text
+from socialdqn_data.dataset import Step, load_steps
 
 from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
@@ -33,10 +36,10 @@ from socialdqn_agent.checkpoint import (
     save_checkpoint,
 )
 from socialdqn_agent.config import TrainConfig, dump_yaml
-from socialdqn_agent.dataset import build_replay, load_steps
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.presets import ConfigError
-from socialdqn_agent.runs import CONFIG_NAME, atomic_write_text, git_commit, read_metrics, write_metrics
+from socialdqn_agent.replay import ReplayBuffer
+from socialdqn_agent.runs import CONFIG_NAME, git_commit, read_metrics, write_metrics
 from socialdqn_agent.train import seed_everything
 
 OFFLINE_LOG = "offline_log.csv"
@@ -44,6 +47,33 @@ OFFLINE_FIELDS = ["updates", "loss", "q_mean", "samples_per_s", "wall_s"]
 
 
 @dataclass(frozen=True)
+def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions: int, seed: int = 0
+                 ) -> tuple[ReplayBuffer, int]:
+    """A replay buffer holding every step; a chain breaks where a step's state is not the last next_state."""
+    chains = 0
+    previous: Step | None = None
+    starts = []
+    for step in steps:
+        same_episode = previous is not None and (previous.bag, previous.run, previous.episode) == (
+            step.bag, step.run, step.episode)
+        start = (not same_episode
+                 or previous.next_state != step.state or previous.terminated or previous.truncated)
+        starts.append(start)
+        chains += start
+        previous = step
+    replay = ReplayBuffer(max(1, len(steps)), num_emotions, storage="lz4", seed=seed)  # capacity transitions fit
+
+    def state(stamps: tuple[int, ...]) -> np.ndarray:
+        return np.stack([frames[s] for s in stamps])
+
+    for step, start in zip(steps, starts, strict=True):
+        if start:
+            replay.start_episode(state(step.state), one_hot(step.state_emotion, num_emotions))
+        replay.add(step.action, step.reward, state(step.next_state), one_hot(step.next_emotion, num_emotions),
+                   step.terminated, step.truncated)
+    return replay, chains
+
+
 class InitWeights:
     """A trained online network to fine-tune, and the record of which file it came from."""
 

@@ -9,6 +9,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from socialdqn_common.files import atomic_write_text
+
 CONFIG_NAME = "config.yaml"
 LOG_NAME = "train_log.csv"
 METRICS_NAME = "metrics.json"
@@ -46,12 +48,6 @@ def link_latest(run_dir: Path) -> None:
         tmp.unlink()
     tmp.symlink_to(run_dir.name)
     os.replace(tmp, link)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def read_metrics(run_dir: Path, name: str = METRICS_NAME) -> dict[str, Any]:

@@ -23,12 +23,13 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm
 
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from socialdqn_agent.config import build_config
 from socialdqn_agent.presets import ConfigError, preset_names
-from socialdqn_agent.runs import METRICS_NAME, atomic_write_text, read_metrics
+from socialdqn_agent.runs import METRICS_NAME, read_metrics
 
 MANIFEST = "sweep.yaml"
 GRID_KEYS = ("presets", "seeds", "vary", "set", "episodes")

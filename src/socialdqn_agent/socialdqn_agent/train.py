@@ -17,6 +17,7 @@ import torch
 import yaml
 from sim_human.env import SocialEnv
 from socialdqn_common.actions import ACTIONS
+from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm
 
 from socialdqn_agent.checkpoint import (
@@ -32,7 +33,7 @@ from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.metrics import EVENT_KEYS, new_event_counts, record_events
 from socialdqn_agent.replay import ReplayBuffer, ReplayFileError, saved_files
-from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_PATTERN, atomic_write_text, git_commit, link_latest
+from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_PATTERN, git_commit, link_latest
 
 LOG_FIELDS = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss",
               *[f"n_{a}" for a in ACTIONS], *EVENT_KEYS,

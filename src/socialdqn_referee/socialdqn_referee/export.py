@@ -21,17 +21,17 @@ from typing import Any
 
 import cv2
 import numpy as np
+from socialdqn_agent.checkpoint import load_network, resolve_checkpoint
+from socialdqn_agent.config import build_config
+from socialdqn_agent.network import FRAME_SIZE
+from socialdqn_agent.policy import EpsilonSchedule, Policy
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES, one_hot
 from socialdqn_common.state import to_network_frame
+from socialdqn_data.dataset import Step, load_steps
 
-from socialdqn_agent.checkpoint import load_network, resolve_checkpoint
-from socialdqn_agent.config import build_config
-from socialdqn_agent.dataset import Step, load_steps
-from socialdqn_agent.network import FRAME_SIZE
-from socialdqn_agent.policy import EpsilonSchedule, Policy
-from socialdqn_agent.referee.errors import RefereeError
-from socialdqn_agent.referee.study import STUDY_FORMAT, now_utc
+from socialdqn_referee.errors import RefereeError
+from socialdqn_referee.study import STUDY_FORMAT, now_utc
 
 NUM_EMOTIONS = 4  # the paper's grouping: no_face, neutral, positive, negative
 RECORDED, RANDOM = "recorded", "random"

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from socialdqn_common.errors import CommandError
 
-class RefereeError(ValueError):
+
+class RefereeError(CommandError):
     """Input the referee study cannot use; the message says which file or field and why."""
 
 

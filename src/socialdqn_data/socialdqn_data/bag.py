@@ -30,9 +30,8 @@ from rosbags.typesys.store import Typestore
 from socialdqn_common import topics
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.definitions import definitions, type_name
+from socialdqn_common.files import atomic_write_text
 from socialdqn_common.records import StateRecord, StepRecord, split_ns, stamp_ns
-
-from socialdqn_agent.runs import atomic_write_text
 
 TRANSITION_TYPE = type_name("Transition")
 STATEREF_TYPE = type_name("StateRef")
@@ -218,7 +217,7 @@ class BagWriter:
         # MCAP chunk compression, which every MCAP reader understands
         self._mcap = McapWriter(self._stream, chunk_size=CHUNK_SIZE,
                                 compression=CompressionType.ZSTD if compression == "zstd" else CompressionType.NONE)
-        self._mcap.start(profile="ros2", library="socialdqn_agent.bag")
+        self._mcap.start(profile="ros2", library="socialdqn_data.bag")
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, _Topic] = {}
         self.counts: Counter[str] = Counter()

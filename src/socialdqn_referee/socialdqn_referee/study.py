@@ -20,7 +20,7 @@ from socialdqn_common.actions import ACTIONS
 from socialdqn_common.state import FRAMES
 from werkzeug.security import safe_join
 
-from socialdqn_agent.referee.errors import StudyError
+from socialdqn_referee.errors import StudyError
 
 STUDY_FORMAT = "socialdqn-referee-study/1"
 ANSWERS_FORMAT = "socialdqn-referee-answers/1"

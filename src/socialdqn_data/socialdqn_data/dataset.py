@@ -22,15 +22,14 @@ from hri_perception.images import ImageError, image_to_gray
 from rosbags.highlevel import AnyReader
 from socialdqn_common import topics
 from socialdqn_common.actions import ACTIONS
-from socialdqn_common.emotions import CLASS_NAMES, majority_class, one_hot
+from socialdqn_common.emotions import CLASS_NAMES, majority_class
 from socialdqn_common.messages import bag_record
 from socialdqn_common.records import ActionStatus, FrameSignals, RecordError, time_ns
 from socialdqn_common.reward import RewardTable, action_reward, timeout_penalty
 from socialdqn_common.state import to_network_frame
 from tqdm import tqdm
 
-from socialdqn_agent.bag import BagError, cdr_stamp_ns, decode_cdr, typestore
-from socialdqn_agent.replay import ReplayBuffer
+from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, typestore
 
 
 @dataclass
@@ -221,30 +220,3 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
     report.reward_differs = sum(abs(s.reward - s.recorded_reward) > 1e-6 for s in steps)
     report.actions = Counter(ACTIONS[s.action] for s in steps)
     return steps, frames, report
-
-
-def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions: int, seed: int = 0
-                 ) -> tuple[ReplayBuffer, int]:
-    """A replay buffer holding every step; a chain breaks where a step's state is not the last next_state."""
-    chains = 0
-    previous: Step | None = None
-    starts = []
-    for step in steps:
-        same_episode = previous is not None and (previous.bag, previous.run, previous.episode) == (
-            step.bag, step.run, step.episode)
-        start = (not same_episode
-                 or previous.next_state != step.state or previous.terminated or previous.truncated)
-        starts.append(start)
-        chains += start
-        previous = step
-    replay = ReplayBuffer(max(1, len(steps)), num_emotions, storage="lz4", seed=seed)  # capacity transitions fit
-
-    def state(stamps: tuple[int, ...]) -> np.ndarray:
-        return np.stack([frames[s] for s in stamps])
-
-    for step, start in zip(steps, starts, strict=True):
-        if start:
-            replay.start_episode(state(step.state), one_hot(step.state_emotion, num_emotions))
-        replay.add(step.action, step.reward, state(step.next_state), one_hot(step.next_emotion, num_emotions),
-                   step.terminated, step.truncated)
-    return replay, chains

@@ -26,7 +26,7 @@ from socialdqn_common.records import StepRecord
 from socialdqn_common.runtime import StartupError, declare, report_dropped_frames, run_node, steady_timer
 from socialdqn_msgs.msg import Transition
 
-from socialdqn_agent.bag import (
+from socialdqn_data.bag import (
     RECORDED_TOPICS,
     TRANSITION_TYPE,
     BagError,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 
 def _export(args: argparse.Namespace) -> int:
-    from socialdqn_agent.referee.export import cell_counts, export_study
+    from socialdqn_referee.export import cell_counts, export_study
 
     manifest = export_study([Path(b) for b in args.bags], Path(args.out), n=args.n, seed=args.seed,
                             runs=[Path(r) for r in args.policies or []], progress=not args.no_progress)
@@ -23,14 +23,14 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from socialdqn_agent.referee.server import serve
+    from socialdqn_referee.server import serve
 
     serve(Path(args.study), host=args.host, port=args.port)
     return 0
 
 
 def _score(args: argparse.Namespace) -> int:
-    from socialdqn_agent.referee.score import format_table, score_study, write_results
+    from socialdqn_referee.score import format_table, score_study, write_results
 
     study = Path(args.study)
     scores = score_study(study, Path(args.answers) if args.answers else None)

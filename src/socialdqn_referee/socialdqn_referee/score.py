@@ -23,8 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from socialdqn_common.actions import ACTIONS  # noqa: E402
 
-from socialdqn_agent.referee.errors import StudyError
-from socialdqn_agent.referee.study import (
+from socialdqn_referee.errors import StudyError
+from socialdqn_referee.study import (
     ANSWERS_FORMAT,
     REFEREE_NAME,
     check_action,

@@ -19,7 +19,7 @@ from typing import Any
 from flask import Flask, Response, abort, jsonify, request, send_from_directory
 from socialdqn_common.state import FRAMES
 
-from socialdqn_agent.referee.study import (
+from socialdqn_referee.study import (
     ANSWERS_FORMAT,
     NAME_RULE,
     REFEREE_NAME,
@@ -243,7 +243,7 @@ def serve(study_dir: Path, host: str = "127.0.0.1", port: int = 8080) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``python -m socialdqn_agent.referee.server STUDY`` (the same as ``socialdqn referee serve``)."""
+    """``python -m socialdqn_referee.server STUDY`` (the same as ``socialdqn referee serve``)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("study")
     parser.add_argument("--host", default="127.0.0.1")
