@@ -19,7 +19,7 @@ LOG_HEADER = ["episode", "steps", "return", "emotion_group", "epsilon", "global_
 
 
 def make_run(root: Path, name: str, seed: int, greedy: float | None, *, random: float | None = None,
-             returns: list[float] | None = None, **changes) -> Path:
+             returns: list[float] | None = None, by_emotion: dict | None = None, **changes) -> Path:
     """A run folder as train + evaluate leave it; ``changes`` are top-level or ``section__key`` config values."""
     run = root / name
     run.mkdir(parents=True)
@@ -36,6 +36,8 @@ def make_run(root: Path, name: str, seed: int, greedy: float | None, *, random: 
     if greedy is not None:
         evaluation["greedy"] = {"mean_return": greedy, "std_return": 0.5, "returns": [greedy] * 5,
                                 "handshake_success": 3}
+        if by_emotion is not None:
+            evaluation["greedy"]["by_emotion"] = by_emotion
     if random is not None:
         evaluation["random"] = {"mean_return": random, "std_return": 1.0, "returns": [random] * 5}
     (run / "metrics.json").write_text(json.dumps(evaluation))
@@ -273,3 +275,35 @@ def test_configs_read_as_training_reads_them_group_together(tmp_path: Path) -> N
     groups = aggregate([named, omitted, old], reps=100)["groups"]
     assert [g["n"] for g in groups] == [1, 2]  # the omitted run is of the old world, like "old"
     assert groups[1]["seeds"] == [1, 2]
+
+
+def _classes(no_face: dict, positive: dict, hs_reward: float | None) -> dict:
+    """by_emotion as evaluate writes it, two of the four classes used."""
+    empty = {"actions": dict.fromkeys(("wait", "look", "wave", "handshake"), 0), "mean_reward": {}}
+    return {"no_face": {"actions": no_face, "mean_reward": {}},
+            "neutral": empty, "negative": empty,
+            "positive": {"actions": positive, "mean_reward": {"handshake": hs_reward}}}
+
+
+def test_the_greedy_policy_per_emotion_is_averaged_over_seeds(tmp_path: Path) -> None:
+    # seed 0: 60 of 100 decisions without a face; its 20 positive handshakes average +0.52 = 60 % success
+    # (0.6 * 1 + 0.4 * -0.2); seed 1: 40 of 100 without a face, 30 % success (+0.16)
+    first = make_run(tmp_path, "a", 0, 5.0, by_emotion=_classes(
+        {"wait": 30, "look": 30, "wave": 0, "handshake": 0}, {"wait": 0, "look": 10, "wave": 10, "handshake": 20},
+        0.52))
+    second = make_run(tmp_path, "b", 1, 6.0, by_emotion=_classes(
+        {"wait": 40, "look": 0, "wave": 0, "handshake": 0}, {"wait": 0, "look": 30, "wave": 0, "handshake": 30},
+        0.16))
+    (group,) = aggregate([first, second], reps=200)["groups"]
+    profile = group["by_emotion"]["classes"]
+    assert list(profile) == ["no_face", "neutral", "positive", "negative"]
+    assert profile["no_face"]["decisions"] == pytest.approx(0.5)
+    assert profile["no_face"]["decisions_range"] == pytest.approx([0.4, 0.6])
+    # wait (1/2 + 1) / 2, look (1/2 + 0) / 2
+    assert profile["no_face"]["actions"] == pytest.approx({"wait": 0.75, "look": 0.25, "wave": 0, "handshake": 0})
+    assert profile["positive"]["actions"] == pytest.approx({"wait": 0, "look": 0.375, "wave": 0.125,
+                                                            "handshake": 0.5})
+    assert profile["positive"]["handshake_success"] == pytest.approx(0.45)  # (60 % + 30 %) / 2
+    assert profile["neutral"]["handshake_success"] is None and profile["neutral"]["actions"] == {}
+    table = format_table(aggregate([first, second], reps=200))
+    assert "| no_face | 50% (40%-60%) | wait 75% / look 25% / wave 0% / handshake 0% | - |" in table

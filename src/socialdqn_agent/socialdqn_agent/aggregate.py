@@ -24,6 +24,8 @@ import scipy.stats  # noqa: E402
 import yaml  # noqa: E402
 from rliable import library as rly  # noqa: E402
 from rliable import metrics  # noqa: E402
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm  # noqa: E402
 
@@ -48,6 +50,7 @@ class Run:
     greedy: float
     random: float | None
     returns: np.ndarray  # per training episode; empty when the run has no training log (offline)
+    by_emotion: dict[str, Any]  # the greedy evaluation's actions and mean rewards per observed class ({} if absent)
 
     @property
     def seed(self) -> Any:
@@ -117,7 +120,9 @@ def load_run(path: str | Path) -> Run:
         random = float(baseline["mean_return"]) if isinstance(baseline, dict) else None
     except (KeyError, TypeError, ValueError) as error:
         raise AggregateError(f"{given}: {METRICS_NAME} has no usable mean_return: {error!r}") from error
-    return Run(run, config, greedy, random, _read_returns(run / LOG_NAME, given))
+    by_emotion = evaluation["greedy"].get("by_emotion") or {}
+    return Run(run, config, greedy, random, _read_returns(run / LOG_NAME, given),
+               by_emotion if isinstance(by_emotion, dict) else {})
 
 
 def flatten(config: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -206,6 +211,39 @@ def learning_curve(runs: list[Run], window: int, reps: int, seed: int) -> dict[s
             "ci_low": intervals[0].tolist(), "ci_high": intervals[1].tolist()}
 
 
+def emotion_profile(runs: list[Run]) -> dict[str, Any] | None:
+    """The greedy policy per observed emotion class, averaged over seeds (the paper's Fig. 8 and its
+    no-face share): each class's share of the decisions, its action mix, and the share of its
+    handshakes that succeeded, recovered from their mean reward r as (r - hs_fail) / (hs_success - hs_fail)."""
+    profiled = [run for run in runs if run.by_emotion]
+    if not profiled:
+        return None
+    found = {name for run in profiled for name in run.by_emotion}
+    known = next((names for names in CLASS_NAMES.values() if set(names) == found), None)
+    classes = list(known) if known else sorted(found)
+    per_class: dict[str, Any] = {}
+    for name in classes:
+        shares, mixes, successes = [], [], []
+        for run in profiled:
+            counts = {a: int(n) for a, n in run.by_emotion.get(name, {}).get("actions", {}).items()}
+            total = sum(sum(int(n) for n in c["actions"].values()) for c in run.by_emotion.values())
+            in_class = sum(counts.values())
+            shares.append(in_class / total if total else 0.0)
+            if in_class:
+                mixes.append({a: n / in_class for a, n in counts.items()})
+            mean = run.by_emotion[name].get("mean_reward", {}).get("handshake") if name in run.by_emotion else None
+            if mean is not None:
+                rewards = run.config["rewards"]
+                successes.append((mean - rewards["hs_fail"]) / (rewards["hs_success"] - rewards["hs_fail"]))
+        actions = [a for a in ACTIONS if any(a in mix for mix in mixes)]
+        per_class[name] = {
+            "decisions": float(np.mean(shares)), "decisions_range": [float(min(shares)), float(max(shares))],
+            "actions": {a: float(np.mean([m.get(a, 0.0) for m in mixes])) for a in actions},
+            "handshake_success": float(np.mean(successes)) if successes else None,
+            "handshake_seeds": len(successes)}
+    return {"runs": len(profiled), "classes": per_class}
+
+
 def compare(first: dict[str, Any], second: dict[str, Any]) -> str:
     """Whether two groups' IQM confidence intervals are apart; a single run has no interval to compare."""
     if min(first["n"], second["n"]) < 2:
@@ -241,6 +279,7 @@ def aggregate(paths: list[str | Path], *, seed: int = 0, reps: int = 2000, windo
             "random_mean": float(np.mean(randoms)) if randoms else None,
             "random_runs": len(randoms),
             "curve": learning_curve(group.runs, window, reps, seed),
+            "by_emotion": emotion_profile(group.runs),
         })
     return {"seed": seed, "reps": reps, "confidence": CONFIDENCE, "window": window, "groups": results,
             "comparison": compare(*results) if len(results) == 2 else None}
@@ -267,6 +306,19 @@ def format_table(result: dict[str, Any]) -> str:
     if result["comparison"]:
         first, second = result["groups"]
         lines.append(f"IQM: {first['label']} vs {second['label']}: {result['comparison']}.")
+    profiles = [g for g in result["groups"] if g.get("by_emotion")]
+    if profiles:
+        lines += ["", "Greedy policy per observed emotion (mean over seeds; decisions: share of all steps, "
+                  "range over seeds):", "",
+                  "| group | emotion | decisions | action mix | handshake success |", "|---|---|---|---|---|"]
+        for g in profiles:
+            for name, c in g["by_emotion"]["classes"].items():
+                mix = " / ".join(f"{a} {share:.0%}" for a, share in c["actions"].items())
+                low, high = c["decisions_range"]
+                success = "-" if c["handshake_success"] is None else \
+                    f"{c['handshake_success']:.0%} ({c['handshake_seeds']} seeds)"
+                lines.append(f"| {g['label']} | {name} | {c['decisions']:.0%} ({low:.0%}-{high:.0%}) | {mix} "
+                             f"| {success} |")
     return "\n".join(lines) + "\n"
 
 

@@ -46,7 +46,6 @@ OFFLINE_LOG = "offline_log.csv"
 OFFLINE_FIELDS = ["updates", "loss", "q_mean", "samples_per_s", "wall_s"]
 
 
-@dataclass(frozen=True)
 def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions: int, seed: int = 0
                  ) -> tuple[ReplayBuffer, int]:
     """A replay buffer holding every step; a chain breaks where a step's state is not the last next_state."""
@@ -74,6 +73,7 @@ def build_replay(steps: list[Step], frames: dict[int, np.ndarray], num_emotions:
     return replay, chains
 
 
+@dataclass(frozen=True)
 class InitWeights:
     """A trained online network to fine-tune, and the record of which file it came from."""
 
