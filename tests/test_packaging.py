@@ -37,12 +37,17 @@ def test_colcon_builds_the_workspace(tmp_path: Path) -> None:
     result = subprocess.run(
         [colcon, "--log-base", str(tmp_path / "log"), "build",
          "--base-paths", str(ROOT / "msg_defs"), str(ROOT / "src"),
-         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install")],
-        capture_output=True, text=True, timeout=300, cwd=tmp_path,
-        env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
+         "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install"),
+         "--cmake-args", f"-DPython3_EXECUTABLE={sys.executable}", "-DBUILD_TESTING=OFF"],
+        capture_output=True, text=True, timeout=600, cwd=tmp_path,
+        # the pip wheels' ament index is found through AMENT_PREFIX_PATH (a sourced apt Jazzy sets it)
+        env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+             "AMENT_PREFIX_PATH": os.pathsep.join(filter(None, (sys.prefix, os.environ.get("AMENT_PREFIX_PATH"))))},
     )
     assert result.returncode == 0, result.stdout + result.stderr
     install = tmp_path / "install"
+    for name in ("socialdqn_msgs", "hri_msgs"):  # the interface packages of msg_defs/
+        assert list((install / name).rglob(f"{name}/msg/_*.py")), name
     for name in PACKAGES:
         assert (install / name / "share" / "ament_index" / "resource_index" / "packages" / name).is_file()
         assert (install / name / "share" / name / "package.xml").is_file()
