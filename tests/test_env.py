@@ -234,3 +234,11 @@ def test_the_old_world_is_bitwise_the_one_before_the_calibration() -> None:
         if terminated or truncated:
             env.reset()
     assert digest.hexdigest()[:16] == "75469355d623c772"  # computed with the code of be26549
+
+
+def test_only_a_taken_handshake_ends_an_episode() -> None:
+    from socialdqn_common.reward import is_terminal
+
+    assert is_terminal("handshake", True)
+    assert not is_terminal("handshake", False)
+    assert not any(is_terminal(action, True) for action in ("wait", "look", "wave"))

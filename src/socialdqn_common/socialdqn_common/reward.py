@@ -59,12 +59,19 @@ def step_outcome(table: RewardTable, action: str, hand_touch: bool, eye_gaze: bo
                  max_steps: int) -> StepOutcome:
     """Step ``step`` (1-based) of an episode: terminated on a touched handshake, truncated at ``max_steps``.
 
-    The in-process environment, the agent node and the offline dataset check all call this one function.
+    The in-process environment and the agent node call this; the offline dataset, which reads the
+    truncation from the recording, checks recorded steps with the same :func:`is_terminal`,
+    :func:`action_reward` and :func:`timeout_penalty`.
     """
     reward = action_reward(table, action, hand_touch, eye_gaze)
-    terminated = action == "handshake" and hand_touch
+    terminated = is_terminal(action, hand_touch)
     truncated = not terminated and step >= max_steps
     return StepOutcome(reward, timeout_penalty(table, truncated, terminated), terminated, truncated)
+
+
+def is_terminal(action: str, hand_touch: bool) -> bool:
+    """The terminal rule: the episode ends on a handshake the person took (the hand was touched)."""
+    return action == "handshake" and hand_touch
 
 
 def timeout_penalty(table: RewardTable, truncated: bool, handshake_success: bool) -> float:

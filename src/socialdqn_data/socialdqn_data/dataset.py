@@ -25,7 +25,7 @@ from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES, majority_class
 from socialdqn_common.messages import bag_record
 from socialdqn_common.records import ActionStatus, FrameSignals, RecordError, time_ns
-from socialdqn_common.reward import RewardTable, action_reward, timeout_penalty
+from socialdqn_common.reward import RewardTable, action_reward, is_terminal, timeout_penalty
 from socialdqn_common.state import to_network_frame
 from tqdm import tqdm
 
@@ -144,8 +144,7 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
     if status is not None and (status.hand_touch, status.eye_gaze, status.command) != (
             hand_touch, eye_gaze, message.action):
         return None, "events disagree with the action status"
-    if message.terminated != (message.action == "handshake" and hand_touch) or (
-            message.terminated and message.truncated):
+    if message.terminated != is_terminal(message.action, hand_touch) or (message.terminated and message.truncated):
         return None, "done flags disagree with the events"
     reward = action_reward(rewards, message.action, hand_touch, eye_gaze) + timeout_penalty(
         rewards, bool(message.truncated), bool(message.terminated))
