@@ -17,8 +17,9 @@ from typing import Any
 
 import numpy as np
 import torch
+from socialdqn_common.state import FRAME_SIZE, FRAMES
 
-from socialdqn_agent.network import FRAME_SIZE, FRAMES, build_network
+from socialdqn_agent.network import build_network
 
 FORMAT = "socialdqn-checkpoint"
 VERSION = 1

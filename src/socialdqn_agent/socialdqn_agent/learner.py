@@ -20,9 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 import torch.nn.functional as F
+from socialdqn_common.state import FRAME_SIZE
 from torch import nn
 
-from socialdqn_agent.network import FRAME_SIZE, build_network
+from socialdqn_agent.network import build_network
+from socialdqn_agent.policy import explore
 from socialdqn_agent.replay import Batch
 
 AUGMENTS = ("none", "shift")
@@ -134,8 +136,9 @@ class DQNLearner:
     def act(self, frames: np.ndarray, emotion: np.ndarray, epsilon: float, rng: np.random.Generator
             ) -> tuple[int, np.ndarray | None]:
         """Epsilon-greedy action; the Q-values are returned when the network was consulted."""
-        if rng.random() < epsilon:
-            return int(rng.integers(0, 4)), None
+        random_action = explore(rng, epsilon)
+        if random_action is not None:
+            return random_action, None
         q = self.q_values(frames, emotion)
         return int(np.argmax(q)), q
 

@@ -11,6 +11,14 @@ from socialdqn_common.actions import ACTIONS
 SAFE_ACTION = ACTIONS.index("wait")
 
 
+def explore(rng: np.random.Generator, epsilon: float) -> int | None:
+    """The epsilon-greedy draw, the same in training and on the robot: a uniformly random action with
+    probability ``epsilon`` (one uniform draw, then one integer draw), else None (act greedily)."""
+    if rng.random() < epsilon:
+        return int(rng.integers(0, len(ACTIONS)))
+    return None
+
+
 @dataclass
 class Decision:
     action: int
@@ -60,6 +68,7 @@ class Policy:
         q = self.q_values(frames, emotion)
         if not np.all(np.isfinite(q)):
             return Decision(SAFE_ACTION, [], epsilon, False, fallback="non-finite Q-values")
-        if self.rng.random() < epsilon:
-            return Decision(int(self.rng.integers(0, len(ACTIONS))), q.tolist(), epsilon, True)
+        random_action = explore(self.rng, epsilon)
+        if random_action is not None:
+            return Decision(random_action, q.tolist(), epsilon, True)
         return Decision(int(np.argmax(q)), q.tolist(), epsilon, False)

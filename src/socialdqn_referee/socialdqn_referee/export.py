@@ -23,11 +23,10 @@ import cv2
 import numpy as np
 from socialdqn_agent.checkpoint import load_network, resolve_checkpoint
 from socialdqn_agent.config import build_config
-from socialdqn_agent.network import FRAME_SIZE
 from socialdqn_agent.policy import EpsilonSchedule, Policy
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES, one_hot
-from socialdqn_common.state import to_network_frame
+from socialdqn_common.state import FRAME_SIZE, to_network_frame
 from socialdqn_data.dataset import Step, load_steps
 
 from socialdqn_referee.errors import RefereeError
