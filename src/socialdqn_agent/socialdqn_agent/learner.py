@@ -24,7 +24,7 @@ from socialdqn_common.state import FRAME_SIZE
 from torch import nn
 
 from socialdqn_agent.network import build_network
-from socialdqn_agent.policy import explore
+from socialdqn_agent.policy import explore, state_q_values
 from socialdqn_agent.replay import Batch
 
 AUGMENTS = ("none", "shift")
@@ -125,13 +125,10 @@ class DQNLearner:
         finally:
             self.online.train(was_training)
 
-    @torch.no_grad()
     def q_values(self, frames: np.ndarray, emotion: np.ndarray) -> np.ndarray:
         """Q-values of one state (uint8 frames (8, H, W), emotion one-hot) with BatchNorm in eval mode."""
         with self._eval_mode():
-            x = self._frames_tensor(frames[None])
-            e = torch.as_tensor(emotion[None], dtype=torch.float32, device=self.device)
-            return self.online(x, e)[0].cpu().numpy()
+            return state_q_values(self.online, frames, emotion, self.device)
 
     def act(self, frames: np.ndarray, emotion: np.ndarray, epsilon: float, rng: np.random.Generator
             ) -> tuple[int, np.ndarray | None]:

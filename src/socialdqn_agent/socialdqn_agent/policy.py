@@ -11,6 +11,15 @@ from socialdqn_common.actions import ACTIONS
 SAFE_ACTION = ACTIONS.index("wait")
 
 
+@torch.no_grad()
+def state_q_values(network: torch.nn.Module, frames: np.ndarray, emotion: np.ndarray, device: str | torch.device
+                   ) -> np.ndarray:
+    """Q-values of one state (uint8 frames (8, H, W), emotion one-hot), in the network's current mode."""
+    x = torch.from_numpy(frames[None]).to(device)
+    e = torch.from_numpy(np.asarray(emotion, np.float32)[None]).to(device)
+    return network(x, e)[0].float().cpu().numpy()
+
+
 def explore(rng: np.random.Generator, epsilon: float) -> int | None:
     """The epsilon-greedy draw, the same in training and on the robot: a uniformly random action with
     probability ``epsilon`` (one uniform draw, then one integer draw), else None (act greedily)."""
@@ -56,11 +65,8 @@ class Policy:
         self.rng = np.random.default_rng(seed)
         self.decisions = 0
 
-    @torch.no_grad()
     def q_values(self, frames: np.ndarray, emotion: np.ndarray) -> np.ndarray:
-        x = torch.from_numpy(frames[None]).to(self.device)
-        e = torch.from_numpy(emotion[None].astype(np.float32)).to(self.device)
-        return self.network(x, e)[0].float().cpu().numpy()
+        return state_q_values(self.network, frames, emotion, self.device)
 
     def decide(self, frames: np.ndarray, emotion: np.ndarray) -> Decision:
         epsilon = self.schedule.value(self.decisions)
