@@ -10,6 +10,7 @@ from typing import Any
 
 from socialdqn_common.emotions import override_group
 from socialdqn_common.settings import dataclass_from_dict
+from socialdqn_common.state import FRAME_SIZE, MAX_STEPS
 
 from sim_human.face_recall import FACE_LABELS, RESOLUTIONS
 from sim_human.styles import STYLES
@@ -116,8 +117,8 @@ class SimConfig:
     dr_compression: float = 0.3  # per episode: chance of 8x8-block compression (losing 20-80 % of their detail)
 
     # --- the agent-facing episode ---
-    max_steps: int = 25  # SocialDQN's t_steps: truncation (not termination) after this many steps
-    frame_size: int = 198  # the Q-network's input size (bilinear resize, aspect ratio ignored)
+    max_steps: int = MAX_STEPS  # truncation (not termination) after this many steps
+    frame_size: int = FRAME_SIZE  # the Q-network's input size (bilinear resize, aspect ratio ignored)
     num_emotion_classes: int = 4  # 2, 4 or 8 (see socialdqn_common.emotions)
 
     def __post_init__(self) -> None:

@@ -21,7 +21,7 @@ from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES, majority_class, one_hot
 from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StateRecord, StepRecord
 from socialdqn_common.reward import RewardTable, step_outcome
-from socialdqn_common.state import FRAME_INTERVAL_S, FRAME_SIZE, FRAMES, to_network_frame
+from socialdqn_common.state import FRAME_INTERVAL_S, FRAME_SIZE, FRAMES, MAX_STEPS, to_network_frame
 
 from socialdqn_agent.policy import SAFE_ACTION, Decision, Policy
 
@@ -35,7 +35,7 @@ class LoopConfig:
     frame_interval_s: float = FRAME_INTERVAL_S
     frames_per_state: int = FRAMES
     frame_size: int = FRAME_SIZE
-    max_steps: int = 25
+    max_steps: int = MAX_STEPS
     num_emotion_classes: int = 4
     stale_timeout_s: float = 3.0  # wall seconds without usable input while collecting
     action_timeout_s: float = 20.0  # wall seconds without an action finishing

@@ -35,6 +35,7 @@ from typing import Any
 
 import lz4.block
 import numpy as np
+from socialdqn_common.state import FRAME_SIZE, FRAMES
 
 STORAGES = ("lz4", "ram", "memmap")
 FORMAT = "socialdqn-replay"
@@ -281,7 +282,7 @@ class ReplayBuffer:
         self,
         capacity: int,
         num_emotions: int = 4,
-        frame_shape: tuple[int, int, int] = (8, 198, 198),
+        frame_shape: tuple[int, int, int] = (FRAMES, FRAME_SIZE, FRAME_SIZE),
         storage: str = "lz4",
         memmap_path: str | Path | None = None,
         seed: int | None = None,

@@ -10,6 +10,7 @@ import numpy as np
 FRAMES = 8
 FRAME_SIZE = 198
 FRAME_INTERVAL_S = 1.0  # SimDRLSR's timeBetweenCaptures: simulated (ROS) seconds between the frames
+MAX_STEPS = 25  # SocialDQN's t_steps: an episode is truncated (not terminated) after this many steps
 TRAINING_FRAME = (240, 320)  # (height, width): what the simulator renders and the network learned from
 
 

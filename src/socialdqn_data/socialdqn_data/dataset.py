@@ -26,7 +26,7 @@ from socialdqn_common.emotions import CLASS_NAMES, majority_class
 from socialdqn_common.messages import bag_record
 from socialdqn_common.records import ActionStatus, FrameSignals, RecordError, time_ns
 from socialdqn_common.reward import RewardTable, action_reward, is_terminal, timeout_penalty
-from socialdqn_common.state import to_network_frame
+from socialdqn_common.state import FRAME_SIZE, to_network_frame
 from tqdm import tqdm
 
 from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, typestore
@@ -182,7 +182,7 @@ def _in_bag(bag: Path) -> Iterator[None]:
         raise BagError(f"{bag}: {error}") from error
 
 
-def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int | None = 198,
+def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int | None = FRAME_SIZE,
                progress: bool = True) -> tuple[list[Step], dict[int, np.ndarray], DatasetReport]:
     """All usable steps of the bags (sorted into episodes) and the frames they reference (network
     frames of ``frame_size``, or the recorded grey images when it is None)."""
