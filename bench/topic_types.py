@@ -7,6 +7,7 @@ a face, and lists the graph's topics from the ROS graph itself (a probe node's
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 from pathlib import Path
@@ -21,6 +22,7 @@ DOMAIN = 223
 
 
 def main() -> int:
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # the probe node of this process stays on the machine
     tmp = Path(tempfile.mkdtemp())
     commands = readme_commands()
     extra = {"socialdqn_recorder": {"output_dir": tmp / "bags", "bag_name": "b"},

@@ -105,8 +105,6 @@ def _plain(value: Any) -> Any:
         return value.tolist()
     if isinstance(value, list | tuple) or type(value).__name__ == "array":  # array.array (rclpy)
         return [_plain(item) for item in value]
-    if isinstance(value, bytes):
-        return list(value)
     return value
 
 
