@@ -307,3 +307,48 @@ def test_the_greedy_policy_per_emotion_is_averaged_over_seeds(tmp_path: Path) ->
     assert profile["neutral"]["handshake_success"] is None and profile["neutral"]["actions"] == {}
     table = format_table(aggregate([first, second], reps=200))
     assert "| no_face | 50% (40%-60%) | wait 75% / look 25% / wave 0% / handshake 0% | - |" in table
+
+
+def _held_out(run: Path, greedy: float, random: float, emotion_only: float) -> Path:
+    results = {policy: {"mean_return": value, "std_return": 1.0, "returns": [value] * 5}
+               for policy, value in (("greedy", greedy), ("random", random), ("emotion-only", emotion_only))}
+    (run / "metrics-heldout.json").write_text(json.dumps(results))
+    return run
+
+
+def test_style_aggregates_the_other_styles_evaluation_and_the_share_kept(tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture) -> None:
+    # in-style advantages 30 and 20; held-out advantages 24 and 10: 80 % and 50 %, 17 / 25 = 68 % of the means
+    runs = [_held_out(make_run(tmp_path, "s0", 0, 10.0, random=-20.0), 4.0, -20.0, 1.0),
+            _held_out(make_run(tmp_path, "s1", 1, 0.0, random=-20.0), -10.0, -20.0, 3.0)]
+    group, = aggregate(runs, style="heldout", reps=200)["groups"]
+    assert group["greedy_returns"] == [4.0, -10.0]
+    assert group["random_mean"] == -20.0 and group["emotion_only_mean"] == 2.0
+    assert group["transfer"]["per_seed"] == pytest.approx([0.8, 0.5])
+    assert group["transfer"]["of_means"] == pytest.approx(0.68)
+    assert group["transfer"]["own_greedy_mean"] == pytest.approx(5.0)
+    assert socialdqn(["aggregate", *map(str, runs), "--style", "heldout", "--reps", "200", "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "evaluated in the heldout style" in printed
+    assert "68% of the group means (per seed: 80%, 50%)" in printed
+    assert "| -3.00 [-10.00, 4.00] | -3.00 [-10.00, 4.00] | -20.00 | 2.00 |" in printed
+
+
+def test_style_of_the_trained_style_is_the_ordinary_aggregate(tmp_path: Path) -> None:
+    runs = [_held_out(make_run(tmp_path, f"s{seed}", seed, 10.0 + seed, random=-20.0), 0.0, -20.0, 1.0)
+            for seed in range(2)]
+    group, = aggregate(runs, style="randomized", reps=200)["groups"]
+    assert group["greedy_returns"] == [10.0, 11.0] and group["transfer"] is None
+
+
+def test_style_without_an_in_style_advantage_keeps_no_share(tmp_path: Path) -> None:
+    runs = [_held_out(make_run(tmp_path, "s0", 0, -25.0, random=-20.0), -19.0, -20.0, 0.0)]
+    group, = aggregate(runs, style="heldout", reps=200)["groups"]
+    assert group["transfer"]["per_seed"] == [None] and group["transfer"]["of_means"] is None
+    assert "n/a (no in-style advantage)" in format_table(aggregate(runs, style="heldout", reps=200))
+
+
+def test_style_not_evaluated_names_the_command(tmp_path: Path) -> None:
+    run = make_run(tmp_path, "s0", 0, 10.0, random=-20.0)
+    with pytest.raises(AggregateError, match=f"socialdqn evaluate {run} --style heldout"):
+        aggregate([run], style="heldout")

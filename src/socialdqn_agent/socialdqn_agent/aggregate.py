@@ -3,6 +3,8 @@
 One training seed says little about a configuration; following Agarwal et al. (2021, rliable) the runs are
 grouped by configuration and each group reports the mean and the interquartile mean (IQM) of the per-seed
 greedy returns with stratified-bootstrap 95 % confidence intervals, and IQM learning curves with bands.
+``--style`` aggregates the evaluations in another camera style (``socialdqn evaluate RUN --style S``) instead,
+with the share of each run's in-style advantage over random that survives there (visual transfer).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm  # noqa: E402
 
 from socialdqn_agent.config import TrainConfig
+from socialdqn_agent.evaluate import POLICIES, metrics_name
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME  # noqa: E402
@@ -51,6 +54,15 @@ class Run:
     random: float | None
     returns: np.ndarray  # per training episode; empty when the run has no training log (offline)
     by_emotion: dict[str, Any]  # the greedy evaluation's actions and mean rewards per observed class ({} if absent)
+    emotion_only: float | None = None  # the emotion-only floor, where evaluated
+    own: tuple[float, float] | None = None  # greedy and random in the trained style, when aggregating another one
+
+    @property
+    def kept(self) -> float | None:
+        """The share of the in-style advantage over random kept in the aggregated style (None if none to keep)."""
+        if self.own is None or self.random is None or self.own[0] <= self.own[1]:
+            return None
+        return (self.greedy - self.random) / (self.own[0] - self.own[1])
 
     @property
     def seed(self) -> Any:
@@ -98,8 +110,31 @@ def _resolved(config: dict[str, Any], run: Path) -> dict[str, Any]:
             "checkpoint_every": read.checkpoint_every}
 
 
-def load_run(path: str | Path) -> Run:
-    """A run folder's config, greedy (and random) evaluation and training returns; refused if not evaluated."""
+def _read_evaluation(run: Path, name: str, given: Path, command: str) -> dict[str, Any]:
+    path = run / name
+    try:
+        evaluation = json.loads(path.read_text()) if path.exists() else {}
+    except (OSError, ValueError) as error:
+        raise AggregateError(f"{given}: cannot read {name}: {error}") from error
+    if not isinstance(evaluation, dict) or not isinstance(evaluation.get("greedy"), dict):
+        raise AggregateError(f"{given}: no greedy evaluation in {name}; run `{command}`")
+    return evaluation
+
+
+def _mean_return(evaluation: dict[str, Any], policy: str, name: str, given: Path) -> float | None:
+    entry = evaluation.get(policy)
+    if not isinstance(entry, dict):
+        return None
+    try:
+        return float(entry["mean_return"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise AggregateError(f"{given}: {name}'s {policy} has no usable mean_return: {error!r}") from error
+
+
+def load_run(path: str | Path, style: str | None = None) -> Run:
+    """A run folder's config, greedy (random, emotion-only) evaluation and training returns; refused if not
+    evaluated. With ``style`` other than the trained one, the evaluation in that style, and the own style's
+    greedy and random for the share kept."""
     given = Path(path)
     run = given.resolve()
     if not run.is_dir():
@@ -108,21 +143,19 @@ def load_run(path: str | Path) -> Run:
         raise AggregateError(f"{given}: no {CONFIG_NAME}; not a folder written by socialdqn train")
     config = _read_yaml(run / CONFIG_NAME, given)
     config = _resolved(config, given)
-    try:
-        evaluation = json.loads((run / METRICS_NAME).read_text()) if (run / METRICS_NAME).exists() else {}
-    except (OSError, ValueError) as error:
-        raise AggregateError(f"{given}: cannot read {METRICS_NAME}: {error}") from error
-    if not isinstance(evaluation, dict) or not isinstance(evaluation.get("greedy"), dict):
-        raise AggregateError(f"{given}: no greedy evaluation in {METRICS_NAME}; run `socialdqn evaluate {given}`")
-    try:
-        greedy = float(evaluation["greedy"]["mean_return"])
-        baseline = evaluation.get("random")
-        random = float(baseline["mean_return"]) if isinstance(baseline, dict) else None
-    except (KeyError, TypeError, ValueError) as error:
-        raise AggregateError(f"{given}: {METRICS_NAME} has no usable mean_return: {error!r}") from error
+    trained = config["env"]["camera_style"]
+    name = metrics_name(style or trained, trained)
+    command = f"socialdqn evaluate {given}"
+    evaluation = _read_evaluation(run, name, given, command if name == METRICS_NAME else f"{command} --style {style}")
+    own = None
+    if name != METRICS_NAME:
+        in_style = _read_evaluation(run, METRICS_NAME, given, command)
+        own_random = _mean_return(in_style, "random", METRICS_NAME, given)
+        own = None if own_random is None else (_mean_return(in_style, "greedy", METRICS_NAME, given), own_random)
     by_emotion = evaluation["greedy"].get("by_emotion") or {}
+    greedy, random, emotion_only = (_mean_return(evaluation, policy, name, given) for policy in POLICIES)
     return Run(run, config, greedy, random, _read_returns(run / LOG_NAME, given),
-               by_emotion if isinstance(by_emotion, dict) else {})
+               by_emotion if isinstance(by_emotion, dict) else {}, emotion_only, own)
 
 
 def flatten(config: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -252,12 +285,28 @@ def compare(first: dict[str, Any], second: dict[str, Any]) -> str:
     return "intervals overlap" if lo1 <= hi2 and lo2 <= hi1 else "intervals separate"
 
 
-def aggregate(paths: list[str | Path], *, seed: int = 0, reps: int = 2000, window: int = 50,
-              progress: bool = False) -> dict[str, Any]:
+def _mean_of(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return float(np.mean(known)) if known else None
+
+
+def transfer(runs: list[Run]) -> dict[str, Any] | None:
+    """Per seed, and of the group's means, the share of the in-style advantage over random kept (None in-style)."""
+    compared = [run for run in runs if run.own is not None and run.random is not None]
+    if not compared:
+        return None
+    own_gain = float(np.mean([run.own[0] - run.own[1] for run in compared]))
+    gain = float(np.mean([run.greedy - run.random for run in compared]))
+    return {"per_seed": [run.kept for run in runs], "of_means": gain / own_gain if own_gain > 0 else None,
+            "own_greedy_mean": float(np.mean([run.own[0] for run in compared]))}
+
+
+def aggregate(paths: list[str | Path], *, style: str | None = None, seed: int = 0, reps: int = 2000,
+              window: int = 50, progress: bool = False) -> dict[str, Any]:
     """The statistics of all groups as plain numbers (what aggregate.json holds)."""
     runs, seen = [], set()
     for path in paths:
-        run = load_run(path)
+        run = load_run(path, style)
         if run.path not in seen:  # runs/latest and the folder it points at are one run
             seen.add(run.path)
             runs.append(run)
@@ -278,10 +327,12 @@ def aggregate(paths: list[str | Path], *, seed: int = 0, reps: int = 2000, windo
             "iqm": {"point": float(points[1]), "ci": [float(intervals[0, 1]), float(intervals[1, 1])]},
             "random_mean": float(np.mean(randoms)) if randoms else None,
             "random_runs": len(randoms),
+            "emotion_only_mean": _mean_of([run.emotion_only for run in group.runs]),
+            "transfer": transfer(group.runs),
             "curve": learning_curve(group.runs, window, reps, seed),
             "by_emotion": emotion_profile(group.runs),
         })
-    return {"seed": seed, "reps": reps, "confidence": CONFIDENCE, "window": window, "groups": results,
+    return {"style": style, "seed": seed, "reps": reps, "confidence": CONFIDENCE, "window": window, "groups": results,
             "comparison": compare(*results) if len(results) == 2 else None}
 
 
@@ -295,14 +346,22 @@ def _estimate(stat: dict[str, Any], n: int) -> str:
 def format_table(result: dict[str, Any]) -> str:
     """The Markdown table, and for two groups whether their IQM intervals separate."""
     ci = f"[{CONFIDENCE:.0%} CI]"
-    lines = [f"| group | n | seeds | greedy mean {ci} | greedy IQM {ci} | random mean |", "|---|---|---|---|---|---|"]
+    lines = [f"| group | n | seeds | greedy mean {ci} | greedy IQM {ci} | random mean | emotion-only mean |",
+             "|---|---|---|---|---|---|---|"]
     for g in result["groups"]:
-        random = "-" if g["random_mean"] is None else f"{g['random_mean']:.2f}"
+        floors = ["-" if g[key] is None else f"{g[key]:.2f}" for key in ("random_mean", "emotion_only_mean")]
         lines.append(f"| {g['label']} | {g['n']} | {', '.join(map(str, g['seeds']))} | {_estimate(g['mean'], g['n'])} "
-                     f"| {_estimate(g['iqm'], g['n'])} | {random} |")
+                     f"| {_estimate(g['iqm'], g['n'])} | {' | '.join(floors)} |")
     lines.append("")
-    lines.append(f"Per-seed greedy mean_return; stratified bootstrap (rliable), {result['reps']} reps, "
+    where = f"evaluated in the {result['style']} style" if result.get("style") else "evaluated in each run's own style"
+    lines.append(f"Per-seed greedy mean_return, {where}; stratified bootstrap (rliable), {result['reps']} reps, "
                  f"seed {result['seed']}.")
+    for g in result["groups"]:
+        kept = g.get("transfer")
+        if kept:
+            share = "n/a (no in-style advantage)" if kept["of_means"] is None else f"{kept['of_means']:.0%}"
+            seeds = ", ".join("n/a" if k is None else f"{k:.0%}" for k in kept["per_seed"])
+            lines.append(f"Advantage over random kept, {g['label']}: {share} of the group means (per seed: {seeds}).")
     if result["comparison"]:
         first, second = result["groups"]
         lines.append(f"IQM: {first['label']} vs {second['label']}: {result['comparison']}.")

@@ -132,7 +132,7 @@ def _aggregate(args: argparse.Namespace) -> int:
     from socialdqn_agent.aggregate import AggregateError, aggregate, format_table, write_outputs
 
     try:
-        result = aggregate(args.runs, seed=args.seed, reps=args.reps, window=args.window,
+        result = aggregate(args.runs, style=args.style, seed=args.seed, reps=args.reps, window=args.window,
                            progress=not args.no_progress)
     except AggregateError as error:
         print(f"socialdqn aggregate: error: {error}", file=sys.stderr)
@@ -219,6 +219,9 @@ def parser() -> argparse.ArgumentParser:
     aggregate = sub.add_parser("aggregate", help="mean and IQM with bootstrap CIs over seeds of evaluated runs")
     aggregate.add_argument("runs", nargs="+", help="run folders (each trained and evaluated)")
     aggregate.add_argument("--out", help="also write aggregate.json, aggregate.md, intervals.png, curves.png here")
+    aggregate.add_argument("--style", choices=STYLES,
+                           help="aggregate the evaluations in this camera style (socialdqn evaluate --style), "
+                                "with the share of the in-style advantage kept")
     aggregate.add_argument("--seed", type=int, default=0, help="of the bootstrap")
     aggregate.add_argument("--reps", type=_positive, default=2000, help="bootstrap resamples")
     aggregate.add_argument("--window", type=_positive, default=50, help="episodes of the learning-curve smoothing")
