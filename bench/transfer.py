@@ -20,10 +20,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from _common import machine  # noqa: E402
-from socialdqn_agent.evaluate import metrics_name  # noqa: E402
-from socialdqn_agent.runs import read_metrics  # noqa: E402
+from socialdqn_agent.runs import POLICIES, metrics_name, read_metrics  # noqa: E402
 
-POLICIES = ("greedy", "random", "emotion-only")
 BIN = Path(sys.executable).parent
 
 

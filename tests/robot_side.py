@@ -14,7 +14,7 @@ TRAINING_SIDE = ("sim_human", "gymnasium", "flask", "matplotlib", "ray", "rliabl
 class RefuseTrainingSide(importlib.abc.MetaPathFinder):
     def find_spec(self, name: str, path=None, target=None):  # noqa: ANN001 - the MetaPathFinder signature
         if name.split(".")[0] in TRAINING_SIDE:
-            raise ImportError(f"{name} is not part of a robot install")
+            raise ModuleNotFoundError(f"No module named {name!r} (not part of a robot install)", name=name)
         return None
 
 

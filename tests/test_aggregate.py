@@ -352,3 +352,10 @@ def test_style_not_evaluated_names_the_command(tmp_path: Path) -> None:
     run = make_run(tmp_path, "s0", 0, 10.0, random=-20.0)
     with pytest.raises(AggregateError, match=f"socialdqn evaluate {run} --style heldout"):
         aggregate([run], style="heldout")
+
+
+def test_style_without_random_takes_the_in_style_random(tmp_path: Path) -> None:
+    run = make_run(tmp_path, "s0", 0, 10.0, random=-20.0)  # in-style advantage 30
+    (run / "metrics-heldout.json").write_text(json.dumps({"greedy": {"mean_return": -8.0, "std_return": 1.0}}))
+    group, = aggregate([run], style="heldout", reps=200)["groups"]
+    assert group["random_mean"] == -20.0 and group["transfer"]["per_seed"] == pytest.approx([0.4])

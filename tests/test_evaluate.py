@@ -14,11 +14,11 @@ from socialdqn_agent.evaluate import (
     emotion_only,
     emotion_only_actions,
     emotion_only_policy,
-    metrics_name,
     random_policy,
     run_protocol,
 )
 from socialdqn_agent.report import moving_stats
+from socialdqn_agent.runs import metrics_name
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.reward import RewardTable
 
@@ -128,6 +128,15 @@ def test_emotion_only_scores_the_same_in_every_style() -> None:
     flat, heldout = results
     assert (flat.pop("style"), heldout.pop("style")) == ("flat", "heldout")
     assert flat == heldout
+
+
+def test_random_scores_the_same_in_every_style() -> None:
+    """What ``socialdqn aggregate --style`` relies on when a style's evaluation has no random policy."""
+    results = [run_protocol("random", random_policy(np.random.default_rng(3)), SimConfig(camera_style=style),
+                            RewardTable(), runs=1, steps=40, progress=False) for style in ("randomized", "heldout")]
+    randomized, heldout = results
+    assert (randomized.pop("style"), heldout.pop("style")) == ("randomized", "heldout")
+    assert randomized == heldout and randomized["handshake_success"] + randomized["handshake_fail"] > 0
 
 
 def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: Path, tmp_path: Path,

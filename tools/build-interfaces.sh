@@ -9,7 +9,7 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 VENV=$(cd "${1:-$ROOT/.venv}" && pwd)
 PYTHON=$VENV/bin/python
-BUILD=$ROOT/build/interfaces
+BUILD=$VENV/.interfaces-build  # one per venv: its CMake cache names that venv's Python
 
 for tool in cmake g++; do
   command -v "$tool" >/dev/null || {

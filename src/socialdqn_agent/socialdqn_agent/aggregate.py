@@ -4,7 +4,9 @@ One training seed says little about a configuration; following Agarwal et al. (2
 grouped by configuration and each group reports the mean and the interquartile mean (IQM) of the per-seed
 greedy returns with stratified-bootstrap 95 % confidence intervals, and IQM learning curves with bands.
 ``--style`` aggregates the evaluations in another camera style (``socialdqn evaluate RUN --style S``) instead,
-with the share of each run's in-style advantage over random that survives there (visual transfer).
+with the share of each run's in-style advantage over random that survives there (visual transfer). A style's
+evaluation without the random policy takes the in-style one: that policy never reads the frames, so with the
+same world and seeds its return is the same in every style.
 """
 
 from __future__ import annotations
@@ -32,10 +34,9 @@ from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm  # noqa: E402
 
 from socialdqn_agent.config import TrainConfig
-from socialdqn_agent.evaluate import POLICIES, metrics_name
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
-from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME  # noqa: E402
+from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, POLICIES, metrics_name  # noqa: E402
 
 IGNORED_KEYS = ("seed", "git_commit", "device")  # vary between seeds of one configuration, change nothing learned
 CONFIDENCE = 0.95
@@ -154,6 +155,8 @@ def load_run(path: str | Path, style: str | None = None) -> Run:
         own = None if own_random is None else (_mean_return(in_style, "greedy", METRICS_NAME, given), own_random)
     by_emotion = evaluation["greedy"].get("by_emotion") or {}
     greedy, random, emotion_only = (_mean_return(evaluation, policy, name, given) for policy in POLICIES)
+    if random is None and own is not None:
+        random = own[1]  # the random policy never reads the frames: in every style the same world, seeds, return
     return Run(run, config, greedy, random, _read_returns(run / LOG_NAME, given),
                by_emotion if isinstance(by_emotion, dict) else {}, emotion_only, own)
 

@@ -1,38 +1,37 @@
-"""The ``socialdqn`` command: train (in-process or offline from bags), evaluate, report, inspect bags."""
+"""The ``socialdqn`` command: train (in-process or offline from bags), evaluate, report, inspect bags.
+
+On a robot install (``socialdqn_agent`` without its ``training`` extra) only the bag commands work; the
+others say in one line what to install. So this module imports the training side inside the commands.
+"""
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
-from dataclasses import replace
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
-import numpy as np
-from sim_human.styles import STYLES
 from socialdqn_common.errors import CommandError
 from socialdqn_data.bag import BagError
 
-from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, resolve_checkpoint
-from socialdqn_agent.config import TrainConfig, build_config
-from socialdqn_agent.evaluate import (
-    DEFAULT_POLICIES,
-    POLICIES,
-    STYLE_METRICS,
-    emotion_only,
-    greedy_policy,
-    metrics_name,
-    random_policy,
-    run_protocol,
-)
-from socialdqn_agent.learner import default_device
+from socialdqn_agent.checkpoint import CheckpointError
 from socialdqn_agent.presets import ConfigError, preset_names
-from socialdqn_agent.runs import new_run_dir, read_metrics, write_metrics
+from socialdqn_agent.runs import DEFAULT_POLICIES, POLICIES, STYLE_METRICS
 
 COMMANDS = "socialdqn.commands"  # entry points of other packages' subcommands: add_parser(subparsers)
 
 
+def training_side() -> set[str]:
+    """The distributions of ``socialdqn_agent[training]`` (sim_human, matplotlib, Ray, ...), from its metadata."""
+    return {re.split(r"[<>=!~ ;\[]", requirement, maxsplit=1)[0].lower().replace("-", "_")
+            for requirement in metadata.requires("socialdqn_agent") or [] if 'extra == "training"' in requirement}
+
+
 def _train(args: argparse.Namespace) -> int:
+    from socialdqn_agent.config import build_config
+    from socialdqn_agent.runs import new_run_dir
     from socialdqn_agent.train import resume_run, start_run
 
     if args.resume:
@@ -54,6 +53,16 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    import numpy as np
+
+    from socialdqn_agent.checkpoint import load_checkpoint, network_from_checkpoint, resolve_checkpoint
+    from socialdqn_agent.config import TrainConfig
+    from socialdqn_agent.evaluate import emotion_only, greedy_policy, random_policy, run_protocol
+    from socialdqn_agent.learner import default_device
+    from socialdqn_agent.runs import metrics_name, read_metrics, write_metrics
+
     checkpoint = resolve_checkpoint(args.run)
     run_dir = checkpoint.parent
     device = str(default_device())
@@ -95,7 +104,9 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train_offline(args: argparse.Namespace) -> int:
+    from socialdqn_agent.config import build_config
     from socialdqn_agent.offline import load_init, train_offline
+    from socialdqn_agent.runs import new_run_dir
 
     overrides = [*args.set, *([f"offline.updates={args.updates}"] if args.updates is not None else [])]
     config = build_config(args.preset, overrides, seed=args.seed, social=False if args.no_social else None,
@@ -159,8 +170,35 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _camera_styles() -> tuple[str, ...] | None:
+    """The styles ``--style`` takes; None on a robot install, where the commands that render refuse anyway."""
+    try:
+        from sim_human.styles import STYLES
+    except ModuleNotFoundError:
+        return None
+    return STYLES
+
+
+def _raise(error: Exception) -> Callable[[argparse.Namespace], int]:
+    def command(args: argparse.Namespace) -> int:
+        raise error
+    return command
+
+
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    try:
+        from socialdqn_agent.sweep import add_parser
+    except ModuleNotFoundError as missing:  # a robot install: `socialdqn sweep` says what to install
+        stub = sub.add_parser("sweep", help="train a grid in parallel on Ray (training side)", add_help=False)
+        stub.add_argument("ignored", nargs=argparse.REMAINDER)
+        stub.set_defaults(func=_raise(missing))
+        return
+    add_parser(sub)
+
+
 def parser() -> argparse.ArgumentParser:
-    main = argparse.ArgumentParser(prog="socialdqn", description=__doc__)
+    styles = _camera_styles()
+    main = argparse.ArgumentParser(prog="socialdqn", description=__doc__.split("\n\n")[0])
     sub = main.add_subparsers(dest="command", required=True)
 
     train = sub.add_parser("train", help="train against the in-process simulated human")
@@ -180,7 +218,7 @@ def parser() -> argparse.ArgumentParser:
     evaluate.add_argument("run", help="run folder (e.g. runs/latest) or checkpoint file")
     evaluate.add_argument("--policy", action="append", choices=POLICIES,
                           help=f"policy to evaluate (repeatable; default {' and '.join(DEFAULT_POLICIES)})")
-    evaluate.add_argument("--style", choices=STYLES,
+    evaluate.add_argument("--style", choices=styles,
                           help="camera style to render in (default: the run's); another style's results go to "
                           + STYLE_METRICS.format(style="<style>"))
     evaluate.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
@@ -219,7 +257,7 @@ def parser() -> argparse.ArgumentParser:
     aggregate = sub.add_parser("aggregate", help="mean and IQM with bootstrap CIs over seeds of evaluated runs")
     aggregate.add_argument("runs", nargs="+", help="run folders (each trained and evaluated)")
     aggregate.add_argument("--out", help="also write aggregate.json, aggregate.md, intervals.png, curves.png here")
-    aggregate.add_argument("--style", choices=STYLES,
+    aggregate.add_argument("--style", choices=styles,
                            help="aggregate the evaluations in this camera style (socialdqn evaluate --style), "
                                 "with the share of the in-style advantage kept")
     aggregate.add_argument("--seed", type=int, default=0, help="of the bootstrap")
@@ -228,9 +266,7 @@ def parser() -> argparse.ArgumentParser:
     aggregate.add_argument("--no-progress", action="store_true")
     aggregate.set_defaults(func=_aggregate)
 
-    from socialdqn_agent.sweep import add_parser as add_sweep
-
-    add_sweep(sub)
+    _add_sweep(sub)
     for entry in metadata.entry_points(group=COMMANDS):  # e.g. `socialdqn referee` from socialdqn_referee
         entry.load()(sub)
     return main
@@ -242,6 +278,13 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except (ConfigError, CheckpointError, BagError, FileNotFoundError, CommandError) as error:
         print(f"socialdqn {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as error:
+        if (error.name or "").split(".")[0] not in training_side():
+            raise
+        print(f"socialdqn {args.command}: error: {error.name} is not installed: this command is part of the "
+              "training side (pip install 'socialdqn_agent[training]'); a robot install has the bag commands",
+              file=sys.stderr)
         return 2
 
 

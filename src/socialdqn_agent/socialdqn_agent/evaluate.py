@@ -24,18 +24,9 @@ from tqdm import tqdm
 
 from socialdqn_agent.metrics import new_event_counts, record_events
 from socialdqn_agent.policy import EpsilonSchedule, Policy
-from socialdqn_agent.runs import METRICS_NAME
 
-POLICIES = ("greedy", "random", "emotion-only")
-DEFAULT_POLICIES = ("greedy", "random")  # the paper's pair; emotion-only (a floor) on request
 EVAL_SEED_OFFSET = 10_000  # evaluation seeds never coincide with the training seed
 EMOTION_TABLE_SEED_OFFSET = 20_000  # emotion-only's table is measured on other episodes than it is judged on
-STYLE_METRICS = "metrics-{style}.json"  # results in a style the run was not trained in
-
-
-def metrics_name(style: str, trained_style: str) -> str:
-    """``metrics.json`` holds the run's own style, so another style never overwrites those results."""
-    return METRICS_NAME if style == trained_style else STYLE_METRICS.format(style=style)
 
 
 def greedy_policy(network, device: str = "cpu"):

@@ -14,8 +14,16 @@ from socialdqn_common.files import atomic_write_text
 CONFIG_NAME = "config.yaml"
 LOG_NAME = "train_log.csv"
 METRICS_NAME = "metrics.json"
+STYLE_METRICS = "metrics-{style}.json"  # results in a camera style the run was not trained in
+POLICIES = ("greedy", "random", "emotion-only")  # what socialdqn evaluate evaluates; the keys of its metrics
+DEFAULT_POLICIES = ("greedy", "random")  # the paper's pair; emotion-only (a floor) on request
 REPLAY_PATTERN = "replay-{episode:06d}.npz"  # one per checkpoint, so a kill between writes loses nothing
 PLOTS_DIR = "plots"
+
+
+def metrics_name(style: str, trained_style: str) -> str:
+    """``metrics.json`` holds the run's own style, so another style never overwrites those results."""
+    return METRICS_NAME if style == trained_style else STYLE_METRICS.format(style=style)
 
 
 def git_commit() -> str | None:
