@@ -13,11 +13,13 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_common import topics
 from socialdqn_common.camera import FRAME_ID
+from socialdqn_common.camera import image_fields as array_fields
 from socialdqn_common.runtime import BadInputLog, StartupError, declare, leveled_log, run_node, steady_timer
 
 from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
@@ -40,11 +42,10 @@ def image_fields(remote: Any, encoding: str, resolution: str = "qvga") -> dict[s
                           f"{RESOLUTIONS[resolution][1]}x{RESOLUTIONS[resolution][2]}")
     if isinstance(data, str):
         raise CameraError("image data arrived as text, not bytes (an old qi on the robot side?)")
-    data = bytes(data)
-    if len(data) != width * height * layers or layers != COLOR_SPACES[encoding][1]:
-        raise CameraError(f"{width}x{height}x{layers} image with {len(data)} bytes, expected {encoding}")
-    return {"width": width, "height": height, "encoding": encoding, "is_bigendian": 0, "step": width * layers,
-            "data": data}
+    pixels = np.frombuffer(bytes(data), np.uint8)
+    if pixels.size != width * height * layers or layers != COLOR_SPACES[encoding][1]:
+        raise CameraError(f"{width}x{height}x{layers} image with {pixels.size} bytes, expected {encoding}")
+    return array_fields(pixels.reshape((height, width, layers) if layers > 1 else (height, width)), encoding)
 
 
 class NaoqiCameraNode(Node):
