@@ -10,7 +10,8 @@ import time
 
 import torch
 from _common import fill_replay, machine, median_time
-from socialdqn_agent.learner import AUGMENTS, PRECISIONS, DQNLearner, LearnerConfig, random_shifts, shift_frames
+from socialdqn_agent.config import learner_config
+from socialdqn_agent.learner import AUGMENTS, PRECISIONS, DQNLearner, random_shifts, shift_frames
 from socialdqn_agent.replay import ReplayBuffer
 
 
@@ -27,7 +28,7 @@ def main() -> None:
     torch.manual_seed(0)
     buffer = ReplayBuffer(args.transitions, seed=0)
     fill_replay(buffer, args.transitions)
-    learner = DQNLearner(LearnerConfig(batch_size=args.batch), device="cpu")
+    learner = DQNLearner(learner_config(batch_size=args.batch), device="cpu")
     batch = buffer.sample(args.batch)
     frames = torch.from_numpy(batch.frames).contiguous(memory_format=torch.channels_last)
     emotion = torch.from_numpy(batch.emotion)
@@ -59,7 +60,7 @@ def main() -> None:
     if args.augment == "shift":
         augment_cost(learner, buffer, args.batch, args.repeats)
     if args.precision == "bf16":
-        bf16 = DQNLearner(LearnerConfig(batch_size=args.batch, precision="bf16"), device="cpu")
+        bf16 = DQNLearner(learner_config(batch_size=args.batch, precision="bf16"), device="cpu")
         times = alternate_updates({"fp32": learner, "bf16": bf16}, buffer, args.batch, args.repeats)
         print(f"batch {args.batch}, precision bf16: update {times['bf16'] * 1e3:.0f} ms vs "
               f"{times['fp32'] * 1e3:.0f} ms in fp32 ({times['fp32'] / times['bf16']:.2f}x)")
@@ -81,7 +82,7 @@ def alternate_updates(learners: dict[str, DQNLearner], buffer: ReplayBuffer, bat
 
 def augment_cost(plain: DQNLearner, buffer: ReplayBuffer, batch_size: int, repeats: int) -> None:
     """Plain and shifted updates alternate (one of each per repeat) so load changes hit both alike."""
-    config = LearnerConfig(batch_size=batch_size, augment="shift")
+    config = learner_config(batch_size=batch_size, augment="shift")
     augmented = DQNLearner(config, device="cpu")
     times = alternate_updates({"none": plain, "shift": augmented}, buffer, batch_size, repeats)
     none_s, shift_s = times["none"], times["shift"]

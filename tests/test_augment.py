@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
-from socialdqn_agent.config import build_config
-from socialdqn_agent.learner import DQNLearner, LearnerConfig, shift_frames
+from socialdqn_agent.config import build_config, learner_config
+from socialdqn_agent.learner import DQNLearner, shift_frames
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.replay import Batch
 
@@ -88,7 +88,7 @@ def record_input(network: torch.nn.Module, seen: list[torch.Tensor]) -> None:
 def seen_in_update(seed: int, augment: str = "shift") -> tuple[dict[str, torch.Tensor], DQNLearner]:
     """The frames the target (s') and the online network (s) received in one update after manual_seed(seed)."""
     torch.manual_seed(0)
-    agent = DQNLearner(LearnerConfig(augment=augment, augment_pad=PAD), device="cpu")
+    agent = DQNLearner(learner_config(augment=augment, augment_pad=PAD), device="cpu")
     online: list[torch.Tensor] = []
     target: list[torch.Tensor] = []
     record_input(agent.online, online)
@@ -135,7 +135,7 @@ def test_the_shifts_are_seeded_and_an_augmented_update_is_deterministic() -> Non
 
 def test_acting_sees_the_frames_as_rendered_and_draws_no_shift() -> None:
     torch.manual_seed(0)
-    agent = DQNLearner(LearnerConfig(augment="shift", augment_pad=PAD), device="cpu")
+    agent = DQNLearner(learner_config(augment="shift", augment_pad=PAD), device="cpu")
     frames, emotion = position_frames(1), np.eye(4, dtype=np.float32)[[2]]
     seen: list[torch.Tensor] = []
     record_input(agent.online, seen)

@@ -76,3 +76,36 @@ def test_a_run_config_that_names_no_world_is_from_before_the_calibration() -> No
     named_one = TrainConfig.from_dict({"env": {"room_scale": 1.0}})  # names the world: the rest is today's
     assert (named_one.env.room_scale, named_one.env.idle_action_rule) == (1.0, "reacted")
     assert SimConfig().room_scale == 0.5 and SimConfig().idle_action_rule == "reacted"  # the live node's world
+
+
+def test_every_preset_names_every_hyper_parameter() -> None:
+    """The presets are the only defaults: none may lean on another file for a learning value."""
+    from dataclasses import fields
+
+    from socialdqn_agent.config import FILLED_KEYS, FILLED_SECTIONS
+    from socialdqn_agent.presets import load_preset
+
+    for name in preset_names():
+        preset, config = load_preset(name), build_config(name)
+        assert set(FILLED_KEYS) <= set(preset), name
+        for section in FILLED_SECTIONS:
+            assert set(preset[section]) == {f.name for f in fields(getattr(config, section))}, (name, section)
+
+
+def test_a_key_a_config_leaves_out_takes_the_paper_presets_value() -> None:
+    """A custom YAML names what it changes; a run from before learner.precision existed reads fp32."""
+    custom = TrainConfig.from_dict({"learner": {"batch_size": 16}, "replay": {"min_size": 100}})
+    assert (custom.learner.batch_size, custom.learner.lr, custom.learner.loss, custom.learner.precision) == (
+        16, 2.5e-4, "mse", "fp32")
+    assert (custom.replay.min_size, custom.replay.capacity, custom.episodes, custom.checkpoint_every) == (
+        100, 50_000, 15_000, 250)
+    assert custom.raw == {"learner": {"batch_size": 16}, "replay": {"min_size": 100}}  # as written
+    assert custom.preset == "custom"
+    old_fast = TrainConfig.from_dict({"preset": "fast", "learner": {"batch_size": 32, "loss": "huber"},
+                                      "episodes": 500})
+    assert (old_fast.learner.augment, old_fast.learner.precision, old_fast.episodes) == ("none", "fp32", 500)
+
+
+def test_a_section_that_is_not_a_mapping_is_refused() -> None:
+    with pytest.raises(ConfigError, match="section 'learner' must be a mapping"):
+        TrainConfig.from_dict({"learner": [1, 2]})

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from socialdqn_agent.learner import DQNLearner, LearnerConfig
+from socialdqn_agent.config import learner_config
+from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.replay import Batch, ReplayBuffer
 
 
@@ -19,7 +20,7 @@ def batch(size: int = 4, seed: int = 0) -> Batch:
 
 def learner(**overrides) -> DQNLearner:
     torch.manual_seed(0)
-    return DQNLearner(LearnerConfig(**overrides), device="cpu")
+    return DQNLearner(learner_config(**overrides), device="cpu")
 
 
 def test_target_starts_as_a_copy_of_the_online_network() -> None:
@@ -95,7 +96,7 @@ def set_q(network: torch.nn.Module, slopes: tuple[float, ...], offsets: tuple[fl
 
 
 def known_q_learner(**overrides) -> DQNLearner:
-    agent = DQNLearner(LearnerConfig(gamma=0.5, lr=1e-12, **overrides), device="cpu")
+    agent = DQNLearner(learner_config(gamma=0.5, lr=1e-12, **overrides), device="cpu")
     set_q(agent.online, *ONLINE_Q)
     set_q(agent.target, *TARGET_Q)
     return agent
@@ -199,7 +200,7 @@ def test_invalid_options_are_refused() -> None:
     for bad in ({"loss": "l1"}, {"optimizer": "sgd"}, {"target_update": "polyak"}, {"tau": 0.0},
                 {"precision": "fp16"}):
         with pytest.raises(ValueError):
-            LearnerConfig(**bad)
+            learner_config(**bad)
 
 
 def test_a_bf16_update_stays_close_to_fp32_and_keeps_fp32_weights() -> None:

@@ -11,8 +11,8 @@ import yaml
 from bagfactory import chain, write_bag
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint, network_meta, save_checkpoint
 from socialdqn_agent.cli import main
-from socialdqn_agent.config import TrainConfig, build_config
-from socialdqn_agent.learner import DQNLearner, LearnerConfig
+from socialdqn_agent.config import TrainConfig, build_config, learner_config
+from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.offline import initial_learner, load_init
 from socialdqn_agent.runs import CONFIG_NAME
 
@@ -20,7 +20,7 @@ from socialdqn_agent.runs import CONFIG_NAME
 def source_run(folder: Path, social: bool = True, emotions: int = 4) -> tuple[Path, dict[str, torch.Tensor]]:
     """A run folder whose checkpoint's target network differs from its online one, as after training."""
     torch.manual_seed(7)
-    learner = DQNLearner(LearnerConfig(), social, emotions, device="cpu")
+    learner = DQNLearner(learner_config(), social, emotions, device="cpu")
     with torch.no_grad():
         for parameter in learner.target.parameters():
             parameter.add_(0.5)
@@ -69,7 +69,7 @@ def test_a_fine_tuning_run_records_its_init_and_trains_from_it(tmp_path: Path, c
     assert data["train_state"]["init"] == record and data["train_state"]["updates"] == 1
     assert data["config"]["init"] == record
     assert TrainConfig.from_dict(data["config"]).social  # evaluate reads the config back, init and all
-    parameters = [name for name, _ in DQNLearner(LearnerConfig(), device="cpu").online.named_parameters()]
+    parameters = [name for name, _ in DQNLearner(learner_config(), device="cpu").online.named_parameters()]
     for name in parameters:
         assert torch.equal(data["model"][name], online[name]), name
         assert torch.equal(data["learner"]["target"][name], online[name]), name  # the source's target differs

@@ -25,24 +25,24 @@ _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards",
 
 @dataclass
 class ReplaySection:
-    capacity: int = 50000
-    min_size: int = 300
-    storage: str = "lz4"
+    capacity: int
+    min_size: int
+    storage: str
 
 
 @dataclass
 class UpdatesSection:
-    every: str = "episode"  # episode | step
-    interval: int = 1
-    count: int = 1
+    every: str  # episode | step
+    interval: int
+    count: int
 
 
 @dataclass
 class ExplorationSection:
-    kind: str = "exponential_per_episode"  # or linear_per_step
-    start: float = 1.0
-    end: float = 0.05
-    decay: float = 0.999
+    kind: str  # exponential_per_episode | linear_per_step
+    start: float
+    end: float
+    decay: float
 
     def epsilon(self, episode: int, global_step: int) -> float:
         if self.kind == "exponential_per_episode":
@@ -55,15 +55,35 @@ class ExplorationSection:
 class OfflineSection:
     """``socialdqn train-offline``: gradient updates on a fixed dataset of recorded transitions."""
 
-    updates: int = 5000
-    log_every: int = 100
-    checkpoint_every: int = 1000
+    updates: int
+    log_every: int
+    checkpoint_every: int
 
 
 @dataclass
 class EvaluationSection:
-    runs: int = 5
-    steps: int = 500
+    runs: int
+    steps: int
+
+
+BASE_PRESET = "paper"  # where a config's missing hyper-parameters come from
+FILLED_SECTIONS = ("learner", "replay", "updates", "exploration", "evaluation", "offline")
+FILLED_KEYS = ("seed", "episodes", "social", "device", "checkpoint_every")
+
+
+def with_preset_defaults(data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` with every hyper-parameter it leaves out taken from the paper preset: the presets are the only
+    defaults. A custom YAML may name only what it changes, and a run folder from before a key existed (e.g.
+    ``learner.augment``, ``learner.precision``) reads back with the paper's value, which is the behaviour
+    before that key. The world (``env``, see :func:`saved_env`) and the rewards (the paper's Table 1) have
+    their own rules."""
+    base = load_preset(BASE_PRESET)
+    filled = {**{key: base[key] for key in FILLED_KEYS}, **data}
+    for section in FILLED_SECTIONS:
+        given = data.get(section)
+        if given is None or isinstance(given, dict):  # anything else is refused by _section
+            filled[section] = {**base[section], **(given or {})}
+    return filled
 
 
 def _section(cls, values: Any, name: str):
@@ -108,25 +128,26 @@ class TrainConfig:
         unknown = sorted(set(data) - _TOP_KEYS)
         if unknown:
             raise ConfigError(f"unknown top-level key(s): {', '.join(unknown)}")
+        raw, data = data, with_preset_defaults(data)
         try:
             env = SimConfig.from_dict(saved_env(data.get("env")))
             rewards = RewardTable.from_dict(data.get("rewards"))
         except (TypeError, ValueError) as error:
             raise ConfigError(str(error)) from error
         config = cls(
-            raw=data,
+            raw=raw,
             preset=str(data.get("preset", "custom")),
-            seed=int(data.get("seed", 0)),
-            episodes=int(data.get("episodes", 1000)),
-            social=bool(data.get("social", True)),
-            device=str(data.get("device", "auto")),
+            seed=int(data["seed"]),
+            episodes=int(data["episodes"]),
+            social=bool(data["social"]),
+            device=str(data["device"]),
             env=env,
             rewards=rewards,
             learner=_section(LearnerConfig, data.get("learner"), "learner"),
             replay=_section(ReplaySection, data.get("replay"), "replay"),
             updates=_section(UpdatesSection, data.get("updates"), "updates"),
             exploration=_section(ExplorationSection, data.get("exploration"), "exploration"),
-            checkpoint_every=int(data.get("checkpoint_every", 250)),
+            checkpoint_every=int(data["checkpoint_every"]),
             evaluation=_section(EvaluationSection, data.get("evaluation"), "evaluation"),
             offline=_section(OfflineSection, data.get("offline"), "offline"),
         )
@@ -157,6 +178,11 @@ class TrainConfig:
 
     def torch_device(self) -> str:
         return str(default_device()) if self.device == "auto" else self.device
+
+
+def learner_config(preset: str = BASE_PRESET, **changes: Any) -> LearnerConfig:
+    """A preset's learner section with ``changes``, for code that builds a learner by itself (tests, benchmarks)."""
+    return _section(LearnerConfig, {**load_preset(preset)["learner"], **changes}, "learner")
 
 
 def build_config(preset: str = "paper", overrides: list[str] | None = None, **explicit: Any) -> TrainConfig:

@@ -33,21 +33,22 @@ PRECISIONS = ("fp32", "bf16")
 
 @dataclass
 class LearnerConfig:
-    lr: float = 2.5e-4
-    optimizer: str = "adam"  # adam | rmsprop
-    gamma: float = 0.99
-    batch_size: int = 64
-    loss: str = "mse"  # mse | huber
-    double_dqn: bool = False
-    grad_clip: float | None = None  # max gradient L2 norm, or None
-    target_update: str = "soft"  # soft | hard
-    tau: float = 1e-3  # soft update rate
-    target_update_every: int = 1  # learn calls between target updates
-    # the defaults are the behaviour before augmentation existed, so older runs' config.yaml still resume
-    augment: str = "none"  # none | shift (gradient updates only)
-    augment_pad: int = 9  # largest shift in pixels: DrQ's 4 of 84 scaled to 198 (9.4)
+    """The learner's hyper-parameters; their values come from a preset (``socialdqn_agent.config``)."""
+
+    lr: float
+    optimizer: str  # adam | rmsprop
+    gamma: float
+    batch_size: int
+    loss: str  # mse | huber
+    double_dqn: bool
+    grad_clip: float | None  # max gradient L2 norm, or None
+    target_update: str  # soft | hard
+    tau: float  # soft update rate
+    target_update_every: int  # learn calls between target updates
+    augment: str  # none | shift (gradient updates only)
+    augment_pad: int  # largest shift in pixels: DrQ's 4 of 84 scaled to 198 (9.4)
     # bf16: the update's forward and backward passes under autocast; weights, Adam and loss stay fp32
-    precision: str = "fp32"  # fp32 | bf16 (acting and evaluation always run in fp32)
+    precision: str  # fp32 | bf16 (acting and evaluation always run in fp32)
 
     def __post_init__(self) -> None:
         if self.optimizer not in ("adam", "rmsprop"):

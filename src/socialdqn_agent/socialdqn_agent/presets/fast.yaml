@@ -34,6 +34,7 @@ learner:
   target_update_every: 250
   augment: shift         # none | shift: DrQ's random shift of s and s' in gradient updates
   augment_pad: 9         # largest shift in pixels (DrQ's 4 of 84 scaled to 198)
+  precision: fp32        # fp32 | bf16: the update's passes under autocast (weights, Adam, loss, acting in fp32)
 replay:
   capacity: 20000
   min_size: 500

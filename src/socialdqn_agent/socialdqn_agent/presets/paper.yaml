@@ -30,6 +30,7 @@ learner:
   target_update_every: 1
   augment: none          # none | shift: DrQ's random shift of s and s' in gradient updates
   augment_pad: 9         # largest shift in pixels (DrQ's 4 of 84 scaled to 198)
+  precision: fp32        # fp32 | bf16: the update's passes under autocast (weights, Adam, loss, acting in fp32)
 replay:
   capacity: 50000
   min_size: 300       # replay_initial: learning starts once the buffer holds more
