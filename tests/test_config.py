@@ -99,7 +99,7 @@ def test_a_key_a_config_leaves_out_takes_the_paper_presets_value() -> None:
         16, 2.5e-4, "mse", "fp32")
     assert (custom.replay.min_size, custom.replay.capacity, custom.episodes, custom.checkpoint_every) == (
         100, 50_000, 15_000, 250)
-    assert custom.raw == {"learner": {"batch_size": 16}, "replay": {"min_size": 100}}  # as written
+    assert custom.raw["learner"]["lr"] == 2.5e-4 and custom.raw["episodes"] == 15_000  # what config.yaml records
     assert custom.preset == "custom"
     old_fast = TrainConfig.from_dict({"preset": "fast", "learner": {"batch_size": 32, "loss": "huber"},
                                       "episodes": 500})

@@ -128,14 +128,14 @@ class TrainConfig:
         unknown = sorted(set(data) - _TOP_KEYS)
         if unknown:
             raise ConfigError(f"unknown top-level key(s): {', '.join(unknown)}")
-        raw, data = data, with_preset_defaults(data)
+        data = with_preset_defaults(data)  # and so written into the run's config.yaml: the run records every value
         try:
             env = SimConfig.from_dict(saved_env(data.get("env")))
             rewards = RewardTable.from_dict(data.get("rewards"))
         except (TypeError, ValueError) as error:
             raise ConfigError(str(error)) from error
         config = cls(
-            raw=raw,
+            raw=data,
             preset=str(data.get("preset", "custom")),
             seed=int(data["seed"]),
             episodes=int(data["episodes"]),
