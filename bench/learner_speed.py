@@ -1,6 +1,7 @@
 """Learner throughput at batch 64 against the bare network compute it wraps; ``--augment shift``
-adds the cost of DrQ's random shift per update, and ``--precision bf16`` the bf16-autocast update,
-each timed alternately with the plain fp32 update so that load changes hit both alike."""
+adds the cost of DrQ's random shift per update, ``--precision bf16`` the bf16-autocast update and
+``--compile`` the update with both networks under ``torch.compile`` (not used in training: it measured
+slower on this CPU), each timed alternately with the plain fp32 update so that load changes hit both alike."""
 
 from __future__ import annotations
 
@@ -24,6 +25,8 @@ def main() -> None:
                         help="shift: also time updates with learner.augment=shift (the default augment_pad)")
     parser.add_argument("--precision", choices=PRECISIONS, default="fp32",
                         help="bf16: also time updates with learner.precision=bf16")
+    parser.add_argument("--compile", action="store_true",
+                        help="also time updates with the online and target networks compiled (inductor)")
     args = parser.parse_args()
     torch.manual_seed(0)
     buffer = ReplayBuffer(args.transitions, seed=0)
@@ -64,6 +67,25 @@ def main() -> None:
         times = alternate_updates({"fp32": learner, "bf16": bf16}, buffer, args.batch, args.repeats)
         print(f"batch {args.batch}, precision bf16: update {times['bf16'] * 1e3:.0f} ms vs "
               f"{times['fp32'] * 1e3:.0f} ms in fp32 ({times['fp32'] / times['bf16']:.2f}x)")
+    if args.compile:
+        compile_cost(learner, buffer, args.batch, args.repeats)
+
+
+def compile_cost(eager: DQNLearner, buffer: ReplayBuffer, batch_size: int, repeats: int) -> None:
+    """The update with ``nn.Module.compile()`` on both networks (state_dict keys unchanged), in fp32 and bf16."""
+    learners = {"fp32": eager}
+    for precision in PRECISIONS:
+        compiled = DQNLearner(learner_config(batch_size=batch_size, precision=precision), device="cpu")
+        start = time.perf_counter()
+        compiled.online.compile()
+        compiled.target.compile()
+        for _ in range(3):  # the first calls compile
+            compiled.update(buffer.sample(batch_size))
+        print(f"torch.compile, {precision}: compiling and 3 first updates {time.perf_counter() - start:.0f} s")
+        learners[f"{precision}+compile"] = compiled
+    learners["bf16"] = DQNLearner(learner_config(batch_size=batch_size, precision="bf16"), device="cpu")
+    times = alternate_updates(learners, buffer, batch_size, repeats)
+    print(f"batch {batch_size}, update: " + ", ".join(f"{name} {t * 1e3:.0f} ms" for name, t in times.items()))
 
 
 def alternate_updates(learners: dict[str, DQNLearner], buffer: ReplayBuffer, batch_size: int,
