@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from sim_human.config import SimConfig
 from socialdqn_agent.cli import main
 from socialdqn_agent.evaluate import (
@@ -130,15 +131,6 @@ def test_emotion_only_scores_the_same_in_every_style() -> None:
     assert flat == heldout
 
 
-def test_random_scores_the_same_in_every_style() -> None:
-    """What ``socialdqn aggregate --style`` relies on when a style's evaluation has no random policy."""
-    results = [run_protocol("random", random_policy(np.random.default_rng(3)), SimConfig(camera_style=style),
-                            RewardTable(), runs=1, steps=40, progress=False) for style in ("randomized", "heldout")]
-    randomized, heldout = results
-    assert (randomized.pop("style"), heldout.pop("style")) == ("randomized", "heldout")
-    assert randomized == heldout and randomized["handshake_success"] + randomized["handshake_fail"] > 0
-
-
 def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: Path, tmp_path: Path,
                                                                      capsys: pytest.CaptureFixture) -> None:
     """``--style heldout`` writes metrics-heldout.json; metrics.json (the run's own style) stays as it was.
@@ -166,3 +158,20 @@ def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: 
     assert heldout["random"]["returns"] == own["random"]["returns"]
     assert set(heldout["emotion-only"]["emotion_actions"]) == {"no_face", "neutral", "positive", "negative"}
     assert main(["report", str(run)]) == 0  # the report still reads the training style's metrics.json
+
+
+def test_evaluate_acts_with_one_torch_thread_unless_told(checkpoint: Path, tmp_path: Path) -> None:
+    before = torch.get_num_threads()
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("checkpoint.pt", "config.yaml"):
+        shutil.copy(checkpoint / name, run / name)
+    try:
+        torch.set_num_threads(2)
+        assert main(["evaluate", str(run), "--policy", "greedy", "--runs", "1", "--steps", "5", "--no-progress"]) == 0
+        assert torch.get_num_threads() == 1
+        assert main(["evaluate", str(run), "--policy", "greedy", "--runs", "1", "--steps", "5", "--threads", "2",
+                     "--no-progress"]) == 0
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)

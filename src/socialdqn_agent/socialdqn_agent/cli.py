@@ -56,6 +56,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     import numpy as np
+    import torch
 
     from socialdqn_agent.checkpoint import load_checkpoint, network_from_checkpoint, resolve_checkpoint
     from socialdqn_agent.config import TrainConfig
@@ -63,6 +64,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     from socialdqn_agent.learner import default_device
     from socialdqn_agent.runs import metrics_name, read_metrics, write_metrics
 
+    torch.set_num_threads(args.threads)
     checkpoint = resolve_checkpoint(args.run)
     run_dir = checkpoint.parent
     device = str(default_device())
@@ -224,6 +226,9 @@ def parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
     evaluate.add_argument("--steps", type=int, help="consecutive steps per run (paper: 500)")
     evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--threads", type=_positive, default=1,
+                          help="torch CPU threads (default 1: the policy acts on one state at a time, where a "
+                               "second thread gains little and, with other work on the cores, costs ~10x the CPU)")
     evaluate.add_argument("--no-progress", action="store_true")
     evaluate.set_defaults(func=_evaluate)
 
