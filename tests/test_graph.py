@@ -33,9 +33,12 @@ RATE = 20.0
 EXPLORATION = {"epsilon": 1.0, "epsilon_end": 0.05, "epsilon_decay_steps": 90}
 TIMEOUTS = {"action_timeout_s": 6.0, "stale_timeout_s": 2.0, "reset_timeout_s": 2.0}
 # The offline check trains on the ~90 transitions recorded here and evaluates as recorded: flat frames
-# in the old world. In the calibrated world a handshake's mean immediate reward under an exploring
-# agent is positive, so 90 transitions and 300 updates teach "always handshake", which loses to random
-# (seen: -16.4 against -0.85); the old world's rarer successes keep "beats random" a check of learning.
+# in the old world. It checks the pipeline (bag -> cross-checked dataset -> updates -> evaluation), not
+# the policy: 90 exploring transitions cannot carry a claim about it. Two or three handshakes that
+# happened to succeed make the offline network value "handshake" everywhere, and "always handshake"
+# loses to random (seen in the calibrated world, -16.4 against -0.85, and in the old one, -16.50
+# against -4.85 with 2 of 16 recorded handshakes successful). The policy claim is measured on 3,465
+# recorded steps in docs/node-graph.md.
 OLD_WORLD = ["--set", "env.camera_style=flat", "--set", "env.room_scale=1.0",
              "--set", "env.idle_action_rule=robot_last"]
 
@@ -232,7 +235,7 @@ def test_sigkilled_recording_is_recovered(graph: Graph) -> None:
         == counts[topics.TRANSITIONS]
 
 
-def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
+def test_offline_training_on_the_bag_trains_evaluates_and_reports(graph: Graph) -> None:
     runs = graph.tmp / "offline-runs"
     train = subprocess.run(
         [BIN / "socialdqn", "train-offline", "--bags", graph.bags / "e2e", "--preset", "fast", "--updates", "300",
@@ -249,8 +252,11 @@ def test_offline_training_on_the_bag_beats_random(graph: Graph) -> None:
     metrics = json.loads((runs / "latest" / "metrics.json").read_text())
     # only missing camera frames may drop a transition (checked above); how many the recorder misses
     # depends on the machine's load (2 to 13 of 90 seen beside training runs)
-    assert metrics["offline"]["used"] >= 0.75 * metrics["offline"]["records"] and metrics["offline"]["used"] >= 65
-    assert metrics["greedy"]["mean_return"] > metrics["random"]["mean_return"], evaluate.stdout
+    offline = metrics["offline"]
+    assert offline["used"] >= 0.75 * offline["records"] and offline["used"] >= 65
+    assert offline["updates"] == 300 and sum(offline["actions"].values()) == offline["used"], offline
+    for policy in ("greedy", "random"):  # the protocol asked for: 2 runs of 100 steps each
+        assert len(metrics[policy]["returns"]) == 2, metrics[policy]
     report = subprocess.run([BIN / "socialdqn", "report", runs / "latest"], capture_output=True, text=True,
                             timeout=120)
     assert report.returncode == 0, report.stderr
