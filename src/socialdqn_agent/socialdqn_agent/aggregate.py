@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import json
+import textwrap
 import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -386,15 +387,21 @@ def format_table(result: dict[str, Any]) -> str:
 
 def plot_intervals(result: dict[str, Any], path: Path) -> Path:
     groups = result["groups"]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 1.2 + 0.5 * len(groups)), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 1.4 + 0.75 * len(groups)), sharey=True)
     y = np.arange(len(groups))
+    where = f" ({result['style']} style)" if result.get("style") else ""
     for ax, stat, title in zip(axes, ("mean", "iqm"), ("mean", "IQM"), strict=True):
         points = np.array([g[stat]["point"] for g in groups])
         low, high = np.array([g[stat]["ci"] for g in groups]).T
         ax.errorbar(points, y, xerr=[points - low, high - points], fmt="o", capsize=5, color="tab:blue")
-        ax.set(title=f"greedy return: {title}, {CONFIDENCE:.0%} CI", xlabel="mean return per evaluation run")
+        ax.set(title=f"greedy {title}{where}, {CONFIDENCE:.0%} CI", xlabel="return per evaluation run")
         ax.grid(alpha=0.3, axis="x")
-    axes[0].set_yticks(y, [f"{g['label']} (n={g['n']})" for g in groups])
+        for key, name, line in (("random_mean", "random", ":"), ("emotion_only_mean", "emotion-only", "--")):
+            for value in sorted({g[key] for g in groups if g.get(key) is not None}):  # the floors evaluated
+                ax.axvline(value, color="grey", linestyle=line, linewidth=1, label=f"{name} {value:+.2f}")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best", framealpha=0.9)
+    axes[0].set_yticks(y, [textwrap.fill(f"{g['label']} (n={g['n']})", 34) for g in groups], fontsize=8)
     axes[0].invert_yaxis()
     return save_figure(fig, path)
 
