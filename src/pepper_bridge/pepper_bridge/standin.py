@@ -76,6 +76,10 @@ class _Service:
     def _record(self, method: str, *args: Any) -> None:
         self.log.add(self.NAME, method, *args)
 
+    @qi.nobind
+    def release_blocked(self) -> None:
+        """End any call of this service that is blocked waiting (before the service is torn down)."""
+
 
 class Motion(_Service):
     NAME = "ALMotion"
@@ -106,6 +110,10 @@ class Motion(_Service):
         finally:
             with self.lock:
                 self.running -= 1
+
+    @qi.nobind
+    def release_blocked(self) -> None:
+        self.killed.set()
 
     @qi.nobind
     def moving(self) -> bool:
@@ -234,6 +242,10 @@ class TextToSpeech(_Service):
     @qi.bind(qi.Void, [])
     def stopAll(self):  # noqa: N802
         self._record("stopAll")
+        self.stopped.set()
+
+    @qi.nobind
+    def release_blocked(self) -> None:
         self.stopped.set()
 
 
@@ -412,14 +424,14 @@ class NaoqiStandIn:
         self.motion = Motion(self.log, self.limits)
         self.memory = Memory(self.log)
         self.video = VideoDevice(self.log)
-        services: list[_Service] = [
+        self.services: list[_Service] = [
             self.motion, self.memory, TextToSpeech(self.log), AnimationPlayer(self.log, self.motion),
             BasicAwareness(self.log), AutonomousLife(self.log), GazeAnalysis(self.log),
             FaceCharacteristics(self.log, self.memory), self.video,
         ]
         if self.version == "2.5":  # ALTracker is gone on NAOqi 2.9
-            services.append(Tracker(self.log))
-        self.service_ids = [self.session.registerService(service.NAME, service) for service in services]
+            self.services.append(Tracker(self.log))
+        self.service_ids = [self.session.registerService(service.NAME, service) for service in self.services]
         return self.url
 
     def raise_event(self, key: str, value: Any) -> None:
@@ -438,6 +450,13 @@ class NaoqiStandIn:
 
     def close(self) -> None:
         if self.session is not None:
+            # a call still blocked in a service (an interpolation the bridge sent as it exited) must end
+            # before its service is unregistered under it
+            for service in self.services:
+                service.release_blocked()
+            deadline = time.monotonic() + 5.0
+            while self.motion.moving() and time.monotonic() < deadline:
+                time.sleep(0.01)
             for service_id in reversed(self.service_ids):  # closing with services registered aborts at exit
                 self.session.unregisterService(service_id)
             self.session.close()
