@@ -5,8 +5,8 @@ a face as often as the robot's Haar detector finds one of its size and yaw (``do
 perception does on the robot. Each run given is evaluated greedily with the paper's protocol (its
 runs x steps, evaluation seed 0) in its own camera style under both labellings (or those given),
 with the random and emotion-only floors on request, and the table says which labelling it was
-trained with. Results
-are printed, not written into the run folders (``socialdqn evaluate`` keeps those).
+trained with. Results are printed, not written into the run folders (``socialdqn evaluate`` keeps
+those).
 """
 
 from __future__ import annotations
@@ -17,26 +17,23 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 from _common import machine
 from sim_human.face_recall import FACE_LABELS
-from socialdqn_agent.checkpoint import load_checkpoint, network_from_checkpoint, resolve_checkpoint
+from socialdqn_agent.checkpoint import load_checkpoint, resolve_checkpoint
 from socialdqn_agent.config import TrainConfig
-from socialdqn_agent.evaluate import emotion_only, greedy_policy, random_policy, run_protocol
+from socialdqn_agent.evaluate import named_policy, run_protocol
+from socialdqn_agent.runs import POLICIES
 
 
-def evaluate(run: Path, labels: str, seed: int, floors: bool) -> dict[str, dict]:
-    data = load_checkpoint(resolve_checkpoint(run), "cpu")
-    config = TrainConfig.from_dict(data["config"])
+def evaluate(data: dict, config: TrainConfig, labels: str, seed: int, floors: bool) -> dict[str, dict]:
+    """The loaded checkpoint's greedy policy (and the floors) under ``labels``, the paper's protocol."""
     env = replace(config.env, face_labels=labels)
     runs, steps, rewards = config.evaluation.runs, config.evaluation.steps, config.rewards
-    network, _ = network_from_checkpoint(data, "cpu", expect_emotions=env.num_emotion_classes)
-    policies = {"greedy": greedy_policy(network, "cpu")}
-    if floors:
-        policies["random"] = random_policy(np.random.default_rng(seed))
-        policies["emotion-only"] = emotion_only(env, rewards, runs, steps, seed=seed)[0]
-    return {name: run_protocol(name, act, env, rewards, runs, steps, seed=seed, progress=False)
-            for name, act in policies.items()}
+    results = {}
+    for name in POLICIES if floors else ("greedy",):
+        act, _ = named_policy(name, data, env, rewards, runs, steps, seed)
+        results[name] = run_protocol(name, act, env, rewards, runs, steps, seed=seed, progress=False)
+    return results
 
 
 def main() -> int:
@@ -54,13 +51,14 @@ def main() -> int:
     print("| run | trained with | evaluated with | greedy | " + ("random | emotion-only |" if args.floors else ""))
     print("|---|---|---|---|" + ("---|---|" if args.floors else ""))
     for run in args.runs:
-        trained = TrainConfig.from_dict(load_checkpoint(resolve_checkpoint(run), "cpu")["config"]).env.face_labels
+        data = load_checkpoint(resolve_checkpoint(run), "cpu")
+        config = TrainConfig.from_dict(data["config"])
         for labels in args.labels or FACE_LABELS:
-            result = evaluate(run, labels, args.seed, args.floors)
+            result = evaluate(data, config, labels, args.seed, args.floors)
             results[f"{run}:{labels}"] = {name: {"mean_return": r["mean_return"], "std_return": r["std_return"]}
                                           for name, r in result.items()}
             cells = " | ".join(f"{r['mean_return']:+.2f} ± {r['std_return']:.2f}" for r in result.values())
-            print(f"| {run} | {trained} | {labels} | {cells} |", flush=True)
+            print(f"| {run} | {config.env.face_labels} | {labels} | {cells} |", flush=True)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")
     return 0

@@ -55,12 +55,11 @@ def _train(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    import numpy as np
     import torch
 
-    from socialdqn_agent.checkpoint import load_checkpoint, network_from_checkpoint, resolve_checkpoint
+    from socialdqn_agent.checkpoint import load_checkpoint, resolve_checkpoint
     from socialdqn_agent.config import TrainConfig
-    from socialdqn_agent.evaluate import emotion_only, greedy_policy, random_policy, run_protocol
+    from socialdqn_agent.evaluate import named_policy, run_protocol
     from socialdqn_agent.learner import default_device
     from socialdqn_agent.runs import metrics_name, read_metrics, write_metrics
 
@@ -79,14 +78,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         print(f"style: {env.camera_style} (trained in {trained}); results in {name}")
     metrics = read_metrics(run_dir, name)
     for policy in args.policy or DEFAULT_POLICIES:
-        extra = {}
-        if policy == "greedy":
-            network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
-            act = greedy_policy(network, device)
-        elif policy == "emotion-only":
-            act, extra = emotion_only(env, config.rewards, runs, steps, seed=args.seed)
-        else:
-            act = random_policy(np.random.default_rng(args.seed))
+        act, extra = named_policy(policy, data, env, config.rewards, runs, steps, args.seed, device)
         result = run_protocol(policy, act, env, config.rewards, runs, steps, seed=args.seed,
                               progress=not args.no_progress)
         metrics[policy] = {**result, **extra}

@@ -22,6 +22,7 @@ from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.reward import RewardTable
 from tqdm import tqdm
 
+from socialdqn_agent.checkpoint import network_from_checkpoint
 from socialdqn_agent.metrics import new_event_counts, record_events
 from socialdqn_agent.policy import EpsilonSchedule, Policy
 
@@ -84,6 +85,18 @@ def emotion_only(env_config: SimConfig, rewards: RewardTable, runs: int = 5, ste
     actions = emotion_only_actions(table)
     return emotion_only_policy(actions, env_config.num_emotion_classes), {"emotion_table": table,
                                                                          "emotion_actions": actions}
+
+
+def named_policy(name: str, checkpoint: dict[str, Any], env_config: SimConfig, rewards: RewardTable, runs: int,
+                 steps: int, seed: int, device: str = "cpu"):
+    """One of ``runs.POLICIES`` for a loaded checkpoint in this world: its act function, and what it records
+    beside its results (the emotion-only floor's table and choices; nothing for the others)."""
+    if name == "greedy":
+        network, _ = network_from_checkpoint(checkpoint, device, expect_emotions=env_config.num_emotion_classes)
+        return greedy_policy(network, device), {}
+    if name == "emotion-only":
+        return emotion_only(env_config, rewards, runs, steps, seed=seed)
+    return random_policy(np.random.default_rng(seed)), {}
 
 
 def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTable, runs: int = 5,
