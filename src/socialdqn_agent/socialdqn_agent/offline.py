@@ -134,8 +134,11 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     report.episodes = chains
     del frames
     print(report.summary())
-    learner = initial_learner(config, init)
     offline = config.offline
+    draws = offline.updates * config.learner.batch_size / len(steps)
+    # a small bag is replayed many times over: the first figure to read when fine-tuning overfits
+    print(f"{offline.updates} updates of {config.learner.batch_size} draw each transition about {draws:.1f} times")
+    learner = initial_learner(config, init)
     losses, q_means = [], []
     started = time.perf_counter()
     last_log = (0, started)
@@ -173,6 +176,7 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     wall = time.perf_counter() - started
     metrics = read_metrics(run_dir)
     metrics["offline"] = {**report.to_dict(), "episode_chains": chains, "updates": offline.updates,
+                          "draws_per_transition": round(draws, 2),
                           "wall_s": round(wall, 2),
                           "samples_per_s": round(offline.updates * config.learner.batch_size / wall, 1)}
     write_metrics(run_dir, metrics)
