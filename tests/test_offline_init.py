@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 
 import pytest
@@ -15,7 +14,7 @@ from socialdqn_agent.cli import main
 from socialdqn_agent.config import TrainConfig, build_config, learner_config
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.offline import initial_learner, load_init
-from socialdqn_agent.runs import CONFIG_NAME, METRICS_NAME
+from socialdqn_agent.runs import CONFIG_NAME, read_metrics
 
 
 def source_run(folder: Path, social: bool = True, emotions: int = 4) -> tuple[Path, dict[str, torch.Tensor]]:
@@ -67,7 +66,7 @@ def test_a_fine_tuning_run_records_its_init_and_trains_from_it(tmp_path: Path, c
     # one update of a batch of 2 from the chain's 3 transitions
     assert "1 updates of 2 draw each transition about 0.7 times" in output.out
     run = runs / "latest"
-    assert json.loads((run / METRICS_NAME).read_text())["offline"]["draws_per_transition"] == 0.67
+    assert read_metrics(run)["offline"]["draws_per_transition"] == 0.67
     record = expected_record(folder)
     assert yaml.safe_load((run / CONFIG_NAME).read_text())["init"] == record
     data = load_checkpoint(run)

@@ -135,7 +135,8 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     del frames
     print(report.summary())
     offline = config.offline
-    draws = offline.updates * config.learner.batch_size / len(steps)
+    samples = offline.updates * config.learner.batch_size
+    draws = samples / len(steps)
     # a small bag is replayed many times over: the first figure to read when fine-tuning overfits
     print(f"{offline.updates} updates of {config.learner.batch_size} draw each transition about {draws:.1f} times")
     learner = initial_learner(config, init)
@@ -178,6 +179,6 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     metrics["offline"] = {**report.to_dict(), "episode_chains": chains, "updates": offline.updates,
                           "draws_per_transition": round(draws, 2),
                           "wall_s": round(wall, 2),
-                          "samples_per_s": round(offline.updates * config.learner.batch_size / wall, 1)}
+                          "samples_per_s": round(samples / wall, 1)}
     write_metrics(run_dir, metrics)
     return run_dir / CHECKPOINT_NAME
