@@ -236,14 +236,17 @@ class SimHuman:
             self._op_elapsed = 0.0
 
     def _walk_towards(self, target: tuple[float, float], dt: float) -> bool:
-        """Walk straight at walking speed; True once within the reach tolerance."""
-        gap = distance(self.xy, target)
-        if gap <= self.config.reach_tolerance_m:
+        """Walk straight at walking speed; True once within the reach tolerance. ``distance`` and
+        ``bearing_to`` are written out (the same arithmetic): this runs on most of ~110 ticks per step."""
+        (x, y), (target_x, target_y) = self.xy, target
+        gap, tolerance = math.hypot(x - target_x, y - target_y), self.config.reach_tolerance_m
+        if gap <= tolerance:
             return True
-        self.yaw = bearing_to(self.xy, target)
+        self.yaw = yaw = math.atan2(target_y - y, target_x - x)
         step = min(gap, self.config.walk_speed_mps * dt)
-        self.xy = (self.xy[0] + step * math.cos(self.yaw), self.xy[1] + step * math.sin(self.yaw))
-        return distance(self.xy, target) <= self.config.reach_tolerance_m
+        x, y = x + step * math.cos(yaw), y + step * math.sin(yaw)
+        self.xy = (x, y)
+        return math.hypot(x - target_x, y - target_y) <= tolerance
 
     # --- tasks (§1) ---
     def _advance_task(self, dt: float, robot: SimRobot) -> None:

@@ -403,12 +403,14 @@ class RandomizedCamera:
         x0, x1 = max(0, fig.left_x), min(frame.shape[1], fig.right_x + 1)
         if y1 <= y0 or x1 <= x0:
             return
-        shades = self._pattern_shades
-        rows = (np.arange(y0 - fig.shoulder, y1 - fig.shoulder) * step).astype(np.intp) & 1
-        cols = (np.arange(x0 - fig.left_x, x1 - fig.left_x) * step).astype(np.intp) & 1
-        if look.pattern == "hstripes":
+        shades, pattern = self._pattern_shades, look.pattern
+        if pattern != "vstripes":
+            rows = (np.arange(y0 - fig.shoulder, y1 - fig.shoulder) * step).astype(np.intp) & 1
+        if pattern != "hstripes":
+            cols = (np.arange(x0 - fig.left_x, x1 - fig.left_x) * step).astype(np.intp) & 1
+        if pattern == "hstripes":
             frame[y0:y1, x0:x1] = shades[rows][:, None]
-        elif look.pattern == "vstripes":
+        elif pattern == "vstripes":
             frame[y0:y1, x0:x1] = shades[cols]
         else:
             frame[y0:y1, x0:x1] = shades[rows[:, None] ^ cols]

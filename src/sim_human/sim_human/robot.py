@@ -8,7 +8,7 @@ import random
 from socialdqn_common.actions import ACTIONS
 
 from sim_human.config import SimConfig
-from sim_human.world import ROBOT_XY, ROBOT_YAW, bearing_to, wrap_angle
+from sim_human.world import ROBOT_XY, ROBOT_YAW
 
 
 class SimRobot:
@@ -21,11 +21,15 @@ class SimRobot:
         self.yaw = ROBOT_YAW
         self.focus_limit = math.radians(config.robot_focus_yaw_deg)
         self.search_half_angle = math.radians(config.camera_hfov_deg + config.search_offset_h_deg) / 2
+        self._alpha_dt, self._alpha = math.nan, math.nan
+        self._bearing_xy: tuple[float, float] | None = None
+        self._bearing = math.nan
         self.reset()
 
     def place(self, xy: tuple[float, float], yaw: float) -> None:
         """Stand somewhere else in the room (``robot_placement: random``); call :meth:`reset` after."""
         self.xy, self.yaw = xy, yaw
+        self._bearing_xy = None  # every bearing changed
 
     def reset(self) -> None:
         self.head_yaw = 0.0  # relative to the body, radians
@@ -81,9 +85,9 @@ class SimRobot:
         return "wait"
 
     # --- per-tick update ---
-    def can_see(self, head_xy: tuple[float, float]) -> bool:
-        """Look's visibility test: within +-22 deg of the neutral pose and the search cone of the head."""
-        bearing = wrap_angle(bearing_to(self.xy, head_xy) - self.yaw)
+    def _sees(self, bearing: float) -> bool:
+        """Look's visibility test for a person at ``bearing`` from the body's heading: within +-22 deg of
+        the neutral pose and the search cone of the head."""
         return abs(bearing) <= self.focus_limit and abs(bearing - self.head_yaw) <= self.search_half_angle
 
     def tick(self, now: float, dt: float, human_xy: tuple[float, float]) -> None:
@@ -93,9 +97,22 @@ class SimRobot:
                 self.head_target = math.radians(self.rng.randrange(-22, 22))
                 self._next_wait_look = now + self.config.wait_look_period_s
         elif self.action is not None:  # look, wave and handshake all track the nearest visible person
-            self.focused = self.can_see(human_xy)
+            self.focused = self._sees(self._bearing_of(human_xy))
         if self.focused:  # tracking continues through the capture, where the focus is kept
-            bearing = wrap_angle(bearing_to(self.xy, human_xy) - self.yaw)
-            self.head_target = max(-self.focus_limit, min(self.focus_limit, bearing))
-        alpha = 1.0 - math.exp(-dt / self.config.neck_time_constant_s)
-        self.head_yaw += (self.head_target - self.head_yaw) * alpha
+            self.head_target = max(-self.focus_limit, min(self.focus_limit, self._bearing_of(human_xy)))
+        self.head_yaw += (self.head_target - self.head_yaw) * self._neck_alpha(dt)
+
+    def _bearing_of(self, human_xy: tuple[float, float]) -> float:
+        """The person's bearing from the body's heading, ``wrap_angle(bearing_to(...) - yaw)`` written out,
+        kept while the person's position is the same object (a standing person, a second use in a tick):
+        the simulator's hottest loop runs ~110 ticks per env step."""
+        if human_xy is not self._bearing_xy:
+            angle = math.atan2(human_xy[1] - self.xy[1], human_xy[0] - self.xy[0]) - self.yaw
+            self._bearing_xy, self._bearing = human_xy, math.atan2(math.sin(angle), math.cos(angle))
+        return self._bearing
+
+    def _neck_alpha(self, dt: float) -> float:
+        """The neck's first-order step over ``dt``, kept for the last ``dt`` (every tick has the same)."""
+        if dt != self._alpha_dt:
+            self._alpha_dt, self._alpha = dt, 1.0 - math.exp(-dt / self.config.neck_time_constant_s)
+        return self._alpha

@@ -9,8 +9,7 @@ training (``socialdqn_agent.config``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -23,9 +22,9 @@ TRAINING_STYLES = (FLAT, RANDOMIZED)
 STYLES = (*TRAINING_STYLES, HELDOUT)
 
 
-@dataclass(frozen=True)
-class Scene:
-    """One frame's view: yaws are world angles (radians) except ``head_yaw`` (robot-relative)."""
+class Scene(NamedTuple):
+    """One frame's view: yaws are world angles (radians) except ``head_yaw`` (robot-relative). A
+    NamedTuple, as one is built per frame (eight per env step), at a third of a frozen dataclass's cost."""
 
     head_yaw: float
     robot_xy: tuple[float, float]
