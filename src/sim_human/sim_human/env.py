@@ -56,7 +56,6 @@ class SocialEnv(gym.Env):
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.now = 0.0
         self.steps = 0
-        self.raw_frames = np.zeros((frames, self.config.camera_height, self.config.camera_width), np.uint8)
         self.frame_labels: list[str] = []
         self._ticks_per_frame = max(1, round(self.config.frame_interval_s / self.config.tick_s))
         self._eye_gaze = False
@@ -111,7 +110,7 @@ class SocialEnv(gym.Env):
 
     def tick(self) -> None:
         """One tick; during an action, mutual attention (engaged human, focused robot) is remembered."""
-        self._tick()
+        self._advance(1)
         if self.robot.action is not None:
             self._eye_gaze = self._eye_gaze or self.mutual_gaze()
 
@@ -130,11 +129,13 @@ class SocialEnv(gym.Env):
         return self.human.engaged and self.robot.focused
 
     # --- simulation ---
-    def _tick(self) -> None:
-        dt = self.config.tick_s
-        self.now += dt
-        self.robot.tick(self.now, dt, self.human.xy)
-        self.human.tick(self.now, dt, self.robot)
+    def _advance(self, ticks: int) -> None:
+        """``ticks`` ticks of the world (the capture runs 10 between frames in one call: ~80 a step)."""
+        dt, robot, human = self.config.tick_s, self.robot, self.human
+        for _ in range(ticks):
+            self.now += dt
+            robot.tick(self.now, dt, human.xy)
+            human.tick(self.now, dt, robot)
 
     def _capture(self) -> dict[str, np.ndarray]:
         """8 frames ``frame_interval_s`` apart, each with its face label; the robot idles meanwhile."""
@@ -142,11 +143,8 @@ class SocialEnv(gym.Env):
         frames = np.empty((self.config.frames_per_state, size, size), np.uint8)
         self.frame_labels = []
         for index in range(self.config.frames_per_state):
-            for _ in range(self._ticks_per_frame):
-                self._tick()
-            raw = self.render_frame()
-            self.raw_frames[index] = raw
-            frames[index] = to_network_frame(raw, size)
+            self._advance(self._ticks_per_frame)
+            to_network_frame(self.render_frame(), size, out=frames[index])
             self.frame_labels.append(self.face_label())
         emotion = one_hot(majority_class(self.frame_labels, self.config.num_emotion_classes),
                           self.config.num_emotion_classes)

@@ -110,16 +110,14 @@ class SimHuman:
         if self.ops:
             self._advance_reaction(dt, robot)
             return
-        if self._evaluate(now, robot):
+        # the first gates of §2 here, not in _evaluate: most ticks stop at them, and a call costs more
+        if not self.ignore_flag and (robot.focused or self.engaged) and self._evaluate(now, robot):
             return
         self._advance_task(dt, robot)
 
     def _evaluate(self, now: float, robot: SimRobot) -> bool:
-        """Gating (§2) then the decision (§4). Returns True when a reaction was queued."""
-        if self.ignore_flag:
-            return False
-        if not (robot.focused or self.engaged):
-            return False
+        """The rest of the gating (§2; :meth:`tick` checks the ignore latch and that either side is
+        engaged) then the decision (§4). Returns True when a reaction was queued."""
         if not self.robot_in_vision(robot):
             self.engaged = False
             self.head_focused = False

@@ -49,6 +49,7 @@ WALL_DISTANCE_M = (3.5, 9.0)
 CEILING_M = (2.4, 3.2)
 HAIR_STYLES = ("short", "long", "bald")
 PATTERNS = ("plain", "hstripes", "vstripes", "checks")
+_RAMP = np.arange(2048, dtype=np.float64)  # 0, 1, 2, ... for _stripe_parity (longer spans make their own)
 
 
 @cache
@@ -98,6 +99,13 @@ def _surface(rng: np.random.Generator, height: int, width: int, photo_chance: fl
     """A textured surface in grey levels: a photo or a pattern at a random mean and contrast."""
     texture = _photo(rng, height, width) if rng.random() < photo_chance else _pattern(rng, height, width)
     return rng.uniform(50, 215) + rng.uniform(20, 110) * texture
+
+
+def _stripe_parity(start: int, stop: int, step: float) -> np.ndarray:
+    """``(np.arange(start, stop) * step).astype(np.intp) & 1`` from a ramp made once (the same values: the
+    integers convert to float64 exactly), as a pattern is drawn on most frames."""
+    ramp = _RAMP if stop <= len(_RAMP) else np.arange(stop, dtype=np.float64)
+    return (ramp[start:stop] * step).astype(np.intp) & 1
 
 
 def box_size(sigma: float) -> int:
@@ -405,9 +413,9 @@ class RandomizedCamera:
             return
         shades, pattern = self._pattern_shades, look.pattern
         if pattern != "vstripes":
-            rows = (np.arange(y0 - fig.shoulder, y1 - fig.shoulder) * step).astype(np.intp) & 1
+            rows = _stripe_parity(y0 - fig.shoulder, y1 - fig.shoulder, step)
         if pattern != "hstripes":
-            cols = (np.arange(x0 - fig.left_x, x1 - fig.left_x) * step).astype(np.intp) & 1
+            cols = _stripe_parity(x0 - fig.left_x, x1 - fig.left_x, step)
         if pattern == "hstripes":
             frame[y0:y1, x0:x1] = shades[rows][:, None]
         elif pattern == "vstripes":

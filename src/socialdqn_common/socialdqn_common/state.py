@@ -14,12 +14,18 @@ MAX_STEPS = 25  # SocialDQN's t_steps: an episode is truncated (not terminated) 
 TRAINING_FRAME = (240, 320)  # (height, width): what the simulator renders and the network learned from
 
 
-def to_network_frame(frame: np.ndarray, size: int = FRAME_SIZE) -> np.ndarray:
+def to_network_frame(frame: np.ndarray, size: int = FRAME_SIZE, out: np.ndarray | None = None) -> np.ndarray:
     """Resize a camera frame to the Q-network's input: bilinear, aspect ratio ignored (as SocialDQN).
 
     A larger frame (the robot's 640x480 mode) is first averaged down to the simulator's 320x240, so
     the network sees what it saw in training rather than a bilinear 640 -> 198 resize, which aliases.
+    ``out``, a C-contiguous (size, size) uint8 array such as one frame of a state, receives the result
+    without a copy (the simulator writes 8 per step).
     """
     if frame.shape[0] > TRAINING_FRAME[0] and frame.shape[1] > TRAINING_FRAME[1]:
         frame = cv2.resize(frame, TRAINING_FRAME[::-1], interpolation=cv2.INTER_AREA)
-    return cv2.resize(frame, (size, size), interpolation=cv2.INTER_LINEAR)
+    if out is None:
+        return cv2.resize(frame, (size, size), interpolation=cv2.INTER_LINEAR)
+    if out.shape != (size, size) or out.dtype != np.uint8 or not out.flags.c_contiguous:  # else OpenCV reallocates
+        raise ValueError(f"out must be a C-contiguous ({size}, {size}) uint8 array, not {out.dtype} {out.shape}")
+    return cv2.resize(frame, (size, size), dst=out, interpolation=cv2.INTER_LINEAR)  # in place: out is valid
