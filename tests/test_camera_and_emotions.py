@@ -124,6 +124,21 @@ def test_to_network_frame_squeezes_both_axes_bilinearly() -> None:
     np.testing.assert_array_equal(small, expected)
 
 
+def test_to_network_frame_writes_into_a_frame_of_a_state_and_refuses_an_unfit_out() -> None:
+    """The simulator resizes straight into its state array; an ``out`` OpenCV would replace is refused."""
+    frame = np.zeros((240, 320), np.uint8)
+    frame[120:, :] = 100  # the bottom half: rows 99-197 of the result (the quadrant test above)
+    state = np.full((3, 198, 198), 7, np.uint8)
+    returned = to_network_frame(frame, out=state[1])
+    assert np.shares_memory(returned, state)
+    assert (state[1, :99] == 0).all() and (state[1, 99:] == 100).all()
+    assert (state[0] == 7).all() and (state[2] == 7).all()  # its neighbours untouched
+    strided = np.zeros((198, 396), np.uint8)[:, ::2]
+    for unfit in (np.zeros((198, 197), np.uint8), np.zeros((198, 198), np.float32), strided):
+        with pytest.raises(ValueError, match="C-contiguous"):
+            to_network_frame(frame, out=unfit)
+
+
 # --- emotions ----------------------------------------------------------------------------------
 
 
