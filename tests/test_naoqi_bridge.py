@@ -14,13 +14,14 @@ import threading
 import time
 from pathlib import Path
 
+import cv2
 import pytest
 from graph import NodeProcess, ros_env, wait_for
 from hri_msgs.msg import Gaze
 from pepper_bridge.body import JointLimits
 from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS
 from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn, is_offer
-from photos import qvga
+from photos import letterbox
 from rcl_interfaces.srv import GetParameters
 from rclpy.qos import qos_profile_sensor_data
 from ros_probe import RosProbe
@@ -334,22 +335,31 @@ def test_unknown_action_and_backend_errors_are_reported(bridge, ros):
     assert bridge.process.process.poll() is None
 
 
-def test_naoqi_camera_publishes_the_top_camera_as_naoqi_driver2_would(tmp_path):
+@pytest.mark.parametrize("resolution", ["qvga", "vga"])
+def test_naoqi_camera_publishes_the_top_camera_as_naoqi_driver2_would(tmp_path, resolution):
+    """qvga is naoqi_driver2's size; vga is the robot params file's, which the stand-in serves as the robot
+    does: the same 640x480 scene, averaged down for a kQVGA subscriber."""
     standin = NaoqiStandIn()
     url = standin.serve()
-    standin.video.frame = qvga(data.astronaut())
+    standin.video.frame = letterbox(data.astronaut(), 640, 480)
+    expected = {"qvga": (1, cv2.resize(standin.video.frame, (320, 240), interpolation=cv2.INTER_AREA)),
+                "vga": (2, standin.video.frame)}
+    mode_id, pixels = expected[resolution]
     ros = Ros(OTHER_DOMAIN)
     images = ros.collect(Image, topics.CAMERA, qos_profile_sensor_data)
     argv = [str(BIN / "naoqi_camera"), "--ros-args", "-p", f"naoqi_url:={url}"]
+    if resolution != "qvga":
+        argv += ["-p", f"resolution:={resolution}"]
     process = NodeProcess("naoqi_camera", argv, ros_env(OTHER_DOMAIN, tmp_path / "roslog"), tmp_path)
     try:
         ros.until(lambda: len(images) >= 3, "three camera images")
         image = images[-1]
-        assert (image.width, image.height, image.encoding, image.step) == (320, 240, "rgb8", 960)
+        width, height = pixels.shape[1], pixels.shape[0]
+        assert (image.width, image.height, image.encoding, image.step) == (width, height, "rgb8", width * 3)
         assert image.header.frame_id == "CameraTop_optical_frame"
-        assert bytes(image.data) == standin.video.frame.tobytes()
+        assert bytes(image.data) == pixels.tobytes()
         (subscribe,) = standin.log.of("ALVideoDevice", "subscribeCamera")
-        assert subscribe["args"][1:] == [0, 1, 11, 10]  # top camera, kQVGA, kRGB, 10 fps
+        assert subscribe["args"][1:] == [0, mode_id, 11, 10]  # top camera, kQVGA (1) or kVGA (2), kRGB, 10 fps
         assert process.stop() == 0
         assert standin.log.of("ALVideoDevice", "unsubscribe")  # NAOqi allows 6 subscriptions per name
     finally:

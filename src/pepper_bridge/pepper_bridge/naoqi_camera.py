@@ -19,6 +19,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import Image
 from socialdqn_common import topics
 from socialdqn_common.camera import FRAME_ID
+from socialdqn_common.camera import NAOQI_RESOLUTIONS as RESOLUTIONS
 from socialdqn_common.camera import image_fields as array_fields
 from socialdqn_common.runtime import BadInputLog, StartupError, declare, leveled_log, run_node, steady_timer
 
@@ -26,7 +27,6 @@ from pepper_bridge.naoqi_link import NaoqiLink, NotConnected
 from pepper_bridge.naoqi_params import declare_connection
 
 TOP_CAMERA = 0
-RESOLUTIONS = {"qvga": (1, 320, 240), "vga": (2, 640, 480)}  # ALVideoDevice kQVGA, kVGA: id, width, height
 COLOR_SPACES = {"rgb8": (11, 3), "bgr8": (13, 3), "mono8": (0, 1)}  # kRGB, kBGR, kYuv (the Y plane: grey)
 
 

@@ -27,6 +27,7 @@ from typing import Any
 import cv2
 import numpy as np
 import qi
+from socialdqn_common.camera import NAOQI_RESOLUTIONS
 
 from pepper_bridge.body import JointLimits
 from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS, HAND_KEYS
@@ -360,41 +361,48 @@ IMAGE_SIGNATURE = _Signature("(iiiiiir)")  # width, height, layers, colour space
 class VideoDevice(_Service):
     NAME = "ALVideoDevice"
     MAX_SUBSCRIBERS = 6  # per name, as on the robot
+    SIZES = {mode_id: (width, height) for mode_id, width, height in NAOQI_RESOLUTIONS.values()}  # kQVGA, kVGA
+    COLOR_SPACES = (0, 11, 13)  # kYuv (its Y plane: grey), kRGB, kBGR
 
     def __init__(self, log: CallLog) -> None:
         super().__init__(log)
-        self.frame = np.full((240, 320, 3), 128, np.uint8)  # RGB; set it to show something else
-        self.handles: set[str] = set()
+        self.frame = np.full((480, 640, 3), 128, np.uint8)  # RGB of any size; set it to show something else
+        self.subscribers: dict[str, tuple[int, int]] = {}  # handle: its resolution id and colour space
 
     @qi.bind(qi.String, [qi.String, qi.Int32, qi.Int32, qi.Int32, qi.Int32])
     def subscribeCamera(self, name, camera, resolution, color_space, fps):  # noqa: N802
         self._record("subscribeCamera", name, camera, resolution, color_space, fps)
-        if resolution != 1 or color_space not in (0, 11, 13):
-            raise RuntimeError("the stand-in serves kQVGA (1) in kYuv (0), kRGB (11) or kBGR (13) only")
-        if len(self.handles) >= self.MAX_SUBSCRIBERS:
+        if resolution not in self.SIZES or color_space not in self.COLOR_SPACES:
+            raise RuntimeError(f"the stand-in serves resolutions {tuple(self.SIZES)} (kQVGA, kVGA) in colour spaces "
+                               f"{self.COLOR_SPACES} (kYuv, kRGB, kBGR) only")
+        if len(self.subscribers) >= self.MAX_SUBSCRIBERS:
             raise RuntimeError(f"ALVideoDevice: more than {self.MAX_SUBSCRIBERS} subscribers")
-        handle = f"{name}_{len(self.handles)}"
-        self.handles.add(handle)
-        self.color_space = color_space
+        handle = f"{name}_{len(self.subscribers)}"
+        self.subscribers[handle] = (resolution, color_space)
         return handle
 
     @qi.bind(IMAGE_SIGNATURE, [qi.String])
     def getImageRemote(self, handle):  # noqa: N802
-        if handle not in self.handles:
+        """``frame`` at the handle's resolution (averaged down or stretched when its size differs)."""
+        if handle not in self.subscribers:
             raise RuntimeError(f"ALVideoDevice: unknown subscriber {handle}")
-        frame = self.frame
-        if self.color_space == 0:
+        resolution, color_space = self.subscribers[handle]
+        frame, size = self.frame, self.SIZES[resolution]
+        if frame.shape[1::-1] != size:
+            shrink = frame.shape[1] > size[0]
+            frame = cv2.resize(frame, size, interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+        if color_space == 0:
             frame = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)[:, :, None]
-        elif self.color_space == 13:
+        elif color_space == 13:
             frame = frame[:, :, ::-1]
         now = time.time()
-        return [frame.shape[1], frame.shape[0], frame.shape[2], self.color_space, int(now),
+        return [frame.shape[1], frame.shape[0], frame.shape[2], color_space, int(now),
                 int((now % 1) * 1e6), np.ascontiguousarray(frame).tobytes()]
 
     @qi.bind(qi.Bool, [qi.String])
     def unsubscribe(self, handle):
         self._record("unsubscribe", handle)
-        self.handles.discard(handle)
+        self.subscribers.pop(handle, None)
         return True
 
 
@@ -507,7 +515,7 @@ def main(argv: list[str] | None = None) -> int:
         image = cv2.imread(str(args.camera_image), cv2.IMREAD_COLOR)
         if image is None:
             parser.error(f"cannot read {args.camera_image}")
-        standin.video.frame = cv2.cvtColor(cv2.resize(image, (320, 240)), cv2.COLOR_BGR2RGB)
+        standin.video.frame = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)  # served at each subscriber's resolution
     Rehearsal(standin, args.touch_probability, args.gaze_probability, args.touch_delay, args.seed)
     print(f"NAOqi {args.version} stand-in serving on {url} (Ctrl-C to stop)", flush=True)
     stop = threading.Event()

@@ -17,11 +17,12 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+from socialdqn_common.camera import NAOQI_RESOLUTIONS
 
 from sim_human.tables import data_dir
 
 FACE_LABELS = ("distance", "recall")
-RESOLUTIONS = {"qvga": (320, 240), "vga": (640, 480)}  # ALVideoDevice kQVGA (1) and kVGA (2)
+RESOLUTIONS = {name: (width, height) for name, (_, width, height) in NAOQI_RESOLUTIONS.items()}
 QVGA_WIDTH = RESOLUTIONS["qvga"][0]
 CSV_COLUMNS = ("face_height_qvga_px", "yaw_deg", "resolution", "trials", "detections", "recall")
 RECALL_FILE = "face_recall.csv"

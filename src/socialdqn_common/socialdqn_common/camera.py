@@ -1,6 +1,6 @@
 """The camera topic's image conventions, shared by every publisher of it (simulator, desk camera,
-ALVideoDevice) and by its readers: frame id, encodings, the Image fields of a pixel array, and the
-count of frames a reader expected but never got."""
+ALVideoDevice) and by its readers: frame id, the top camera's modes, encodings, the Image fields of a
+pixel array, and the count of frames a reader expected but never got."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ from collections import deque
 from typing import Any
 
 FRAME_ID = "CameraTop_optical_frame"  # naoqi_driver2's frame for Pepper's top camera
+# Pepper's top-camera modes the project uses, as ALVideoDevice numbers them (kQVGA, kVGA): id, width, height
+NAOQI_RESOLUTIONS = {"qvga": (1, 320, 240), "vga": (2, 640, 480)}
 ENCODING_CHANNELS = {"mono8": 1, "rgb8": 3, "bgr8": 3}
 
 
