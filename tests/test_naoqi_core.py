@@ -11,6 +11,7 @@ import random
 import threading
 import time
 
+import numpy as np
 import pytest
 from pepper_bridge.body import Cancelled, JointLimits, MotionGate, NaoqiBody, Stopped, choreography, halt
 from pepper_bridge.choreography import Choreographer, Options, face_bearing
@@ -303,3 +304,25 @@ def test_a_failed_29_connection_never_shows_the_password():
     link.close()
     assert len(logs) >= 3 and all("unreachable" in m for m in logs)
     assert not any("secret" in m for m in logs)
+
+
+def test_the_video_stand_in_serves_each_subscriber_its_own_mode_and_never_reuses_a_handle(rig):
+    """Over real qi: a pure red 640x480 picture reaches a kVGA kBGR subscriber as (0, 0, 255) at 640x480 and
+    a kQVGA kYuv one as its grey, round(0.299 * 255) = 76, at 320x240; handles stay unique after an unsubscribe."""
+    rig.standin.video.frame = np.zeros((480, 640, 3), np.uint8)
+    rig.standin.video.frame[:, :, 0] = 255  # RGB red
+    video = rig.link.service("ALVideoDevice")
+    vga_bgr = video.subscribeCamera("test", 0, 2, 13, 10)
+    qvga_grey = video.subscribeCamera("test", 0, 1, 0, 10)
+    width, height, layers, space, *_, data = video.getImageRemote(vga_bgr)
+    assert (width, height, layers, space) == (640, 480, 3, 13)
+    pixels = np.frombuffer(bytes(data), np.uint8).reshape(480 * 640, 3)
+    assert (pixels == [0, 0, 255]).all()  # blue, green, red
+    width, height, layers, space, *_, data = video.getImageRemote(qvga_grey)
+    assert (width, height, layers, space) == (320, 240, 1, 0)
+    assert set(np.frombuffer(bytes(data), np.uint8).tolist()) == {76}
+    video.unsubscribe(vga_bgr)
+    again = video.subscribeCamera("test", 0, 1, 11, 10)
+    assert len({vga_bgr, qvga_grey, again}) == 3
+    with pytest.raises(RuntimeError, match="kQVGA, kVGA"):
+        video.subscribeCamera("test", 0, 3, 11, 10)  # k4VGA is not served

@@ -368,6 +368,7 @@ class VideoDevice(_Service):
         super().__init__(log)
         self.frame = np.full((480, 640, 3), 128, np.uint8)  # RGB of any size; set it to show something else
         self.subscribers: dict[str, tuple[int, int]] = {}  # handle: its resolution id and colour space
+        self._subscriptions = 0  # ever made: a handle is never reused, even after an unsubscribe
 
     @qi.bind(qi.String, [qi.String, qi.Int32, qi.Int32, qi.Int32, qi.Int32])
     def subscribeCamera(self, name, camera, resolution, color_space, fps):  # noqa: N802
@@ -377,7 +378,8 @@ class VideoDevice(_Service):
                                f"{self.COLOR_SPACES} (kYuv, kRGB, kBGR) only")
         if len(self.subscribers) >= self.MAX_SUBSCRIBERS:
             raise RuntimeError(f"ALVideoDevice: more than {self.MAX_SUBSCRIBERS} subscribers")
-        handle = f"{name}_{len(self.subscribers)}"
+        handle = f"{name}_{self._subscriptions}"
+        self._subscriptions += 1
         self.subscribers[handle] = (resolution, color_space)
         return handle
 
