@@ -1,8 +1,9 @@
-# The `make run` budget: about 12 minutes of training on 2 CPU cores. Same network, rewards and
-# world as `paper`; more gradient steps per environment step (one per 4 steps), a faster epsilon
-# schedule, Double DQN, Huber loss and hard target updates so it learns in 500 episodes. It trains
-# on the randomized camera style with DrQ shifts, the configuration whose policy kept the most of
-# its advantage in the held-out style (docs/transfer.md); `paper` keeps the flat renderer.
+# The `make run` budget: about 7 minutes of training and evaluation on 2 idle CPU cores
+# (docs/benchmarks.md). Same network, rewards and world as `paper`; more gradient steps per
+# environment step (one per 4 steps), a faster epsilon schedule, Double DQN, Huber loss and hard
+# target updates so it learns in 500 episodes. It trains on the randomized camera style with DrQ
+# shifts, the configuration whose policy kept the most of its advantage in the held-out style
+# (docs/transfer.md); `paper` keeps the flat renderer.
 preset: fast
 seed: 0
 episodes: 500
