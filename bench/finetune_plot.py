@@ -20,20 +20,22 @@ from socialdqn_agent.runs import metrics_name, read_metrics  # noqa: E402
 
 
 def trained_style(run: Path) -> str:
-    config = yaml.safe_load((run / "config.yaml").read_text())
+    config = yaml.safe_load((run / "config.yaml").read_text()) or {}
     return (config.get("env") or {}).get("camera_style", "flat")
 
 
-def greedy(run: Path, style: str) -> float:
+def greedy(run: Path, style: str) -> dict:
+    """The greedy policy's results of ``socialdqn evaluate RUN --style style``."""
     name = metrics_name(style, trained_style(run))
     metrics = read_metrics(run, name)
     if "greedy" not in metrics:
         raise SystemExit(f"{run / name} has no greedy result: run socialdqn evaluate {run} --style {style} first")
-    return metrics["greedy"]["mean_return"]
+    return metrics["greedy"]
 
 
 def source_run(run: Path) -> Path:
-    """The run folder of the checkpoint ``run`` was fine-tuned from."""
+    """The run folder of the checkpoint ``run`` was fine-tuned from (the path ``init`` recorded: a source
+    run folder moved since is not found)."""
     init = (yaml.safe_load((run / "config.yaml").read_text()) or {}).get("init")
     if not init:
         raise SystemExit(f"{run} was not fine-tuned (its config.yaml records no init)")
@@ -47,11 +49,13 @@ def main() -> None:
     parser.add_argument("--floor", action="append", default=[], help="NAME=VALUE, drawn as a dashed line")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     args = parser.parse_args()
-    groups = []
+    groups, protocols = [], set()
     for group in args.group:
         label, _, runs = group.partition("=")
-        pairs = [(greedy(source_run(Path(run)), args.style), greedy(Path(run), args.style)) for run in runs.split(",")]
-        groups.append((label, pairs))
+        results = [(greedy(source_run(Path(run)), args.style), greedy(Path(run), args.style))
+                   for run in runs.split(",")]
+        protocols |= {(side["runs"], side["steps_per_run"]) for pair in results for side in pair}
+        groups.append((label, [(before["mean_return"], after["mean_return"]) for before, after in results]))
     print(f"| fine-tuned runs | greedy in `{args.style}`, before → after, per run | mean before → after |")
     print("|---|---|---|")
     for label, pairs in groups:
@@ -66,7 +70,8 @@ def main() -> None:
         name, _, value = floor.partition("=")
         axis.axhline(float(value), color="grey", linestyle=("--", ":", "-.")[number % 3], label=name)
     axis.set_xticks(range(len(groups)), [label.replace(", ", "\n") for label, _ in groups])
-    axis.set_ylabel(f"greedy return in the {args.style} style (5 x 500 steps)")
+    protocol = " or ".join(f"{runs} x {steps}" for runs, steps in sorted(protocols))
+    axis.set_ylabel(f"greedy return in the {args.style} style ({protocol} steps)")
     axis.set_title("fine-tuning: each run before (left) and after (right)")
     if args.floor:
         axis.legend(loc="lower right", fontsize="small")

@@ -236,6 +236,36 @@ def test_the_old_world_is_bitwise_the_one_before_the_calibration() -> None:
     assert digest.hexdigest()[:16] == "75469355d623c772"  # computed with the code of be26549
 
 
+@pytest.mark.parametrize(
+    ("style", "placement", "steps", "expected"),
+    [
+        ("flat", "fixed", 400, "4749c8b2d86857e8"),
+        ("flat", "random", 400, "20258d11bf4b23e5"),
+        ("randomized", "fixed", 400, "8040fcc572161606"),
+        ("randomized", "random", 400, "e4a96b5495852835"),
+        ("heldout", "fixed", 150, "a5098fb782a3e6fc"),
+        ("heldout", "random", 150, "d33eb3f959190006"),
+    ],
+)
+def test_every_style_replays_bit_for_bit_what_the_code_before_the_speed_ups_gave(
+        style: str, placement: str, steps: int, expected: str) -> None:
+    """The simulator's speed-ups of 2026-12-16 (cached bearings and neck step, frames resized in place,
+    ...) promise not to change a pixel or a float: frames, labels, rewards and every info field of
+    random play digest to what the code of ebe1514, before them, gave."""
+    digest = hashlib.sha256()
+    env = SocialEnv(SimConfig(camera_style=style, robot_placement=placement))
+    env.reset(seed=3)
+    rng = np.random.default_rng(1)
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(int(rng.integers(4)))
+        digest.update(obs["frames"].tobytes())
+        digest.update(obs["emotion"].tobytes())
+        digest.update(repr((reward, terminated, truncated, sorted(info.items()))).encode())
+        if terminated or truncated:
+            env.reset()
+    assert digest.hexdigest()[:16] == expected
+
+
 def test_only_a_taken_handshake_ends_an_episode() -> None:
     from socialdqn_common.reward import is_terminal
 

@@ -95,3 +95,27 @@ def test_the_move_reaction_walks_to_1_m_in_front_of_a_placed_robot() -> None:
     assert human.decisions[0] == "move"
     assert distance(human.xy, (5.0, -4.5)) <= config.reach_tolerance_m + 1e-9
     assert human.distance_band(robot) == "close" and human.faces(robot)
+
+
+def test_a_robot_turned_away_no_longer_sees_a_person_standing_where_it_saw_them() -> None:
+    """The robot keeps the person's bearing while nothing moved; turning the robot must drop it. A person
+    standing at (3, 0.5) is at atan2(0.5, 3) = 9.5 deg, inside Look's +-22 deg; with the robot turned to
+    face +y (by ``place``, or by its yaw alone) the same tuple is at 9.5 - 90 = -80.5 deg: not seen."""
+    robot = SimRobot(SimConfig(), random.Random(0))
+    person = (3.0, 0.5)
+    robot.start_action("look", 0.0)
+    robot.tick(0.1, 0.1, person)
+    assert robot.focused and robot.head_target == pytest.approx(math.atan2(0.5, 3.0))
+    robot.place((0.0, 0.0), math.pi / 2)
+    robot.reset()
+    robot.start_action("look", 0.2)
+    robot.tick(0.3, 0.1, person)
+    assert not robot.focused
+    robot.place((0.0, 0.0), 0.0)
+    robot.reset()
+    robot.start_action("look", 0.4)
+    robot.tick(0.5, 0.1, person)
+    assert robot.focused
+    robot.yaw = math.pi / 2  # turned without place(): the same answer
+    robot.tick(0.6, 0.1, person)
+    assert not robot.focused

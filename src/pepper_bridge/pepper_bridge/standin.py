@@ -15,6 +15,7 @@ gaze events are raised with :meth:`NaoqiStandIn.raise_event`, or automatically f
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import random
 import signal
@@ -366,9 +367,11 @@ class VideoDevice(_Service):
 
     def __init__(self, log: CallLog) -> None:
         super().__init__(log)
-        self.frame = np.full((480, 640, 3), 128, np.uint8)  # RGB of any size; set it to show something else
+        _, width, height = NAOQI_RESOLUTIONS["vga"]
+        self.frame = np.full((height, width, 3), 128, np.uint8)  # RGB of any size; set it to show something else
         self.subscribers: dict[str, tuple[int, int]] = {}  # handle: its resolution id and colour space
-        self._subscriptions = 0  # ever made: a handle is never reused, even after an unsubscribe
+        self._numbers = itertools.count()  # a handle is never reused, even after an unsubscribe
+        self._subscribing = threading.Lock()  # qi calls arrive on its worker threads
 
     @qi.bind(qi.String, [qi.String, qi.Int32, qi.Int32, qi.Int32, qi.Int32])
     def subscribeCamera(self, name, camera, resolution, color_space, fps):  # noqa: N802
@@ -376,11 +379,11 @@ class VideoDevice(_Service):
         if resolution not in self.SIZES or color_space not in self.COLOR_SPACES:
             raise RuntimeError(f"the stand-in serves resolutions {tuple(self.SIZES)} (kQVGA, kVGA) in colour spaces "
                                f"{self.COLOR_SPACES} (kYuv, kRGB, kBGR) only")
-        if len(self.subscribers) >= self.MAX_SUBSCRIBERS:
-            raise RuntimeError(f"ALVideoDevice: more than {self.MAX_SUBSCRIBERS} subscribers")
-        handle = f"{name}_{self._subscriptions}"
-        self._subscriptions += 1
-        self.subscribers[handle] = (resolution, color_space)
+        with self._subscribing:
+            if len(self.subscribers) >= self.MAX_SUBSCRIBERS:
+                raise RuntimeError(f"ALVideoDevice: more than {self.MAX_SUBSCRIBERS} subscribers")
+            handle = f"{name}_{next(self._numbers)}"
+            self.subscribers[handle] = (resolution, color_space)
         return handle
 
     @qi.bind(IMAGE_SIGNATURE, [qi.String])
@@ -517,7 +520,9 @@ def main(argv: list[str] | None = None) -> int:
         image = cv2.imread(str(args.camera_image), cv2.IMREAD_COLOR)
         if image is None:
             parser.error(f"cannot read {args.camera_image}")
-        standin.video.frame = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)  # served at each subscriber's resolution
+        _, width, height = NAOQI_RESOLUTIONS["vga"]  # the largest mode served: resized once, not per image
+        standin.video.frame = cv2.cvtColor(cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA),
+                                           cv2.COLOR_BGR2RGB)
     Rehearsal(standin, args.touch_probability, args.gaze_probability, args.touch_delay, args.seed)
     print(f"NAOqi {args.version} stand-in serving on {url} (Ctrl-C to stop)", flush=True)
     stop = threading.Event()

@@ -104,8 +104,8 @@ def _surface(rng: np.random.Generator, height: int, width: int, photo_chance: fl
 def _stripe_parity(start: int, stop: int, step: float) -> np.ndarray:
     """``(np.arange(start, stop) * step).astype(np.intp) & 1`` from a ramp made once (the same values: the
     integers convert to float64 exactly), as a pattern is drawn on most frames."""
-    ramp = _RAMP if stop <= len(_RAMP) else np.arange(stop, dtype=np.float64)
-    return (ramp[start:stop] * step).astype(np.intp) & 1
+    indices = _RAMP[start:stop] if stop <= len(_RAMP) else np.arange(start, stop, dtype=np.float64)
+    return (indices * step).astype(np.intp) & 1
 
 
 def box_size(sigma: float) -> int:
@@ -412,16 +412,19 @@ class RandomizedCamera:
         if y1 <= y0 or x1 <= x0:
             return
         shades, pattern = self._pattern_shades, look.pattern
-        if pattern != "vstripes":
-            rows = _stripe_parity(y0 - fig.shoulder, y1 - fig.shoulder, step)
-        if pattern != "hstripes":
-            cols = _stripe_parity(x0 - fig.left_x, x1 - fig.left_x, step)
-        if pattern == "hstripes":
-            frame[y0:y1, x0:x1] = shades[rows][:, None]
+
+        def rows() -> np.ndarray:
+            return _stripe_parity(y0 - fig.shoulder, y1 - fig.shoulder, step)
+
+        def cols() -> np.ndarray:
+            return _stripe_parity(x0 - fig.left_x, x1 - fig.left_x, step)
+
+        if pattern == "hstripes":  # each stripe pattern computes only the axis it varies along
+            frame[y0:y1, x0:x1] = shades[rows()][:, None]
         elif pattern == "vstripes":
-            frame[y0:y1, x0:x1] = shades[cols]
+            frame[y0:y1, x0:x1] = shades[cols()]
         else:
-            frame[y0:y1, x0:x1] = shades[rows[:, None] ^ cols]
+            frame[y0:y1, x0:x1] = shades[rows()[:, None] ^ cols()]
 
     def _draw_head(self, frame: np.ndarray, fig: Figure, group: str) -> None:
         look, radius, centre = self.look, fig.radius, fig.head_c

@@ -22,14 +22,13 @@ class SimRobot:
         self.focus_limit = math.radians(config.robot_focus_yaw_deg)
         self.search_half_angle = math.radians(config.camera_hfov_deg + config.search_offset_h_deg) / 2
         self._alpha_dt, self._alpha = math.nan, math.nan
-        self._bearing_xy: tuple[float, float] | None = None
+        self._bearing_key: tuple = (None, None, math.nan)  # person's xy, robot's xy, robot's yaw
         self._bearing = math.nan
         self.reset()
 
     def place(self, xy: tuple[float, float], yaw: float) -> None:
         """Stand somewhere else in the room (``robot_placement: random``); call :meth:`reset` after."""
         self.xy, self.yaw = xy, yaw
-        self._bearing_xy = None  # every bearing changed
 
     def reset(self) -> None:
         self.head_yaw = 0.0  # relative to the body, radians
@@ -104,11 +103,13 @@ class SimRobot:
 
     def _bearing_of(self, human_xy: tuple[float, float]) -> float:
         """The person's bearing from the body's heading, ``wrap_angle(bearing_to(...) - yaw)`` written out,
-        kept while the person's position is the same object (a standing person, a second use in a tick):
-        the simulator's hottest loop runs ~110 ticks per env step."""
-        if human_xy is not self._bearing_xy:
+        kept while neither the person's position nor the robot's pose changed (the same tuples, the same
+        yaw: a standing person, a second use in a tick): the simulator's hottest loop runs ~110 ticks a step."""
+        person, robot, yaw = self._bearing_key
+        if human_xy is not person or self.xy is not robot or self.yaw != yaw:
             angle = math.atan2(human_xy[1] - self.xy[1], human_xy[0] - self.xy[0]) - self.yaw
-            self._bearing_xy, self._bearing = human_xy, math.atan2(math.sin(angle), math.cos(angle))
+            self._bearing_key = (human_xy, self.xy, self.yaw)
+            self._bearing = math.atan2(math.sin(angle), math.cos(angle))
         return self._bearing
 
     def _neck_alpha(self, dt: float) -> float:

@@ -1,4 +1,4 @@
-# The `make run` budget: about 7 minutes of training and evaluation on 2 idle CPU cores
+# The `make run` budget: about 8 minutes of training and evaluation on 2 idle CPU cores
 # (docs/benchmarks.md). Same network, rewards and world as `paper`; more gradient steps per
 # environment step (one per 4 steps), a faster epsilon schedule, Double DQN, Huber loss and hard
 # target updates so it learns in 500 episodes. It trains on the randomized camera style with DrQ
