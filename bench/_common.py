@@ -1,4 +1,4 @@
-"""Shared helpers for the benchmarks: machine description and a median timer."""
+"""Shared helpers for the benchmarks: machine description, a median timer and a run folder's config."""
 
 from __future__ import annotations
 
@@ -7,8 +7,11 @@ import platform
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+import yaml
 from sim_human.env import SocialEnv
 from socialdqn_agent.replay import ReplayBuffer
 
@@ -21,6 +24,16 @@ def machine() -> str:
     except (OSError, StopIteration):
         pass
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def run_config(run: Path) -> dict[str, Any]:
+    """The ``config.yaml`` a run folder records (``{}`` if empty)."""
+    return yaml.safe_load((run / "config.yaml").read_text()) or {}
+
+
+def trained_style(run: Path) -> str:
+    """The camera style a run trained in, as ``socialdqn evaluate`` names its own style."""
+    return (run_config(run).get("env") or {}).get("camera_style", "flat")
 
 
 def median_time(fn: Callable[[], object], repeats: int, warmup: int = 2) -> float:

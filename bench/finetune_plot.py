@@ -15,13 +15,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import yaml  # noqa: E402
+from _common import run_config, trained_style  # noqa: E402
 from socialdqn_agent.runs import metrics_name, read_metrics  # noqa: E402
-
-
-def trained_style(run: Path) -> str:
-    config = yaml.safe_load((run / "config.yaml").read_text()) or {}
-    return (config.get("env") or {}).get("camera_style", "flat")
 
 
 def greedy(run: Path, style: str) -> dict:
@@ -36,7 +31,7 @@ def greedy(run: Path, style: str) -> dict:
 def source_run(run: Path) -> Path:
     """The run folder of the checkpoint ``run`` was fine-tuned from (the path ``init`` recorded: a source
     run folder moved since is not found)."""
-    init = (yaml.safe_load((run / "config.yaml").read_text()) or {}).get("init")
+    init = run_config(run).get("init")
     if not init:
         raise SystemExit(f"{run} was not fine-tuned (its config.yaml records no init)")
     return Path(init["checkpoint"]).parent

@@ -19,17 +19,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from _common import machine  # noqa: E402
+from _common import machine, trained_style  # noqa: E402
 from socialdqn_agent.runs import POLICIES, metrics_name, read_metrics  # noqa: E402
 
 BIN = Path(sys.executable).parent
-
-
-def trained_style(run: Path) -> str:
-    import yaml
-
-    config = yaml.safe_load((run / "config.yaml").read_text())
-    return (config.get("env") or {}).get("camera_style", "flat")
 
 
 def evaluate(run: Path, style: str, seed: int) -> dict:

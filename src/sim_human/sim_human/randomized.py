@@ -412,19 +412,13 @@ class RandomizedCamera:
         if y1 <= y0 or x1 <= x0:
             return
         shades, pattern = self._pattern_shades, look.pattern
-
-        def rows() -> np.ndarray:
-            return _stripe_parity(y0 - fig.shoulder, y1 - fig.shoulder, step)
-
-        def cols() -> np.ndarray:
-            return _stripe_parity(x0 - fig.left_x, x1 - fig.left_x, step)
-
+        rows, cols = (y0 - fig.shoulder, y1 - fig.shoulder), (x0 - fig.left_x, x1 - fig.left_x)  # pattern spans
         if pattern == "hstripes":  # each stripe pattern computes only the axis it varies along
-            frame[y0:y1, x0:x1] = shades[rows()][:, None]
+            frame[y0:y1, x0:x1] = shades[_stripe_parity(*rows, step)][:, None]
         elif pattern == "vstripes":
-            frame[y0:y1, x0:x1] = shades[cols()]
+            frame[y0:y1, x0:x1] = shades[_stripe_parity(*cols, step)]
         else:
-            frame[y0:y1, x0:x1] = shades[rows()[:, None] ^ cols()]
+            frame[y0:y1, x0:x1] = shades[_stripe_parity(*rows, step)[:, None] ^ _stripe_parity(*cols, step)]
 
     def _draw_head(self, frame: np.ndarray, fig: Figure, group: str) -> None:
         look, radius, centre = self.look, fig.radius, fig.head_c
