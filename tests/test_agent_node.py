@@ -16,7 +16,9 @@ import torch
 from graph import NodeProcess, readme_commands, ros_env, with_params
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
+from socialdqn_agent.agent_node import ActingConfig, acting_interval
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
+from socialdqn_agent.presets import ConfigError
 from socialdqn_common import qos, topics
 from socialdqn_common.messages import from_message, to_message
 from socialdqn_common.records import ActionCommand, ActionStatus, EpisodeRequest, FrameSignals, StepRecord, split_ns
@@ -114,4 +116,26 @@ def test_agent_survives_a_warning_then_an_error_and_keeps_acting(tmp_path: Path,
         code = agent.stop()
     log = agent.text()
     assert "Logger severity cannot be changed" not in log and "Traceback" not in log, log
+    # the checkpoint learned from frames 1 s apart, and the faster spacing asked for is said at startup
+    assert f"frame_interval_s {FRAME_S:g} s, but the network learned from frames 1 s apart" in log, log
     assert code == 0, log
+
+
+def test_the_frame_spacing_is_the_checkpoints_unless_another_is_asked_for_and_said() -> None:
+    assert acting_interval(0.0, 0.5) == (0.5, "")  # the parameter's default: what the network learned from
+    assert acting_interval(0.5, 0.5) == (0.5, "")
+    interval, warning = acting_interval(0.125, 1.0)
+    assert interval == 0.125 and "0.125 s" in warning and "1 s apart" in warning
+    with pytest.raises(ValueError, match="frame_interval_s must be >= 0"):
+        acting_interval(-1.0, 1.0)
+
+
+def test_the_acting_config_reads_the_runs_frame_spacing_and_refuses_a_bad_one() -> None:
+    run = {"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25, "frame_interval_s": 0.25}}
+    assert ActingConfig.from_mapping(run).frame_interval_s == 0.25
+    del run["env"]["frame_interval_s"]  # a config that names none: SimDRLSR's 1 s, as every such run captured
+    assert ActingConfig.from_mapping(run).frame_interval_s == 1.0
+    for bad in (0.0, -1.0, float("nan")):
+        run["env"]["frame_interval_s"] = bad
+        with pytest.raises(ConfigError, match="frame_interval_s"):
+            ActingConfig.from_mapping(run)

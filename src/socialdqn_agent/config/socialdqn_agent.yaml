@@ -6,7 +6,7 @@ socialdqn_agent:
     epsilon: 0.0               # greedy; for data collection e.g. epsilon 1.0, epsilon_end 0.05
     epsilon_end: -1.0          # -1: keep epsilon constant
     epsilon_decay_steps: 0
-    frame_interval_s: 1.0      # SimDRLSR: 8 frames 1 s apart after each action
+    frame_interval_s: 0.0      # 0: the checkpoint's spacing (SimDRLSR: 8 frames 1 s apart after each action)
     stale_timeout_s: 3.0       # wall s without input: publish wait and warn instead of acting
     action_timeout_s: 20.0     # wall s for an action to finish before a new episode starts
     reset_timeout_s: 5.0

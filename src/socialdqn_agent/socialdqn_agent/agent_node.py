@@ -7,6 +7,7 @@ its watchdogs use the wall clock so they fire even when the simulator stops.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 import uuid
@@ -61,20 +62,37 @@ class ActingConfig:
     num_emotion_classes: int
     max_steps: int
     rewards: RewardTable
+    frame_interval_s: float  # the spacing of the frames the network learned from
 
     @classmethod
     def from_mapping(cls, config: dict) -> ActingConfig:
         try:
             env = config["env"]
             acting = cls(social=config["social"], num_emotion_classes=env["num_emotion_classes"],
-                         max_steps=env["max_steps"], rewards=RewardTable.from_dict(config.get("rewards")))
+                         max_steps=env["max_steps"], rewards=RewardTable.from_dict(config.get("rewards")),
+                         # configs that do not name it come from runs that all captured SimDRLSR's spacing
+                         frame_interval_s=float(env.get("frame_interval_s", FRAME_INTERVAL_S)))
         except (KeyError, TypeError, ValueError) as error:
             raise ConfigError(f"the run's config cannot drive the agent: {error!r}") from error
         if not isinstance(acting.social, bool) or acting.num_emotion_classes not in CLASS_NAMES \
-                or not isinstance(acting.max_steps, int) or acting.max_steps < 1:
+                or not isinstance(acting.max_steps, int) or acting.max_steps < 1 \
+                or not math.isfinite(acting.frame_interval_s) or acting.frame_interval_s <= 0:
             raise ConfigError(f"the run's config cannot drive the agent: social {acting.social!r}, "
-                              f"{acting.num_emotion_classes!r} emotion classes, max_steps {acting.max_steps!r}")
+                              f"{acting.num_emotion_classes!r} emotion classes, max_steps {acting.max_steps!r}, "
+                              f"frame_interval_s {acting.frame_interval_s!r}")
         return acting
+
+
+def acting_interval(requested_s: float, trained_s: float) -> tuple[float, str]:
+    """The frame spacing to act on, and a warning when it is not the one the network learned from
+    (``requested_s`` 0: the trained one). Another spacing is allowed, e.g. to rehearse faster, but it
+    builds states the network never saw, so it is said at startup rather than left silent."""
+    if requested_s < 0:
+        raise ValueError(f"frame_interval_s must be >= 0 (0: the checkpoint's), not {requested_s}")
+    if requested_s == 0 or math.isclose(requested_s, trained_s):
+        return trained_s, ""
+    return requested_s, (f"frame_interval_s {requested_s:g} s, but the network learned from frames "
+                         f"{trained_s:g} s apart: its states will not look like its training states")
 
 
 def load_policy_and_config(checkpoint: str, preset: str, schedule: EpsilonSchedule, seed: int, device: str
@@ -101,8 +119,8 @@ class AgentNode(Node):
         epsilon = declare(self, "epsilon", 0.0, "exploration rate at the start (0 = greedy)")
         epsilon_end = declare(self, "epsilon_end", -1.0, "exploration rate at the end (-1 = same as epsilon)")
         decay = declare(self, "epsilon_decay_steps", 0, "decisions over which epsilon moves linearly to epsilon_end")
-        interval = declare(self, "frame_interval_s", FRAME_INTERVAL_S,
-                           "seconds (ROS time of the frame stamps) between frames")
+        requested_interval = declare(self, "frame_interval_s", 0.0,
+                                     "seconds (ROS time of the frame stamps) between frames; 0 = the checkpoint's")
         stale = declare(self, "stale_timeout_s", 3.0, "wall seconds without input before waiting instead")
         action_timeout = declare(self, "action_timeout_s", 20.0, "wall seconds to wait for an action to finish")
         reset_timeout = declare(self, "reset_timeout_s", 5.0, "wall seconds to wait for a reset, then retry")
@@ -120,6 +138,7 @@ class AgentNode(Node):
             schedule = EpsilonSchedule(epsilon, epsilon if epsilon_end < 0 else epsilon_end, decay)
             device = str(default_device()) if device == "auto" else device
             policy, config, source = load_policy_and_config(checkpoint, preset, schedule, seed, device)
+            interval, interval_warning = acting_interval(requested_interval, config.frame_interval_s)
             loop_config = LoopConfig(frame_interval_s=interval, max_steps=max_steps or config.max_steps,
                                      num_emotion_classes=config.num_emotion_classes, stale_timeout_s=stale,
                                      action_timeout_s=action_timeout, reset_timeout_s=reset_timeout)
@@ -151,6 +170,8 @@ class AgentNode(Node):
             f"{config.num_emotion_classes} emotion classes, max {loop_config.max_steps} steps, "
             f"epsilon {schedule.start:g}->{schedule.end:g} over {schedule.decay_steps} decisions, "
             f"frames every {interval:g} s")
+        if interval_warning:
+            self.get_logger().warning(interval_warning)
 
     # --- outputs ---
     def publish_action(self, command: ActionCommand, decision: Decision) -> None:
