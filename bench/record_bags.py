@@ -32,14 +32,16 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=300.0)
     parser.add_argument("--rate", type=float, default=30.0)
     parser.add_argument("--decay", type=int, default=500, help="decisions over which epsilon goes 1.0 -> 0.05")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="of the simulated humans and the agent's exploration: another seed, other experience")
     args = parser.parse_args()
     logs = args.bags / f"{args.name}-logs"
     logs.mkdir(parents=True, exist_ok=True)
     env = ros_env(200 + os.getpid() % 30, logs)
-    extra = {"sim_human": {"rate": args.rate, "camera_style": args.style},
+    extra = {"sim_human": {"rate": args.rate, "camera_style": args.style, "seed": args.seed},
              "socialdqn_recorder": {"output_dir": args.bags.resolve(), "bag_name": args.name},
              "socialdqn_agent": {"checkpoint": args.checkpoint, "epsilon": 1.0, "epsilon_end": 0.05,
-                                 "epsilon_decay_steps": args.decay}}
+                                 "epsilon_decay_steps": args.decay, "seed": args.seed}}
     commands = readme_commands()
     nodes = [NodeProcess(name, with_params(commands[name], **extra.get(name, {})), env, logs) for name in ORDER]
     agent, recorder = nodes[-1], nodes[3]
