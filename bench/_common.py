@@ -13,7 +13,9 @@ from typing import Any
 import numpy as np
 import yaml
 from sim_human.env import SocialEnv
+from socialdqn_agent.config import TrainConfig
 from socialdqn_agent.replay import ReplayBuffer
+from socialdqn_agent.runs import CONFIG_NAME
 
 
 def machine() -> str:
@@ -27,13 +29,14 @@ def machine() -> str:
 
 
 def run_config(run: Path) -> dict[str, Any]:
-    """The ``config.yaml`` a run folder records (``{}`` if empty)."""
-    return yaml.safe_load((run / "config.yaml").read_text()) or {}
+    """The config a run folder records (``{}`` if empty)."""
+    return yaml.safe_load((run / CONFIG_NAME).read_text()) or {}
 
 
 def trained_style(run: Path) -> str:
-    """The camera style a run trained in, as ``socialdqn evaluate`` names its own style."""
-    return (run_config(run).get("env") or {}).get("camera_style", "flat")
+    """The camera style a run trained in, read by the config loader ``socialdqn evaluate`` uses, so a
+    config that names none gets the same default."""
+    return TrainConfig.from_dict(run_config(run)).env.camera_style
 
 
 def median_time(fn: Callable[[], object], repeats: int, warmup: int = 2) -> float:
