@@ -150,10 +150,13 @@ class SocialEnv(gym.Env):
                           self.config.num_emotion_classes)
         return {"frames": frames, "emotion": emotion}
 
-    def render_frame(self) -> np.ndarray:
+    def scene(self) -> Scene:
+        """What a camera can see of the world now: every style renders this same scene."""
         human, robot = self.human, self.robot
-        return self.renderer.render(Scene(robot.head_yaw, robot.xy, robot.yaw, human.xy, human.yaw,
-                                          human.head_forward(robot), human.group))
+        return Scene(robot.head_yaw, robot.xy, robot.yaw, human.xy, human.yaw, human.head_forward(robot), human.group)
+
+    def render_frame(self) -> np.ndarray:
+        return self.renderer.render(self.scene())
 
     def face_label(self) -> str:
         """``docs/human-model.md`` §6: the group's Ekman label if the face is turned to the robot and in view,

@@ -9,6 +9,7 @@ nothing else) is allowed too, and older runs still evaluate and resume.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import pickle
 import re
@@ -92,6 +93,23 @@ def load_checkpoint(path: str | Path, device: str = "cpu") -> dict[str, Any]:
     if data.get("version") != VERSION:
         raise CheckpointError(f"{path} has checkpoint version {data.get('version')}, expected {VERSION}")
     return data
+
+
+def file_sha256(path: Path) -> str:
+    with open(path, "rb") as handle:
+        return hashlib.file_digest(handle, "sha256").hexdigest()
+
+
+def load_recorded(run_or_checkpoint: str | Path, option: str, device: str = "cpu") -> tuple[dict[str, Any],
+                                                                                          dict[str, str]]:
+    """A checkpoint another run starts from (``option`` names the flag in errors), and its record: the file's
+    absolute path and sha256. Refused if a run still writing checkpoints replaced it while it was read."""
+    path = resolve_checkpoint(run_or_checkpoint).resolve()
+    digest = file_sha256(path)
+    data = load_checkpoint(path, device)
+    if file_sha256(path) != digest:
+        raise CheckpointError(f"{option} {path} changed while it was read; try again")
+    return data, {"checkpoint": str(path), "sha256": digest}
 
 
 def load_network(path: str | Path, device: str = "cpu", expect_emotions: int | None = None):

@@ -116,6 +116,22 @@ def _train_offline(args: argparse.Namespace) -> int:
     return 0
 
 
+def _distill(args: argparse.Namespace) -> int:
+    from socialdqn_agent.distill import distill, load_teacher, student_config
+    from socialdqn_agent.runs import new_run_dir
+
+    teacher = load_teacher(args.teacher)
+    overrides = [*args.set, *([f"distill.steps={args.steps}"] if args.steps is not None else [])]
+    config = student_config(teacher, args.style, overrides, args.seed)  # refused before a run folder exists
+    run_dir = new_run_dir(args.runs_dir)
+    print(f"run folder: {run_dir}")
+    print(f"teacher: {teacher.record['checkpoint']} (sha256 {teacher.record['sha256']}), "
+          f"{teacher.record['camera_style']} style; student: {config.env.camera_style} style")
+    checkpoint = distill(teacher, config, run_dir, progress=not args.no_progress)
+    print(f"checkpoint: {checkpoint}")
+    return 0
+
+
 def _bag_info(args: argparse.Namespace) -> int:
     from socialdqn_data.bag import bag_summary
 
@@ -164,13 +180,14 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
-def _camera_styles() -> tuple[str, ...] | None:
-    """The styles ``--style`` takes; None on a robot install, where the commands that render refuse anyway."""
+def _camera_styles(training: bool = False) -> tuple[str, ...] | None:
+    """The styles ``--style`` takes (only those training may use, with ``training``); None on a robot install,
+    where the commands that render refuse anyway."""
     try:
-        from sim_human.styles import STYLES
+        from sim_human.styles import STYLES, TRAINING_STYLES
     except ModuleNotFoundError:
         return None
-    return STYLES
+    return TRAINING_STYLES if training else STYLES
 
 
 def _raise(error: Exception) -> Callable[[argparse.Namespace], int]:
@@ -237,6 +254,18 @@ def parser() -> argparse.ArgumentParser:
     offline.add_argument("--runs-dir", default="runs")
     offline.add_argument("--no-progress", action="store_true")
     offline.set_defaults(func=_train_offline)
+
+    student = sub.add_parser("distill", help="teach a trained run's Q-values to a student in another camera style")
+    student.add_argument("--teacher", required=True, metavar="RUN", help="trained run folder or checkpoint file")
+    student.add_argument("--style", default="randomized", choices=_camera_styles(training=True),
+                         help="the student's camera style (default randomized)")
+    student.add_argument("--steps", type=_positive, help="default: the config's distill.steps")
+    student.add_argument("--seed", type=int, help="default: the teacher's")
+    student.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                         help="override a value of the teacher's config, e.g. --set distill.lr=5e-5")
+    student.add_argument("--runs-dir", default="runs")
+    student.add_argument("--no-progress", action="store_true")
+    student.set_defaults(func=_distill)
 
     info = sub.add_parser("bag-info", help="topics, message counts and transitions of a bag")
     info.add_argument("bag")

@@ -20,7 +20,8 @@ from socialdqn_agent.learner import LearnerConfig, default_device
 from socialdqn_agent.presets import ConfigError, apply_override, load_preset
 
 _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
-             "exploration", "checkpoint_every", "evaluation", "offline", "bags", "init", "git_commit"}
+             "exploration", "checkpoint_every", "evaluation", "offline", "distill", "bags", "init", "teacher",
+             "git_commit"}
 
 
 @dataclass
@@ -61,13 +62,34 @@ class OfflineSection:
 
 
 @dataclass
+class DistillSection:
+    """``socialdqn distill``: a student learns a trained teacher's Q-values from another camera style."""
+
+    steps: int  # environment steps the student acts for, each labelled by the teacher
+    update_every: int  # steps per gradient update
+    lr: float
+    epsilon: float  # the student's exploration while it collects states
+    capacity: int  # labelled states kept (uint8 frames in RAM: about 0.3 MB each)
+    min_size: int  # labelled states before the first update
+    log_every: int  # steps per row of distill_log.csv
+
+    def __post_init__(self) -> None:
+        if min(self.steps, self.update_every, self.capacity, self.min_size, self.log_every) < 1:
+            raise ValueError("distill: steps, update_every, capacity, min_size and log_every must be >= 1")
+        if not (self.lr > 0 and 0 <= self.epsilon <= 1):
+            raise ValueError(f"distill: need lr > 0 and epsilon in [0, 1], not {self.lr} and {self.epsilon}")
+        if self.min_size > self.capacity:
+            raise ValueError(f"distill: min_size {self.min_size} exceeds capacity {self.capacity}")
+
+
+@dataclass
 class EvaluationSection:
     runs: int
     steps: int
 
 
 BASE_PRESET = "paper"  # where a config's missing hyper-parameters come from
-FILLED_SECTIONS = ("learner", "replay", "updates", "exploration", "evaluation", "offline")
+FILLED_SECTIONS = ("learner", "replay", "updates", "exploration", "evaluation", "offline", "distill")
 FILLED_KEYS = ("seed", "episodes", "social", "device", "checkpoint_every")
 
 
@@ -121,6 +143,7 @@ class TrainConfig:
     checkpoint_every: int
     evaluation: EvaluationSection
     offline: OfflineSection
+    distill: DistillSection
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
@@ -150,6 +173,7 @@ class TrainConfig:
             checkpoint_every=int(data["checkpoint_every"]),
             evaluation=_section(EvaluationSection, data.get("evaluation"), "evaluation"),
             offline=_section(OfflineSection, data.get("offline"), "offline"),
+            distill=_section(DistillSection, data.get("distill"), "distill"),
         )
         config.validate()
         return config

@@ -15,7 +15,6 @@ back the old learning rate over ``learner.lr``. The source's path and sha256 are
 from __future__ import annotations
 
 import csv
-import hashlib
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,10 +28,9 @@ from socialdqn_data.dataset import Step, load_steps
 from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
     CheckpointError,
-    load_checkpoint,
+    load_recorded,
     network_from_checkpoint,
     network_meta,
-    resolve_checkpoint,
     save_checkpoint,
 )
 from socialdqn_agent.config import TrainConfig, dump_yaml
@@ -81,18 +79,10 @@ class InitWeights:
     record: dict[str, str]  # checkpoint: its absolute path; sha256: of the file, as sha256sum prints it
 
 
-def _sha256(path: Path) -> str:
-    with open(path, "rb") as handle:
-        return hashlib.file_digest(handle, "sha256").hexdigest()
-
-
 def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights:
     """The online weights of a run folder or checkpoint file, refused unless they fit ``config``'s network."""
-    path = resolve_checkpoint(run_or_checkpoint).resolve()
-    digest = _sha256(path)
-    data = load_checkpoint(path)
-    if _sha256(path) != digest:  # replaced by a run still writing checkpoints: the record would not match
-        raise CheckpointError(f"--init {path} changed while it was read; try again")
+    data, record = load_recorded(run_or_checkpoint, "--init")
+    path = record["checkpoint"]
     meta = data["network"]
     kinds = {True: "a social", False: "an image-only (--no-social)"}
     if bool(meta["social"]) != config.social:
@@ -103,7 +93,7 @@ def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights
         raise CheckpointError(f"--init {path} was trained with {meta['num_emotions']} emotion classes, this run "
                               f"has {emotions}: --set env.num_emotion_classes={meta['num_emotions']} to match it")
     network_from_checkpoint(data, "cpu", emotions)  # the frame input and the weights themselves fit
-    return InitWeights(data["model"], {"checkpoint": str(path), "sha256": digest})
+    return InitWeights(data["model"], record)
 
 
 def initial_learner(config: TrainConfig, init: InitWeights | None = None) -> DQNLearner:

@@ -52,3 +52,11 @@ offline:                 # socialdqn train-offline: updates on the recorded tran
   updates: 10000
   log_every: 100
   checkpoint_every: 1000
+distill:                 # socialdqn distill: a student learns a teacher's Q-values in another camera style
+  steps: 10000           # student-driven steps, each state labelled by the teacher (DAgger's data)
+  update_every: 2
+  lr: 1.0e-4
+  epsilon: 0.1
+  capacity: 8000         # labelled states in RAM, about 2.5 GB of frames
+  min_size: 500
+  log_every: 1000

@@ -1,0 +1,210 @@
+"""Distillation across renderers: a student learns a trained teacher's Q-values from another camera style.
+
+Reinforcement learning in the randomized style learns slowly, since the reward must teach the image
+half to find the person in pictures that change every episode; in the flat style it learns fast, and
+what it learns reads the flat renderer (docs/transfer.md). Distillation splits the two: the world is
+rendered twice per frame (:class:`sim_human.paired.PairedEnv`), the teacher labels every state with
+its Q-values from the picture it knows, and the student regresses them (mean squared error over all
+four actions, as in Rusu et al. 2016, "Policy distillation", which keeps them usable as Q-values) from
+the randomized picture, shifted like DQN updates when ``learner.augment`` is shift. The student acts
+(epsilon-greedy) so that it is taught on the states its own policy reaches (DAgger, Ross et al.
+2011), and it starts from the teacher's weights.
+
+The run folder has the shape of ``socialdqn train``'s (config.yaml, checkpoint.pt; the log is
+``distill_log.csv``), so ``socialdqn evaluate``, ``aggregate`` and the agent node read it as they read
+any run. The teacher's path, sha256 and style are recorded as ``teacher`` in config.yaml.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from sim_human.paired import PairedEnv
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.files import atomic_write_text
+
+from socialdqn_agent.checkpoint import (
+    CHECKPOINT_NAME,
+    CheckpointError,
+    load_recorded,
+    network_from_checkpoint,
+    network_meta,
+    save_checkpoint,
+)
+from socialdqn_agent.config import TrainConfig, dump_yaml
+from socialdqn_agent.learner import random_shifts, shift_frames
+from socialdqn_agent.policy import explore, state_q_values
+from socialdqn_agent.presets import ConfigError, apply_override
+from socialdqn_agent.runs import CONFIG_NAME, git_commit
+from socialdqn_agent.train import seed_everything
+
+DISTILL_LOG = "distill_log.csv"
+DISTILL_FIELDS = ["steps", "updates", "loss", "agreement", "episodes", "states", "wall_s"]
+DEFAULT_STUDENT_STYLE = "randomized"
+
+
+@dataclass(frozen=True)
+class Teacher:
+    """A trained run's network (eval mode), its config, and the record of which file it came from."""
+
+    network: torch.nn.Module
+    config: TrainConfig
+    record: dict[str, str]  # checkpoint (absolute path), sha256 (as sha256sum prints it), camera_style
+
+
+def load_teacher(run_or_checkpoint: str | Path, device: str = "cpu") -> Teacher:
+    data, record = load_recorded(run_or_checkpoint, "--teacher", device)
+    if not isinstance(data.get("config"), dict):
+        raise CheckpointError(f"--teacher {record['checkpoint']} records no config: distillation needs the world "
+                              "it was trained in")
+    config = TrainConfig.from_dict(data["config"])
+    network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
+    return Teacher(network, config, {**record, "camera_style": config.env.camera_style})
+
+
+def student_config(teacher: Teacher, style: str = DEFAULT_STUDENT_STYLE, overrides: list[str] | None = None,
+                   seed: int | None = None) -> TrainConfig:
+    """The teacher's config (its world, rewards, network and evaluation) with the student's camera style,
+    ``section.key=value`` overrides (e.g. ``distill.steps=20000``) and seed; refused if the style is the
+    teacher's, where there is nothing to distil."""
+    data = copy.deepcopy(teacher.config.raw)
+    for key in ("git_commit", "bags", "init", "teacher"):
+        data.pop(key, None)
+    for assignment in overrides or []:
+        apply_override(data, assignment)
+    data["env"]["camera_style"] = style
+    if seed is not None:
+        data["seed"] = seed
+    data["teacher"] = teacher.record
+    config = TrainConfig.from_dict(data)  # refuses the held-out style, as for any training
+    if style == teacher.record["camera_style"]:
+        raise ConfigError(f"the student's style {style!r} is the teacher's: distil into another style")
+    return config
+
+
+class LabelledStates:
+    """A ring of (frames, emotion, teacher Q-values), sampled uniformly with its own seeded generator."""
+
+    def __init__(self, capacity: int, frames_shape: tuple[int, ...], num_emotions: int, seed: int) -> None:
+        self.frames = np.empty((capacity, *frames_shape), np.uint8)
+        self.emotion = np.empty((capacity, num_emotions), np.float32)
+        self.q = np.empty((capacity, len(ACTIONS)), np.float32)
+        self.capacity, self.added = capacity, 0
+        self.rng = np.random.default_rng(seed)
+
+    def __len__(self) -> int:
+        return min(self.added, self.capacity)
+
+    def add(self, frames: np.ndarray, emotion: np.ndarray, q: np.ndarray) -> None:
+        index = self.added % self.capacity
+        self.frames[index], self.emotion[index], self.q[index] = frames, emotion, q
+        self.added += 1
+
+    def sample(self, batch: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        index = self.rng.integers(0, len(self), batch)
+        return self.frames[index], self.emotion[index], self.q[index]
+
+
+class Distiller:
+    """The student, its optimizer and the update: MSE between its Q-values and the teacher's."""
+
+    def __init__(self, teacher: Teacher, config: TrainConfig, device: str = "cpu") -> None:
+        self.config, self.device = config, torch.device(device)
+        self.teacher = teacher.network.to(self.device).eval()
+        self.student = copy.deepcopy(self.teacher).to(self.device, memory_format=torch.channels_last)
+        self.optimizer = torch.optim.Adam(self.student.parameters(), lr=config.distill.lr)
+        self.updates = 0
+
+    def teacher_q(self, frames: np.ndarray, emotion: np.ndarray) -> np.ndarray:
+        return state_q_values(self.teacher, frames, emotion, self.device)
+
+    def student_q(self, frames: np.ndarray, emotion: np.ndarray) -> np.ndarray:
+        self.student.eval()
+        return state_q_values(self.student, frames, emotion, self.device)
+
+    def update(self, frames: np.ndarray, emotion: np.ndarray, q: np.ndarray) -> float:
+        learner = self.config.learner
+        x = torch.from_numpy(frames).to(self.device)
+        if learner.augment == "shift":
+            x = shift_frames(x, random_shifts(len(frames), learner.augment_pad).to(self.device))
+        self.student.train()
+        predicted = self.student(x, torch.from_numpy(emotion).to(self.device)).float()
+        loss = F.mse_loss(predicted, torch.from_numpy(q).to(self.device))
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if learner.grad_clip is not None:
+            torch.nn.utils.clip_grad_norm_(self.student.parameters(), learner.grad_clip)
+        self.optimizer.step()
+        self.updates += 1
+        return loss.item()
+
+
+def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool = True) -> Path:
+    """Teach the student for ``config.distill.steps`` steps; returns the checkpoint's path."""
+    from tqdm import tqdm
+
+    seed_everything(config.seed)
+    config.raw["git_commit"] = git_commit()
+    atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
+    settings, num_emotions = config.distill, config.env.num_emotion_classes
+    env = PairedEnv(config.env, teacher.config.env.camera_style, rewards=config.rewards)
+    distiller = Distiller(teacher, config, config.torch_device())
+    states = LabelledStates(settings.capacity, env.observation_space["frames"].shape, num_emotions, config.seed)
+    rng = np.random.default_rng(config.seed)
+    started = time.perf_counter()
+
+    def label(obs: dict[str, np.ndarray]) -> np.ndarray:
+        q = distiller.teacher_q(env.second_frames(), obs["emotion"])
+        states.add(obs["frames"], obs["emotion"], q)
+        return q
+
+    def save(steps: int, agreement: float | None) -> None:
+        save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=distiller.student.state_dict(),
+                        meta=network_meta(config.social, num_emotions),
+                        train_state={"distilled": True, "steps": steps, "updates": distiller.updates,
+                                     "agreement": agreement, "wall_s": time.perf_counter() - started,
+                                     "teacher": teacher.record},
+                        config=config.raw)
+
+    obs, _ = env.reset(seed=config.seed)
+    teacher_q = label(obs)
+    losses: list[float] = []
+    agreed: list[bool] = []
+    episodes = 0
+    with open(run_dir / DISTILL_LOG, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=DISTILL_FIELDS)
+        writer.writeheader()
+        bar = tqdm(total=settings.steps, disable=not progress, unit="step", desc="distill", dynamic_ncols=True)
+        for step in range(1, settings.steps + 1):
+            student_q = distiller.student_q(obs["frames"], obs["emotion"])
+            agreed.append(int(np.argmax(student_q)) == int(np.argmax(teacher_q)))
+            action = explore(rng, settings.epsilon)
+            obs, _, terminated, truncated, _ = env.step(int(np.argmax(student_q)) if action is None else action)
+            if terminated or truncated:
+                episodes += 1
+                obs, _ = env.reset()
+            teacher_q = label(obs)
+            if len(states) >= settings.min_size and step % settings.update_every == 0:
+                losses.append(distiller.update(*states.sample(config.learner.batch_size)))
+            bar.update(1)
+            if step % settings.log_every == 0 or step == settings.steps:
+                row: dict[str, Any] = {"steps": step, "updates": distiller.updates,
+                                       "loss": round(float(np.mean(losses)), 6) if losses else "",
+                                       "agreement": round(float(np.mean(agreed)), 4), "episodes": episodes,
+                                       "states": len(states), "wall_s": round(time.perf_counter() - started, 2)}
+                writer.writerow(row)
+                handle.flush()
+                bar.set_postfix(loss=row["loss"], agree=row["agreement"])
+                save(step, row["agreement"])
+                losses.clear()
+                agreed.clear()
+        bar.close()
+    return run_dir / CHECKPOINT_NAME
