@@ -39,7 +39,9 @@ from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, POLICIES, metrics_name  # noqa: E402
 
-IGNORED_KEYS = ("seed", "git_commit", "device")  # vary between seeds of one configuration, change nothing learned
+# vary between seeds of one configuration and change nothing learned, or (a distilled run's teacher file) are
+# each seed's own: the teacher's seed goes with the student's, its style stays in the identity
+IGNORED_KEYS = ("seed", "git_commit", "device", "teacher.checkpoint", "teacher.sha256")
 CONFIDENCE = 0.95
 CURVE_POINTS = 50
 
@@ -107,7 +109,8 @@ def _resolved(config: dict[str, Any], run: Path) -> dict[str, Any]:
         raise AggregateError(f"{run}: {CONFIG_NAME} is not a usable training config: {error}") from error
     sections = {"env": read.env.to_dict(), "rewards": asdict(read.rewards), "learner": asdict(read.learner),
                 "replay": asdict(read.replay), "updates": asdict(read.updates), "exploration": asdict(read.exploration),
-                "evaluation": asdict(read.evaluation), "offline": asdict(read.offline)}
+                "evaluation": asdict(read.evaluation), "offline": asdict(read.offline),
+                "distill": asdict(read.distill)}
     return {**config, **sections, "preset": read.preset, "social": read.social, "episodes": read.episodes,
             "checkpoint_every": read.checkpoint_every}
 

@@ -1,0 +1,161 @@
+"""socialdqn distill: one world in two pictures, the teacher recorded, the student taught, misuse refused."""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+from sim_human.config import SimConfig
+from sim_human.env import SocialEnv
+from sim_human.paired import PairedEnv
+from socialdqn_agent.checkpoint import (
+    CHECKPOINT_NAME,
+    load_checkpoint,
+    network_from_checkpoint,
+    network_meta,
+    save_checkpoint,
+)
+from socialdqn_agent.cli import main
+from socialdqn_agent.config import build_config
+from socialdqn_agent.distill import DISTILL_LOG, Distiller, LabelledStates, Teacher, load_teacher, student_config
+from socialdqn_agent.network import build_network
+from socialdqn_agent.presets import ConfigError
+from socialdqn_agent.runs import CONFIG_NAME
+
+ACTIONS_PLAYED = [2, 1, 3, 0, 2, 3, 1, 1, 2, 3, 0, 3]
+SMALL = ["distill.capacity=12", "distill.min_size=4", "distill.log_every=5", "learner.batch_size=4"]
+
+
+def frames_of(env: SocialEnv, seed: int, actions: list[int], second: bool = False) -> list[np.ndarray]:
+    """The observations' frames (or a PairedEnv's second-style frames) over ``actions``, resetting on episode end."""
+    def take(obs: dict[str, np.ndarray]) -> np.ndarray:
+        return env.second_frames() if second else obs["frames"]
+
+    obs, _ = env.reset(seed=seed)
+    seen = [take(obs)]
+    for action in actions:
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            obs, _ = env.reset()
+        seen.append(take(obs))
+    return seen
+
+
+def test_the_paired_env_shows_each_style_exactly_as_a_plain_env_of_that_style_would() -> None:
+    config = SimConfig(camera_style="randomized", max_steps=5)  # resets inside the played actions
+    paired = frames_of(PairedEnv(config, "flat"), 3, ACTIONS_PLAYED)
+    second = frames_of(PairedEnv(config, "flat"), 3, ACTIONS_PLAYED, second=True)
+    randomized = frames_of(SocialEnv(config), 3, ACTIONS_PLAYED)
+    flat = frames_of(SocialEnv(replace(config, camera_style="flat")), 3, ACTIONS_PLAYED)
+    assert len(paired) == len(flat) == len(ACTIONS_PLAYED) + 1
+    for step, (a, b, c, d) in enumerate(zip(paired, randomized, second, flat, strict=True)):
+        assert np.array_equal(a, b), step
+        assert np.array_equal(c, d), step
+    assert any(not np.array_equal(a, c) for a, c in zip(paired, second, strict=True))  # two pictures, not one
+
+
+def test_the_paired_env_refuses_the_held_out_style_and_frames_before_a_reset() -> None:
+    with pytest.raises(ValueError, match="second style must be one of"):
+        PairedEnv(SimConfig(camera_style="flat"), "heldout")
+    with pytest.raises(RuntimeError, match="reset"):
+        PairedEnv(SimConfig(camera_style="randomized"), "flat").second_frames()
+
+
+def test_labelled_states_keep_the_newest_capacity_entries() -> None:
+    states = LabelledStates(3, (1, 2, 2), 4, seed=0)
+    for value in range(5):
+        states.add(np.full((1, 2, 2), value, np.uint8), np.eye(4, dtype=np.float32)[value % 4],
+                   np.full(4, value / 10, np.float32))
+    assert len(states) == 3
+    assert sorted(states.frames[:, 0, 0, 0].tolist()) == [2, 3, 4]  # 0 and 1 overwritten
+    frames, emotion, q = states.sample(50)
+    assert set(frames[:, 0, 0, 0].tolist()) <= {2, 3, 4}
+    for f, e, v in zip(frames[:, 0, 0, 0], emotion, q, strict=True):  # rows stay together
+        assert np.argmax(e) == f % 4 and np.allclose(v, f / 10)
+
+
+def teacher_run(folder: Path, style: str = "flat") -> Path:
+    torch.manual_seed(11)
+    network = build_network(True, 4)
+    folder.mkdir(parents=True)
+    save_checkpoint(folder / CHECKPOINT_NAME, model_state=network.state_dict(), meta=network_meta(True, 4),
+                    config=build_config("fast", [f"env.camera_style={style}", "env.room_scale=0.7"]).raw)
+    return folder
+
+
+def test_the_student_keeps_the_teachers_world_in_its_own_style_and_records_the_teacher(tmp_path: Path) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    teacher = load_teacher(folder)
+    path = (folder / CHECKPOINT_NAME).resolve()
+    assert teacher.record == {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                              "camera_style": "flat"}
+    config = student_config(teacher, "randomized", ["distill.steps=7"], seed=4)
+    assert (config.env.camera_style, config.env.room_scale, config.seed, config.distill.steps) == (
+        "randomized", 0.7, 4, 7)
+    assert config.raw["teacher"] == teacher.record
+    with pytest.raises(ConfigError, match="is the teacher's"):
+        student_config(teacher, "flat")
+    with pytest.raises(ConfigError, match="evaluation only"):
+        student_config(teacher, "heldout")
+    with pytest.raises(ConfigError, match="min_size"):
+        student_config(teacher, "randomized", ["distill.min_size=20", "distill.capacity=10"])
+
+
+def test_an_update_moves_the_student_towards_the_teachers_q_values() -> None:
+    torch.manual_seed(0)
+    config = build_config("fast", ["learner.augment=none", "distill.lr=1e-3"])
+    teacher_net = build_network(True, 4).eval()
+    distiller = Distiller(Teacher(teacher_net, config, {}), config)
+    rng = np.random.default_rng(0)
+    seen = rng.integers(0, 255, (4, 8, 198, 198), dtype=np.uint8)  # the teacher's picture ...
+    shown = rng.integers(0, 255, (4, 8, 198, 198), dtype=np.uint8)  # ... and the student's of the same states
+    emotion = np.eye(4, dtype=np.float32)
+    target = np.stack([distiller.teacher_q(f, e) for f, e in zip(seen, emotion, strict=True)]) + np.float32(0.5)
+
+    def error() -> float:
+        return float(np.mean((np.stack([distiller.student_q(f, e) for f, e in zip(shown, emotion, strict=True)])
+                              - target) ** 2))
+
+    before = error()
+    for _ in range(15):
+        distiller.update(shown, emotion, target)
+    assert distiller.updates == 15
+    assert error() < 0.5 * before
+
+
+def test_a_distil_run_is_an_ordinary_run_folder(tmp_path: Path, capsys) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    runs = tmp_path / "runs"
+    code = main(["distill", "--teacher", str(folder), "--steps", "12", "--runs-dir", str(runs), "--no-progress",
+                 *(f"--set={item}" for item in SMALL)])
+    output = capsys.readouterr()
+    assert code == 0, output.err
+    run = runs / "latest"
+    config = yaml.safe_load((run / CONFIG_NAME).read_text())
+    assert config["env"]["camera_style"] == "randomized" and config["teacher"]["camera_style"] == "flat"
+    with open(run / DISTILL_LOG, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    # states from step 0 on; updates every 2nd step once 4 are held: steps 4, 6, ..., 12
+    assert [(int(r["steps"]), int(r["updates"]), int(r["states"])) for r in rows] == [(5, 1, 6), (10, 4, 11),
+                                                                                     (12, 5, 12)]
+    data = load_checkpoint(run)
+    assert data["train_state"]["updates"] == 5 and data["train_state"]["teacher"] == config["teacher"]
+    student, _ = network_from_checkpoint(data)
+    teacher, _ = network_from_checkpoint(load_checkpoint(folder))
+    assert any(not torch.equal(a, b) for a, b in zip(student.state_dict().values(), teacher.state_dict().values(),
+                                                     strict=True))
+    code = main(["evaluate", str(run), "--runs", "1", "--steps", "3", "--policy", "greedy", "--no-progress"])
+    assert code == 0 and "greedy" in capsys.readouterr().out
+
+
+def test_distill_refuses_a_teacher_trained_in_the_students_style(tmp_path: Path, capsys) -> None:
+    folder = teacher_run(tmp_path / "teacher", style="randomized")
+    code = main(["distill", "--teacher", str(folder), "--runs-dir", str(tmp_path / "runs"), "--no-progress"])
+    assert code == 2 and "is the teacher's" in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()  # refused before a run folder exists
