@@ -152,6 +152,8 @@ def test_a_distil_run_is_an_ordinary_run_folder(tmp_path: Path, capsys) -> None:
                                                      strict=True))
     code = main(["evaluate", str(run), "--runs", "1", "--steps", "3", "--policy", "greedy", "--no-progress"])
     assert code == 0 and "greedy" in capsys.readouterr().out
+    assert main(["report", str(run)]) == 0
+    assert sorted(path.name for path in (run / "plots").iterdir()) == ["distillation.png", "fig9_greedy_vs_random.png"]
 
 
 def test_distill_refuses_a_teacher_trained_in_the_students_style(tmp_path: Path, capsys) -> None:

@@ -1,7 +1,8 @@
 """PNG plots of the paper's figures from a run folder's training log and metrics.
 
 Fig. 7A: return moving average +- std over training. Fig. 7B: the same per emotion group.
-Fig. 8: action proportions per emotion group over training. Fig. 9: greedy vs random.
+Fig. 8: action proportions per emotion group over training. Fig. 9: greedy vs random. Offline and
+distilled runs get their own curves instead of the episode plots.
 """
 
 from __future__ import annotations
@@ -143,7 +144,23 @@ def plot_offline(rows, metrics: dict, out: Path) -> Path:
     return save_figure(fig, out / "offline_training.png")
 
 
+def plot_distill(rows, out: Path) -> Path:
+    """Distillation: the student's loss against the teacher's Q-values, and how often their actions agree."""
+    fig, ax_loss = plt.subplots(figsize=(7, 3.6))
+    steps = [int(r["steps"]) for r in rows]
+    taught = [(s, float(r["loss"])) for s, r in zip(steps, rows, strict=True) if r["loss"]]
+    lines = ax_loss.plot([s for s, _ in taught], [v for _, v in taught], color="tab:blue", label="loss (MSE of Q)")
+    ax_loss.set(xlabel="environment steps", ylabel="loss", yscale="log", title="distillation into another style")
+    ax_agree = ax_loss.twinx()
+    lines += ax_agree.plot(steps, [float(r["agreement"]) for r in rows], color="tab:green",
+                           label="student's greedy action = teacher's")
+    ax_agree.set(ylabel="agreement", ylim=(0, 1))
+    ax_loss.legend(handles=lines, loc="lower left", fontsize=8)
+    return save_figure(fig, out / "distillation.png")
+
+
 def make_report(run_dir: Path) -> list[Path]:
+    from socialdqn_agent.distill import DISTILL_LOG
     from socialdqn_agent.offline import OFFLINE_LOG
 
     out = run_dir / PLOTS_DIR
@@ -155,6 +172,9 @@ def make_report(run_dir: Path) -> list[Path]:
     offline_rows = read_log(run_dir, OFFLINE_LOG)
     if offline_rows:
         paths.append(plot_offline(offline_rows, read_metrics(run_dir), out))
+    distill_rows = read_log(run_dir, DISTILL_LOG)
+    if distill_rows:
+        paths.append(plot_distill(distill_rows, out))
     evaluation = plot_evaluation(read_metrics(run_dir), out)
     if evaluation:
         paths.append(evaluation)
