@@ -4,11 +4,11 @@ Reinforcement learning in the randomized style learns slowly, since the reward m
 half to find the person in pictures that change every episode; in the flat style it learns fast, and
 what it learns reads the flat renderer (docs/transfer.md). Distillation splits the two: the world is
 rendered twice per frame (:class:`sim_human.paired.PairedEnv`), the teacher labels every state with
-its Q-values from the picture it knows, and the student regresses them (mean squared error over all
-four actions, as in Rusu et al. 2016, "Policy distillation", which keeps them usable as Q-values) from
-the randomized picture, shifted like DQN updates when ``learner.augment`` is shift. The student acts
-(epsilon-greedy) so that it is taught on the states its own policy reaches (DAgger, Ross et al.
-2011), and it starts from the teacher's weights.
+its Q-values from the picture it knows, and the student regresses them from its own picture (mean
+squared error over all four actions, as in Rusu et al. 2016, "Policy distillation", which keeps them
+usable as Q-values), shifted and under autocast as DQN updates are when ``learner.augment`` is shift
+and ``learner.precision`` bf16. The student starts from the teacher's weights and acts
+(epsilon-greedy), so it is taught on the states its own policy reaches (DAgger, Ross et al. 2011).
 
 The run folder has the shape of ``socialdqn train``'s (config.yaml, checkpoint.pt; the log is
 ``distill_log.csv``), so ``socialdqn evaluate``, ``aggregate`` and the agent node read it as they read
@@ -136,7 +136,8 @@ class Distiller:
         if learner.augment == "shift":
             x = shift_frames(x, random_shifts(len(frames), learner.augment_pad).to(self.device))
         self.student.train()
-        predicted = self.student(x, torch.from_numpy(emotion).to(self.device)).float()
+        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=learner.precision == "bf16"):
+            predicted = self.student(x, torch.from_numpy(emotion).to(self.device)).float()
         loss = F.mse_loss(predicted, torch.from_numpy(q).to(self.device))
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
