@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -161,3 +163,22 @@ def test_distill_refuses_a_teacher_trained_in_the_students_style(tmp_path: Path,
     code = main(["distill", "--teacher", str(folder), "--runs-dir", str(tmp_path / "runs"), "--no-progress"])
     assert code == 2 and "is the teacher's" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()  # refused before a run folder exists
+
+
+RUN_AND_LIST_MODULES = """
+import sys
+from socialdqn_agent.cli import main
+code = main(sys.argv[1:])
+print(code, sorted(name for name in sys.modules if name.startswith("sim_human")))
+"""
+
+
+def test_distillation_never_imports_the_held_out_style(tmp_path: Path) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    done = subprocess.run([sys.executable, "-c", RUN_AND_LIST_MODULES, "distill", "--teacher", str(folder),
+                           "--steps", "6", "--runs-dir", str(tmp_path / "runs"), "--no-progress",
+                           *(f"--set={item}" for item in SMALL)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    code, modules = done.stdout.splitlines()[-1].split(" ", 1)
+    assert code == "0" and "'sim_human.paired'" in modules and "'sim_human.randomized'" in modules
+    assert "sim_human.heldout" not in modules
