@@ -6,7 +6,6 @@ BIN := $(VENV)/bin
 PACKAGES := src/socialdqn_common src/sim_human src/hri_perception src/pepper_bridge src/socialdqn_data src/socialdqn_agent \
             src/socialdqn_referee
 STAMP := $(VENV)/.installed
-PRESET ?= fast
 
 # Every ROS process started from here stays on this machine, in its own domain.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
@@ -30,13 +29,18 @@ $(STAMP): requirements.txt requirements-nodeps.txt tools/build-interfaces.sh $(I
 	tools/build-interfaces.sh $(VENV)
 	@touch $@
 
+# make run: the fast preset trained in the flat style (the teacher, runs/<time>/), then distilled into
+# a randomized-style student (runs/latest), the configuration that transfers best (docs/transfer.md)
 run: $(STAMP)
-	$(BIN)/socialdqn train --preset $(PRESET)
+	$(BIN)/socialdqn train --preset fast --set env.camera_style=flat
+	$(BIN)/socialdqn distill --teacher runs/latest
 	$(BIN)/socialdqn evaluate runs/latest
 	$(BIN)/socialdqn report runs/latest
 
-paper: PRESET = paper
-paper: run
+paper: $(STAMP)
+	$(BIN)/socialdqn train --preset paper
+	$(BIN)/socialdqn evaluate runs/latest
+	$(BIN)/socialdqn report runs/latest
 
 test: $(STAMP) browser foxglove
 	$(BIN)/python -m pytest

@@ -1,9 +1,10 @@
-# The `make run` budget: about 8 minutes of training and evaluation on 2 idle CPU cores
-# (docs/benchmarks.md). Same network, rewards and world as `paper`; more gradient steps per
-# environment step (one per 4 steps), a faster epsilon schedule, Double DQN, Huber loss and hard
-# target updates so it learns in 500 episodes. It trains on the randomized camera style with DrQ
-# shifts, the configuration whose policy kept the most of its advantage in the held-out style
-# (docs/transfer.md); `paper` keeps the flat renderer.
+# The `make run` budget (docs/benchmarks.md). Same network, rewards and world as `paper`; more
+# gradient steps per environment step (one per 4 steps), a faster epsilon schedule, Double DQN,
+# Huber loss and hard target updates so it learns in 500 episodes. Trained by itself it uses the
+# randomized camera style with DrQ shifts, the reinforcement-learning configuration that kept the
+# most of its advantage in the held-out style; `make run` trains it in the flat style as a teacher
+# and distils it into a randomized student (`distill`, below), which transfers better
+# (docs/transfer.md). `paper` keeps the flat renderer.
 preset: fast
 seed: 0
 episodes: 500
@@ -59,7 +60,7 @@ offline:                 # socialdqn train-offline: updates on the recorded tran
   checkpoint_every: 1000
 distill:                 # socialdqn distill: a student learns a teacher's Q-values in another camera style
   steps: 10000           # student-driven steps, each state labelled by the teacher (DAgger's data)
-  update_every: 2
+  update_every: 4        # the DQN updates' ratio (updates.interval), so make run fits its budget; paper: 2
   lr: 1.0e-4
   epsilon: 0.1
   capacity: 8000         # labelled states in RAM, about 2.5 GB of frames
