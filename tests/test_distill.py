@@ -16,6 +16,7 @@ import yaml
 from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
 from sim_human.paired import PairedEnv
+from socialdqn_agent.agent_node import load_policy_and_config
 from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
     load_checkpoint,
@@ -27,11 +28,13 @@ from socialdqn_agent.cli import main
 from socialdqn_agent.config import build_config
 from socialdqn_agent.distill import DISTILL_LOG, Distiller, LabelledStates, Teacher, load_teacher, student_config
 from socialdqn_agent.network import build_network
+from socialdqn_agent.policy import EpsilonSchedule
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.runs import CONFIG_NAME
 
 ACTIONS_PLAYED = [2, 1, 3, 0, 2, 3, 1, 1, 2, 3, 0, 3]
-SMALL = ["distill.capacity=12", "distill.min_size=4", "distill.log_every=5", "learner.batch_size=4"]
+SMALL = ["distill.capacity=12", "distill.min_size=4", "distill.log_every=5", "distill.update_every=2",
+         "learner.batch_size=4"]
 
 
 def frames_of(env: SocialEnv, seed: int, actions: list[int], second: bool = False) -> list[np.ndarray]:
@@ -156,6 +159,11 @@ def test_a_distil_run_is_an_ordinary_run_folder(tmp_path: Path, capsys) -> None:
     assert code == 0 and "greedy" in capsys.readouterr().out
     assert main(["report", str(run)]) == 0
     assert sorted(path.name for path in (run / "plots").iterdir()) == ["distillation.png", "fig9_greedy_vs_random.png"]
+    # the agent node acts on it as on any run: the student's network, the teacher's world and spacing
+    policy, acting, source = load_policy_and_config(str(run / CHECKPOINT_NAME), "fast", EpsilonSchedule(), 0, "cpu")
+    assert (acting.social, acting.num_emotion_classes, acting.frame_interval_s) == (True, 4, 1.0)
+    assert all(torch.equal(a, b) for a, b in zip(policy.network.state_dict().values(), student.state_dict().values(),
+                                                 strict=True))
 
 
 def test_distill_refuses_a_teacher_trained_in_the_students_style(tmp_path: Path, capsys) -> None:
