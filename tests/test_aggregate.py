@@ -277,6 +277,27 @@ def test_configs_read_as_training_reads_them_group_together(tmp_path: Path) -> N
     assert groups[1]["seeds"] == [1, 2]
 
 
+def test_distilled_runs_group_by_teacher_style_and_distill_settings_not_teacher_file(tmp_path: Path) -> None:
+    """Each student seed has its own teacher file, which does not split them; ``distill`` settings do, and
+    only for distilled runs: a trained run records the section without using it."""
+    trained = [make_run(tmp_path, "t0", 0, 1.0), make_run(tmp_path, "t1", 1, 2.0, distill__update_every=7)]
+    old = yaml.safe_load((trained[0] / "config.yaml").read_text())
+    del old["distill"]  # a run from before the section existed
+    (tmp_path / "t2").mkdir()
+    (tmp_path / "t2" / "config.yaml").write_text(yaml.safe_dump({**old, "seed": 2}))
+    (tmp_path / "t2" / "metrics.json").write_text((trained[0] / "metrics.json").read_text())
+
+    def student(name: str, seed: int, every: int) -> Path:
+        teacher = {"checkpoint": f"/teachers/{seed}/checkpoint.pt", "sha256": f"{seed:064d}", "camera_style": "flat"}
+        return make_run(tmp_path, name, seed, 5.0 + seed, teacher=teacher, distill__update_every=every)
+
+    students = [student("s0", 0, 2), student("s1", 1, 2), student("q0", 0, 4)]
+    groups = aggregate([*trained, tmp_path / "t2", *students], reps=100)["groups"]
+    assert [(g["n"], g["seeds"]) for g in groups] == [(3, [0, 1, 2]), (2, [0, 1]), (1, [0])]
+    assert [g["differs"].get("distill.update_every", "unset") for g in groups] == ["unset", 2, 4]
+    assert [g["differs"].get("teacher.camera_style", "unset") for g in groups] == ["unset", "flat", "flat"]
+
+
 def _classes(no_face: dict, positive: dict, hs_reward: float | None) -> dict:
     """by_emotion as evaluate writes it, two of the four classes used."""
     empty = {"actions": dict.fromkeys(("wait", "look", "wave", "handshake"), 0), "mean_reward": {}}

@@ -102,17 +102,23 @@ def _read_returns(path: Path, run: Path) -> np.ndarray:
 
 def _resolved(config: dict[str, Any], run: Path) -> dict[str, Any]:
     """The config with every section as training read it (defaults filled in, the world it was trained
-    in), so runs that spell one configuration differently, e.g. from before a field existed, group together."""
+    in), so runs that spell one configuration differently, e.g. from before a field existed, group together.
+    The ``distill`` section counts only for a distilled run (one with a ``teacher``): any other run records
+    it without using it."""
     try:
         read = TrainConfig.from_dict(config)
     except ConfigError as error:
         raise AggregateError(f"{run}: {CONFIG_NAME} is not a usable training config: {error}") from error
     sections = {"env": read.env.to_dict(), "rewards": asdict(read.rewards), "learner": asdict(read.learner),
                 "replay": asdict(read.replay), "updates": asdict(read.updates), "exploration": asdict(read.exploration),
-                "evaluation": asdict(read.evaluation), "offline": asdict(read.offline),
-                "distill": asdict(read.distill)}
-    return {**config, **sections, "preset": read.preset, "social": read.social, "episodes": read.episodes,
-            "checkpoint_every": read.checkpoint_every}
+                "evaluation": asdict(read.evaluation), "offline": asdict(read.offline)}
+    resolved = {**config, **sections, "preset": read.preset, "social": read.social, "episodes": read.episodes,
+                "checkpoint_every": read.checkpoint_every}
+    if "teacher" in config:
+        resolved["distill"] = asdict(read.distill)
+    else:
+        resolved.pop("distill", None)
+    return resolved
 
 
 def _read_evaluation(run: Path, name: str, given: Path, command: str) -> dict[str, Any]:
