@@ -296,6 +296,9 @@ def test_distilled_runs_group_by_teacher_style_and_distill_settings_not_teacher_
     assert [(g["n"], g["seeds"]) for g in groups] == [(3, [0, 1, 2]), (2, [0, 1]), (1, [0])]
     assert [g["differs"].get("distill.update_every", "unset") for g in groups] == ["unset", 2, 4]
     assert [g["differs"].get("teacher.camera_style", "unset") for g in groups] == ["unset", "flat", "flat"]
+    assert [g["label"] for g in groups] == ["fast distill=unset teacher=unset",
+                                            "fast distill.update_every=2 teacher.camera_style=flat",
+                                            "fast distill.update_every=4 teacher.camera_style=flat"]
 
 
 def _classes(no_face: dict, positive: dict, hs_reward: float | None) -> dict:

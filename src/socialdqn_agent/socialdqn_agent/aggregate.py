@@ -206,9 +206,32 @@ def group_runs(runs: list[Run]) -> list[Group]:
     groups = []
     for members, flat in zip(by_identity.values(), settings, strict=True):
         differs = {k: flat.get(k, "unset") for k in differing}
-        label = " ".join([str(flat.get("preset", "custom")), *(f"{k}={v}" for k, v in differs.items())])
-        groups.append(Group(label, members, differs))
+        groups.append(Group(_label(str(flat.get("preset", "custom")), flat, differing, settings), members, differs))
     return groups
+
+
+def _label(preset: str, flat: dict[str, Any], differing: list[str], settings: list[dict[str, Any]]) -> str:
+    """The preset and what sets the group apart, short: a section the group lacks (e.g. a trained run's
+    ``teacher``) once as ``section=unset``; of a section it has, the keys whose values differ among the groups
+    that have them, or else its first differing key, so that having the section shows."""
+    parts, shown_sections = [], set()
+    for key in differing:
+        section = key.split(".", 1)[0]
+        if key not in flat:
+            if section not in shown_sections:
+                parts.append(f"{section}=unset")
+                shown_sections.add(section)
+            continue
+        present = {json.dumps(s[key], default=str) for s in settings if key in s}
+        if len(present) > 1:
+            parts.append(f"{key}={flat[key]}")
+            shown_sections.add(section)
+    for key in differing:  # a section only some groups have, none of whose values differ among them
+        section = key.split(".", 1)[0]
+        if key in flat and section not in shown_sections:
+            parts.append(f"{key}={flat[key]}")
+            shown_sections.add(section)
+    return " ".join([preset, *parts])
 
 
 def _bootstrap(scores: np.ndarray, func: Callable[[np.ndarray], np.ndarray], reps: int,
