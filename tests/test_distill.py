@@ -155,6 +155,8 @@ def test_a_distil_run_is_an_ordinary_run_folder(tmp_path: Path, capsys) -> None:
     teacher, _ = network_from_checkpoint(load_checkpoint(folder))
     assert any(not torch.equal(a, b) for a, b in zip(student.state_dict().values(), teacher.state_dict().values(),
                                                      strict=True))
+    assert main(["train", "--resume", str(run), "--no-progress"]) == 2
+    assert "was not written by socialdqn train" in capsys.readouterr().err
     code = main(["evaluate", str(run), "--runs", "1", "--steps", "3", "--policy", "greedy", "--no-progress"])
     assert code == 0 and "greedy" in capsys.readouterr().out
     assert main(["report", str(run)]) == 0

@@ -103,6 +103,9 @@ class Trainer:
 
     def restore(self) -> None:
         data = load_checkpoint(self.run_dir / CHECKPOINT_NAME, str(self.learner.device))
+        if "episode" not in data.get("train_state", {}):  # train-offline and distill write no episodes
+            raise CheckpointError(f"cannot resume {self.run_dir}: its checkpoint was not written by socialdqn train "
+                                  "(an offline or distilled run starts again instead)")
         self.learner.load_state_dict(data["learner"])
         state = data["train_state"]
         self.episode, self.global_step = int(state["episode"]), int(state["global_step"])
