@@ -287,15 +287,20 @@ def test_distilled_runs_group_by_teacher_style_and_distill_settings_not_teacher_
     (tmp_path / "t2" / "config.yaml").write_text(yaml.safe_dump({**old, "seed": 2}))
     (tmp_path / "t2" / "metrics.json").write_text((trained[0] / "metrics.json").read_text())
 
+    def teacher_of(seed: int) -> dict[str, str]:
+        return {"checkpoint": f"/teachers/{seed}/checkpoint.pt", "sha256": f"{seed:064d}", "camera_style": "flat"}
+
     def student(name: str, seed: int, every: int) -> Path:
-        teacher = {"checkpoint": f"/teachers/{seed}/checkpoint.pt", "sha256": f"{seed:064d}", "camera_style": "flat"}
-        return make_run(tmp_path, name, seed, 5.0 + seed, teacher=teacher, distill__update_every=every)
+        return make_run(tmp_path, name, seed, 5.0 + seed, teacher=teacher_of(seed), distill__update_every=every)
 
     students = [student("s0", 0, 2), student("s1", 1, 2), student("q0", 0, 4)]
     groups = aggregate([*trained, tmp_path / "t2", *students], reps=100)["groups"]
     assert [(g["n"], g["seeds"]) for g in groups] == [(3, [0, 1, 2]), (2, [0, 1]), (1, [0])]
     assert [g["differs"].get("distill.update_every", "unset") for g in groups] == ["unset", 2, 4]
     assert [g["differs"].get("teacher.camera_style", "unset") for g in groups] == ["unset", "flat", "flat"]
+    with pytest.raises(AggregateError, match="same teacher"):  # two students of teacher 0 are not two seeds
+        aggregate([*students, make_run(tmp_path, "s9", 9, 1.0, teacher={**teacher_of(0)}, distill__update_every=2)],
+                  reps=100)
     assert [g["label"] for g in groups] == ["fast distill=unset teacher=unset",
                                             "fast distill.update_every=2 teacher.camera_style=flat",
                                             "fast distill.update_every=4 teacher.camera_style=flat"]

@@ -52,16 +52,18 @@ def frames_of(env: SocialEnv, seed: int, actions: list[int], second: bool = Fals
     return seen
 
 
-def test_the_paired_env_shows_each_style_exactly_as_a_plain_env_of_that_style_would() -> None:
-    config = SimConfig(camera_style="randomized", max_steps=5)  # resets inside the played actions
-    paired = frames_of(PairedEnv(config, "flat"), 3, ACTIONS_PLAYED)
-    second = frames_of(PairedEnv(config, "flat"), 3, ACTIONS_PLAYED, second=True)
-    randomized = frames_of(SocialEnv(config), 3, ACTIONS_PLAYED)
-    flat = frames_of(SocialEnv(replace(config, camera_style="flat")), 3, ACTIONS_PLAYED)
-    assert len(paired) == len(flat) == len(ACTIONS_PLAYED) + 1
-    for step, (a, b, c, d) in enumerate(zip(paired, randomized, second, flat, strict=True)):
+@pytest.mark.parametrize(("own", "second_style"), [("randomized", "flat"), ("flat", "randomized")])
+def test_the_paired_env_shows_each_style_exactly_as_a_plain_env_of_that_style_would(own: str,
+                                                                                    second_style: str) -> None:
+    config = SimConfig(camera_style=own, max_steps=5)  # resets inside the played actions
+    paired = frames_of(PairedEnv(config, second_style), 3, ACTIONS_PLAYED)
+    second = frames_of(PairedEnv(config, second_style), 3, ACTIONS_PLAYED, second=True)
+    plain = frames_of(SocialEnv(config), 3, ACTIONS_PLAYED)
+    plain_second = frames_of(SocialEnv(replace(config, camera_style=second_style)), 3, ACTIONS_PLAYED)
+    assert len(paired) == len(plain_second) == len(ACTIONS_PLAYED) + 1
+    for step, (a, b, c, d) in enumerate(zip(paired, plain, second, plain_second, strict=True)):
         assert np.array_equal(a, b), step
-        assert np.array_equal(c, d), step
+        assert np.array_equal(c, d), step  # a randomized second style is seeded as its own env would be
     assert any(not np.array_equal(a, c) for a, c in zip(paired, second, strict=True))  # two pictures, not one
 
 
@@ -110,6 +112,12 @@ def test_the_student_keeps_the_teachers_world_in_its_own_style_and_records_the_t
         student_config(teacher, "heldout")
     with pytest.raises(ConfigError, match="min_size"):
         student_config(teacher, "randomized", ["distill.min_size=20", "distill.capacity=10"])
+    assert student_config(teacher).env.camera_style == "randomized"  # the default student style
+    for change in ("env.num_emotion_classes=8", "social=false", "env.frames_per_state=4"):
+        with pytest.raises(ConfigError, match="copy of the teacher's network"):
+            student_config(teacher, "randomized", [change])
+    with pytest.raises(ConfigError, match="--style"):
+        student_config(teacher, "randomized", ["env.camera_style=flat"])
 
 
 def test_an_update_moves_the_student_towards_the_teachers_q_values() -> None:

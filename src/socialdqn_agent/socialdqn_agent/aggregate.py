@@ -200,6 +200,14 @@ def group_runs(runs: list[Run]) -> list[Group]:
                 raise AggregateError(f"{run.path}: same config and seed {run.seed} as {seen[run.seed].path}; "
                                      "a group's runs must be distinct seeds")
             seen[run.seed] = run
+        teachers: dict[str, Run] = {}
+        for run in members:  # students of one teacher are not independent seeds of the configuration
+            teacher = (run.config.get("teacher") or {}).get("sha256")
+            if teacher in teachers:
+                raise AggregateError(f"{run.path}: the same teacher (sha256 {teacher}) as {teachers[teacher].path}; "
+                                     "a group's distilled runs must have distinct teachers")
+            if teacher is not None:
+                teachers[teacher] = run
     settings = [flatten(members[0].config) for members in by_identity.values()]
     keys = sorted({k for s in settings for k in s} - {*IGNORED_KEYS, "preset"})
     differing = [k for k in keys if len({json.dumps(s.get(k, "unset"), default=str) for s in settings}) > 1]

@@ -257,8 +257,8 @@ def parser() -> argparse.ArgumentParser:
 
     student = sub.add_parser("distill", help="teach a trained run's Q-values to a student in another camera style")
     student.add_argument("--teacher", required=True, metavar="RUN", help="trained run folder or checkpoint file")
-    student.add_argument("--style", default="randomized", choices=_camera_styles(training=True),
-                         help="the student's camera style (default randomized)")
+    student.add_argument("--style", choices=_camera_styles(training=True),
+                         help="the student's camera style (default: the randomized style)")
     student.add_argument("--steps", type=_positive, help="default: the config's distill.steps")
     student.add_argument("--seed", type=int, help="default: the teacher's")
     student.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",

@@ -20,6 +20,7 @@ from __future__ import annotations
 import copy
 import csv
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -70,15 +71,24 @@ def load_teacher(run_or_checkpoint: str | Path, device: str = "cpu") -> Teacher:
     return Teacher(network, config, {**record, "camera_style": config.env.camera_style})
 
 
-def student_config(teacher: Teacher, style: str = DEFAULT_STUDENT_STYLE, overrides: list[str] | None = None,
+def _network_input(config: TrainConfig) -> tuple[bool, int, int, int]:
+    env = config.env
+    return config.social, env.num_emotion_classes, env.frames_per_state, env.frame_size
+
+
+def student_config(teacher: Teacher, style: str | None = None, overrides: list[str] | None = None,
                    seed: int | None = None) -> TrainConfig:
-    """The teacher's config (its world, rewards, network and evaluation) with the student's camera style,
-    ``section.key=value`` overrides (e.g. ``distill.steps=20000``) and seed; refused if the style is the
-    teacher's, where there is nothing to distil."""
+    """The teacher's config (its world, rewards, network and evaluation) with the student's camera style
+    (default randomized), ``section.key=value`` overrides (e.g. ``distill.steps=20000``) and seed; refused if
+    the style is the teacher's, where there is nothing to distil, or an override changes the network's input
+    (the student is a copy of the teacher's network) or names the style (``--style`` does)."""
+    style = style or DEFAULT_STUDENT_STYLE
     data = copy.deepcopy(teacher.config.raw)
     for key in ("git_commit", "bags", "init", "teacher"):
         data.pop(key, None)
     for assignment in overrides or []:
+        if assignment.split("=", 1)[0].strip() == "env.camera_style":
+            raise ConfigError("the student's camera style is --style, not --set env.camera_style")
         apply_override(data, assignment)
     data["env"]["camera_style"] = style
     if seed is not None:
@@ -87,6 +97,10 @@ def student_config(teacher: Teacher, style: str = DEFAULT_STUDENT_STYLE, overrid
     config = TrainConfig.from_dict(data)  # refuses the held-out style, as for any training
     if style == teacher.record["camera_style"]:
         raise ConfigError(f"the student's style {style!r} is the teacher's: distil into another style")
+    if _network_input(config) != _network_input(teacher.config):
+        raise ConfigError("the student is a copy of the teacher's network: social, env.num_emotion_classes, "
+                          f"env.frames_per_state and env.frame_size must stay {_network_input(teacher.config)}, "
+                          f"not {_network_input(config)}")
     return config
 
 
@@ -180,10 +194,12 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
     losses: list[float] = []
     agreed: list[bool] = []
     episodes = 0
-    with open(run_dir / DISTILL_LOG, "w", newline="") as handle:
+    with ExitStack() as stack:
+        handle = stack.enter_context(open(run_dir / DISTILL_LOG, "w", newline=""))
         writer = csv.DictWriter(handle, fieldnames=DISTILL_FIELDS)
         writer.writeheader()
-        bar = tqdm(total=settings.steps, disable=not progress, unit="step", desc="distill", dynamic_ncols=True)
+        bar = stack.enter_context(tqdm(total=settings.steps, disable=not progress, unit="step", desc="distill",
+                                       dynamic_ncols=True))
         for step in range(1, settings.steps + 1):
             student_q = distiller.student_q(obs["frames"], obs["emotion"])
             agreed.append(int(np.argmax(student_q)) == int(np.argmax(teacher_q)))
@@ -207,5 +223,4 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
                 save(step, row["agreement"])
                 losses.clear()
                 agreed.clear()
-        bar.close()
     return run_dir / CHECKPOINT_NAME

@@ -148,9 +148,11 @@ def plot_distill(rows, out: Path) -> Path:
     """Distillation: the student's loss against the teacher's Q-values, and how often their actions agree."""
     fig, ax_loss = plt.subplots(figsize=(7, 3.6))
     steps = [int(r["steps"]) for r in rows]
-    taught = [(s, float(r["loss"])) for s, r in zip(steps, rows, strict=True) if r["loss"]]
+    taught = [(s, float(r["loss"])) for s, r in zip(steps, rows, strict=True) if r["loss"] and float(r["loss"]) > 0]
     lines = ax_loss.plot([s for s, _ in taught], [v for _, v in taught], color="tab:blue", label="loss (MSE of Q)")
-    ax_loss.set(xlabel="environment steps", ylabel="loss", yscale="log", title="distillation into another style")
+    ax_loss.set(xlabel="environment steps", ylabel="loss", title="distillation into another style")
+    if taught:  # a log axis needs positive values; before the first update there are none
+        ax_loss.set_yscale("log")
     ax_agree = ax_loss.twinx()
     lines += ax_agree.plot(steps, [float(r["agreement"]) for r in rows], color="tab:green",
                            label="student's greedy action = teacher's")
