@@ -200,3 +200,68 @@ def test_distillation_never_imports_the_held_out_style(tmp_path: Path) -> None:
     code, modules = done.stdout.splitlines()[-1].split(" ", 1)
     assert code == "0" and "'sim_human.paired'" in modules and "'sim_human.randomized'" in modules
     assert "sim_human.heldout" not in modules
+
+
+class Killed(Exception):
+    """Stands in for the process being killed mid-run."""
+
+
+def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, capsys, monkeypatch) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    runs = tmp_path / "runs"
+    small = ["distill.capacity=40", "distill.min_size=10", "distill.log_every=10", "distill.update_every=2",
+             "learner.batch_size=4"]
+    step = PairedEnv.step
+    calls = {"n": 0}
+
+    def dies_at_step_25(self, action):
+        calls["n"] += 1
+        if calls["n"] == 25:
+            raise Killed
+        return step(self, action)
+
+    monkeypatch.setattr(PairedEnv, "step", dies_at_step_25)
+    with pytest.raises(Killed):
+        main(["distill", "--teacher", str(folder), "--steps", "30", "--runs-dir", str(runs), "--no-progress",
+              *(f"--set={item}" for item in small)])
+    run = (runs / "latest").resolve()
+    killed = load_checkpoint(run)["train_state"]
+    # the checkpoint of step 20: states from step 0 on, updates every 2nd step once 10 are held: steps 10, ..., 20
+    assert (killed["steps"], killed["updates"]) == (20, 6)
+    with open(run / DISTILL_LOG, "a", newline="") as handle:  # a row written after it, as a kill can leave
+        handle.write("24,7,0.1,0.5,1,25,1.0\n")
+    monkeypatch.setattr(PairedEnv, "step", step)
+    capsys.readouterr()
+    assert main(["distill", "--resume", str(runs / "latest"), "--steps", "40"]) == 2
+    assert "own config" in capsys.readouterr().err
+    assert main(["distill", "--resume", str(runs / "latest"), "--no-progress"]) == 0
+    assert "at step 20 of 30" in capsys.readouterr().out
+    with open(run / DISTILL_LOG, newline="") as handle:
+        rows = [(int(r["steps"]), int(r["updates"]), int(r["states"])) for r in csv.DictReader(handle)]
+    # states are collected anew from step 20: 10 held again at step 29, so one more update (step 30)
+    assert rows == [(10, 1, 11), (20, 6, 21), (30, 7, 11)]
+    data = load_checkpoint(run)
+    assert (data["train_state"]["steps"], data["train_state"]["updates"]) == (30, 7)
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "has finished (30 of 30 steps)" in capsys.readouterr().err
+
+
+def test_a_distillation_whose_teacher_changed_is_not_resumed(tmp_path: Path, capsys) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    runs = tmp_path / "runs"
+    assert main(["distill", "--teacher", str(folder), "--steps", "12", "--runs-dir", str(runs), "--no-progress",
+                 *(f"--set={item}" for item in SMALL)]) == 0
+    run = (runs / "latest").resolve()
+    config = yaml.safe_load((run / CONFIG_NAME).read_text())
+    config["distill"]["steps"] = 20  # as if killed before the end
+    (run / CONFIG_NAME).write_text(yaml.safe_dump(config))
+    data = load_checkpoint(folder)
+    data["model"] = {key: value + 1 for key, value in data["model"].items()}
+    torch.save(data, folder / CHECKPOINT_NAME)
+    capsys.readouterr()
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "changed since" in capsys.readouterr().err
+    trained = tmp_path / "trained"
+    teacher_run(trained)
+    assert main(["distill", "--resume", str(trained), "--no-progress"]) == 2
+    assert "did not write it" in capsys.readouterr().err

@@ -117,9 +117,21 @@ def _train_offline(args: argparse.Namespace) -> int:
 
 
 def _distill(args: argparse.Namespace) -> int:
-    from socialdqn_agent.distill import distill, load_teacher, student_config
-    from socialdqn_agent.runs import new_run_dir
+    from socialdqn_agent.distill import distill, load_teacher, resume_distillation, student_config
+    from socialdqn_agent.runs import link_latest, new_run_dir
 
+    if args.resume:
+        if args.style or args.steps is not None or args.seed is not None or args.set:
+            raise ConfigError("--resume continues a distillation with its own config: no --style, --steps, --seed "
+                              "or --set")
+        run_dir = Path(args.resume).resolve()
+        teacher, config, saved = resume_distillation(run_dir)
+        link_latest(run_dir)
+        print(f"resuming {run_dir} at step {saved['train_state']['steps']} of {config.distill.steps}; "
+              "its labelled states are collected anew")
+        checkpoint = distill(teacher, config, run_dir, progress=not args.no_progress, resume=saved)
+        print(f"checkpoint: {checkpoint}")
+        return 0
     teacher = load_teacher(args.teacher)
     overrides = [*args.set, *([f"distill.steps={args.steps}"] if args.steps is not None else [])]
     config = student_config(teacher, args.style, overrides, args.seed)  # refused before a run folder exists
@@ -256,7 +268,10 @@ def parser() -> argparse.ArgumentParser:
     offline.set_defaults(func=_train_offline)
 
     student = sub.add_parser("distill", help="teach a trained run's Q-values to a student in another camera style")
-    student.add_argument("--teacher", required=True, metavar="RUN", help="trained run folder or checkpoint file")
+    source = student.add_mutually_exclusive_group(required=True)
+    source.add_argument("--teacher", metavar="RUN", help="trained run folder or checkpoint file")
+    source.add_argument("--resume", metavar="RUN", help="continue a killed distillation from its last checkpoint, "
+                        "with its own config and teacher")
     student.add_argument("--style", choices=_camera_styles(training=True),
                          help="the student's camera style (default: the randomized style)")
     student.add_argument("--steps", type=_positive, help="default: the config's distill.steps")

@@ -13,6 +13,12 @@ and ``learner.precision`` bf16. The student starts from the teacher's weights an
 The run folder has the shape of ``socialdqn train``'s (config.yaml, checkpoint.pt; the log is
 ``distill_log.csv``), so ``socialdqn evaluate``, ``aggregate`` and the agent node read it as they read
 any run. The teacher's path, sha256 and style are recorded as ``teacher`` in config.yaml.
+
+A killed distillation resumes (:func:`resume_distillation`) from its last checkpoint, written every
+``distill.log_every`` steps: the student, its optimizer, the counts and the random streams. The labelled
+states (about 2.5 GB) and the episode in progress are not saved: a resumed student starts a new episode
+and collects ``distill.min_size`` states again before its next update, so it is not bit for bit the
+student an uninterrupted run would give.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
+import yaml
 from sim_human.paired import PairedEnv
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.files import atomic_write_text
@@ -35,6 +42,7 @@ from socialdqn_common.files import atomic_write_text
 from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
     CheckpointError,
+    load_checkpoint,
     load_recorded,
     network_from_checkpoint,
     network_meta,
@@ -162,19 +170,65 @@ class Distiller:
         return loss.item()
 
 
-def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool = True) -> Path:
-    """Teach the student for ``config.distill.steps`` steps; returns the checkpoint's path."""
+def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, Any]]:
+    """The teacher, config and saved state of a killed distillation in ``run_dir``; refused with a clear
+    error if it is not a distillation that can go on: finished, from before resuming existed, or its
+    teacher's file changed since (the student would learn another teacher's values)."""
+    data = load_checkpoint(run_dir / CHECKPOINT_NAME)
+    state = data.get("train_state", {})
+    if not state.get("distilled"):
+        raise CheckpointError(f"cannot resume {run_dir} as a distillation: socialdqn distill did not write it")
+    if "optimizer" not in data:
+        raise CheckpointError(f"cannot resume {run_dir}: its checkpoint is from before distillations could "
+                              "resume; distil again")
+    config = TrainConfig.from_dict(yaml.safe_load((run_dir / CONFIG_NAME).read_text()))
+    if int(state["steps"]) >= config.distill.steps:
+        raise CheckpointError(f"{run_dir} has finished ({state['steps']} of {config.distill.steps} steps)")
+    recorded = config.raw["teacher"]
+    teacher = load_teacher(recorded["checkpoint"])
+    if teacher.record["sha256"] != recorded["sha256"]:
+        raise CheckpointError(f"cannot resume {run_dir}: its teacher {recorded['checkpoint']} changed since "
+                              f"(sha256 {teacher.record['sha256']}, recorded {recorded['sha256']})")
+    return teacher, config, data
+
+
+def _truncate_log(path: Path, steps: int) -> None:
+    """Drop the log rows a killed run wrote after its last checkpoint."""
+    with open(path, newline="") as handle:
+        kept = [row for row in csv.DictReader(handle) if int(row["steps"]) <= steps]
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=DISTILL_FIELDS)
+        writer.writeheader()
+        writer.writerows(kept)
+
+
+def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool = True,
+            resume: dict[str, Any] | None = None) -> Path:
+    """Teach the student for ``config.distill.steps`` steps, or the rest of them from ``resume`` (the
+    checkpoint :func:`resume_distillation` read); returns the checkpoint's path."""
     from tqdm import tqdm
 
     seed_everything(config.seed)
-    config.raw["git_commit"] = git_commit()
-    atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
+    if resume is None:
+        config.raw["git_commit"] = git_commit()
+        atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
     settings, num_emotions = config.distill, config.env.num_emotion_classes
     env = PairedEnv(config.env, teacher.config.env.camera_style, rewards=config.rewards)
     distiller = Distiller(teacher, config, config.torch_device())
     states = LabelledStates(settings.capacity, env.observation_space["frames"].shape, num_emotions, config.seed)
     rng = np.random.default_rng(config.seed)
-    started = time.perf_counter()
+    done, episodes, env_seed, wall_before = 0, 0, config.seed, 0.0
+    if resume is not None:
+        saved = resume["train_state"]
+        distiller.student.load_state_dict(resume["model"])
+        distiller.optimizer.load_state_dict(resume["optimizer"])
+        distiller.updates, done, episodes = int(saved["updates"]), int(saved["steps"]), int(saved["episodes"])
+        wall_before = float(saved["wall_s"])
+        rng.bit_generator.state, states.rng.bit_generator.state = saved["explore_rng"], saved["states_rng"]
+        torch.set_rng_state(saved["torch_rng"])
+        env_seed = int(np.random.SeedSequence([config.seed, done]).generate_state(1)[0])  # a new episode
+        _truncate_log(run_dir / DISTILL_LOG, done)
+    started = time.perf_counter() - wall_before
 
     def label(obs: dict[str, np.ndarray]) -> np.ndarray:
         q = distiller.teacher_q(env.second_frames(), obs["emotion"])
@@ -184,23 +238,27 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
     def save(steps: int, agreement: float | None) -> None:
         save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=distiller.student.state_dict(),
                         meta=network_meta(config.social, num_emotions),
+                        optimizer=distiller.optimizer.state_dict(),
                         train_state={"distilled": True, "steps": steps, "updates": distiller.updates,
-                                     "agreement": agreement, "wall_s": time.perf_counter() - started,
-                                     "teacher": teacher.record},
+                                     "episodes": episodes, "agreement": agreement,
+                                     "wall_s": time.perf_counter() - started, "teacher": teacher.record,
+                                     "explore_rng": rng.bit_generator.state,
+                                     "states_rng": states.rng.bit_generator.state,
+                                     "torch_rng": torch.get_rng_state()},
                         config=config.raw)
 
-    obs, _ = env.reset(seed=config.seed)
+    obs, _ = env.reset(seed=env_seed)
     teacher_q = label(obs)
     losses: list[float] = []
     agreed: list[bool] = []
-    episodes = 0
     with ExitStack() as stack:
-        handle = stack.enter_context(open(run_dir / DISTILL_LOG, "w", newline=""))
+        handle = stack.enter_context(open(run_dir / DISTILL_LOG, "a" if resume else "w", newline=""))
         writer = csv.DictWriter(handle, fieldnames=DISTILL_FIELDS)
-        writer.writeheader()
-        bar = stack.enter_context(tqdm(total=settings.steps, disable=not progress, unit="step", desc="distill",
-                                       dynamic_ncols=True))
-        for step in range(1, settings.steps + 1):
+        if resume is None:
+            writer.writeheader()
+        bar = stack.enter_context(tqdm(total=settings.steps, initial=done, disable=not progress, unit="step",
+                                       desc="distill", dynamic_ncols=True))
+        for step in range(done + 1, settings.steps + 1):
             student_q = distiller.student_q(obs["frames"], obs["emotion"])
             agreed.append(int(np.argmax(student_q)) == int(np.argmax(teacher_q)))
             action = explore(rng, settings.epsilon)
