@@ -232,16 +232,34 @@ def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, 
         handle.write("24,7,0.1,0.5,1,25,1.0\n")
     monkeypatch.setattr(PairedEnv, "step", step)
     capsys.readouterr()
-    assert main(["distill", "--resume", str(runs / "latest"), "--steps", "40"]) == 2
-    assert "own config" in capsys.readouterr().err
+    for extra in (["--steps", "40"], ["--seed", "3"], ["--set", "distill.lr=1e-3"], ["--runs-dir", str(runs)]):
+        assert main(["distill", "--resume", str(runs / "latest"), *extra]) == 2
+        assert "own config" in capsys.readouterr().err
+    update = Distiller.update
+    first_update: list[dict[str, torch.Tensor]] = []
+
+    def records_the_student(self, *batch):
+        if not first_update:
+            first_update.append({key: value.clone() for key, value in self.student.state_dict().items()})
+        return update(self, *batch)
+
+    monkeypatch.setattr(Distiller, "update", records_the_student)
+    killed_model = load_checkpoint(run)["model"]
     assert main(["distill", "--resume", str(runs / "latest"), "--no-progress"]) == 0
     assert "at step 20 of 30" in capsys.readouterr().out
+    # the resumed student is the killed one, not a fresh copy of the teacher
+    assert all(torch.equal(first_update[0][key], value) for key, value in killed_model.items())
     with open(run / DISTILL_LOG, newline="") as handle:
-        rows = [(int(r["steps"]), int(r["updates"]), int(r["states"])) for r in csv.DictReader(handle)]
+        logged = list(csv.DictReader(handle))
+    rows = [(int(r["steps"]), int(r["updates"]), int(r["states"])) for r in logged]
     # states are collected anew from step 20: 10 held again at step 29, so one more update (step 30)
     assert rows == [(10, 1, 11), (20, 6, 21), (30, 7, 11)]
+    assert float(logged[2]["wall_s"]) >= float(logged[1]["wall_s"])  # the wall time goes on from the checkpoint
+    assert int(logged[2]["episodes"]) >= int(logged[1]["episodes"])
     data = load_checkpoint(run)
     assert (data["train_state"]["steps"], data["train_state"]["updates"]) == (30, 7)
+    assert int(data["optimizer"]["state"][0]["step"]) == 7  # Adam's own count went on too
+    assert [entry["steps"] for entry in data["train_state"]["resumed"]] == [20]
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "has finished (30 of 30 steps)" in capsys.readouterr().err
 
@@ -265,3 +283,11 @@ def test_a_distillation_whose_teacher_changed_is_not_resumed(tmp_path: Path, cap
     teacher_run(trained)
     assert main(["distill", "--resume", str(trained), "--no-progress"]) == 2
     assert "did not write it" in capsys.readouterr().err
+    student = load_checkpoint(run)
+    del student["optimizer"]  # as distill wrote it before it could resume
+    torch.save(student, run / CHECKPOINT_NAME)
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "from before distillations could resume" in capsys.readouterr().err
+    (run / CHECKPOINT_NAME).unlink()  # killed before its first checkpoint
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "before its first checkpoint" in capsys.readouterr().err

@@ -121,9 +121,9 @@ def _distill(args: argparse.Namespace) -> int:
     from socialdqn_agent.runs import link_latest, new_run_dir
 
     if args.resume:
-        if args.style or args.steps is not None or args.seed is not None or args.set:
-            raise ConfigError("--resume continues a distillation with its own config: no --style, --steps, --seed "
-                              "or --set")
+        if args.style or args.steps is not None or args.seed is not None or args.set or args.runs_dir:
+            raise ConfigError("--resume continues a distillation in its own folder with its own config: no "
+                              "--style, --steps, --seed, --set or --runs-dir")
         run_dir = Path(args.resume).resolve()
         teacher, config, saved = resume_distillation(run_dir)
         link_latest(run_dir)
@@ -135,7 +135,7 @@ def _distill(args: argparse.Namespace) -> int:
     teacher = load_teacher(args.teacher)
     overrides = [*args.set, *([f"distill.steps={args.steps}"] if args.steps is not None else [])]
     config = student_config(teacher, args.style, overrides, args.seed)  # refused before a run folder exists
-    run_dir = new_run_dir(args.runs_dir)
+    run_dir = new_run_dir(args.runs_dir or "runs")
     print(f"run folder: {run_dir}")
     print(f"teacher: {teacher.record['checkpoint']} (sha256 {teacher.record['sha256']}), "
           f"{teacher.record['camera_style']} style; student: {config.env.camera_style} style")
@@ -278,7 +278,7 @@ def parser() -> argparse.ArgumentParser:
     student.add_argument("--seed", type=int, help="default: the teacher's")
     student.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                          help="override a value of the teacher's config, e.g. --set distill.lr=5e-5")
-    student.add_argument("--runs-dir", default="runs")
+    student.add_argument("--runs-dir", help="where the run folder goes (default: runs)")
     student.add_argument("--no-progress", action="store_true")
     student.set_defaults(func=_distill)
 

@@ -15,10 +15,11 @@ The run folder has the shape of ``socialdqn train``'s (config.yaml, checkpoint.p
 any run. The teacher's path, sha256 and style are recorded as ``teacher`` in config.yaml.
 
 A killed distillation resumes (:func:`resume_distillation`) from its last checkpoint, written every
-``distill.log_every`` steps: the student, its optimizer, the counts and the random streams. The labelled
-states (about 2.5 GB) and the episode in progress are not saved: a resumed student starts a new episode
-and collects ``distill.min_size`` states again before its next update, so it is not bit for bit the
-student an uninterrupted run would give.
+``distill.log_every`` steps: the student, its optimizer, the counts and the exploration, sampling and
+torch streams (each resume is recorded with its step and commit as ``train_state.resumed``). The
+labelled states (about 2.5 GB) and the episode in progress are not saved: a resumed student starts a
+new episode, from a seed derived from the step, and collects ``distill.min_size`` states again before
+its next update, so it is not bit for bit the student an uninterrupted run would give.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import random_shifts, shift_frames
 from socialdqn_agent.policy import explore, state_q_values
 from socialdqn_agent.presets import ConfigError, apply_override
-from socialdqn_agent.runs import CONFIG_NAME, git_commit
+from socialdqn_agent.runs import CONFIG_NAME, git_commit, truncate_log
 from socialdqn_agent.train import seed_everything
 
 DISTILL_LOG = "distill_log.csv"
@@ -174,6 +175,9 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
     """The teacher, config and saved state of a killed distillation in ``run_dir``; refused with a clear
     error if it is not a distillation that can go on: finished, from before resuming existed, or its
     teacher's file changed since (the student would learn another teacher's values)."""
+    if not (run_dir / CHECKPOINT_NAME).is_file() and (run_dir / DISTILL_LOG).is_file():
+        raise CheckpointError(f"cannot resume {run_dir}: it was killed before its first checkpoint "
+                              "(distill.log_every steps); distil again")
     data = load_checkpoint(run_dir / CHECKPOINT_NAME)
     state = data.get("train_state", {})
     if not state.get("distilled"):
@@ -184,22 +188,14 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
     config = TrainConfig.from_dict(yaml.safe_load((run_dir / CONFIG_NAME).read_text()))
     if int(state["steps"]) >= config.distill.steps:
         raise CheckpointError(f"{run_dir} has finished ({state['steps']} of {config.distill.steps} steps)")
-    recorded = config.raw["teacher"]
+    recorded = config.raw.get("teacher") or state.get("teacher")
+    if not isinstance(recorded, dict) or not {"checkpoint", "sha256"} <= recorded.keys():
+        raise CheckpointError(f"cannot resume {run_dir}: neither its config nor its checkpoint records the teacher")
     teacher = load_teacher(recorded["checkpoint"])
     if teacher.record["sha256"] != recorded["sha256"]:
         raise CheckpointError(f"cannot resume {run_dir}: its teacher {recorded['checkpoint']} changed since "
                               f"(sha256 {teacher.record['sha256']}, recorded {recorded['sha256']})")
     return teacher, config, data
-
-
-def _truncate_log(path: Path, steps: int) -> None:
-    """Drop the log rows a killed run wrote after its last checkpoint."""
-    with open(path, newline="") as handle:
-        kept = [row for row in csv.DictReader(handle) if int(row["steps"]) <= steps]
-    with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=DISTILL_FIELDS)
-        writer.writeheader()
-        writer.writerows(kept)
 
 
 def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool = True,
@@ -217,9 +213,10 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
     distiller = Distiller(teacher, config, config.torch_device())
     states = LabelledStates(settings.capacity, env.observation_space["frames"].shape, num_emotions, config.seed)
     rng = np.random.default_rng(config.seed)
-    done, episodes, env_seed, wall_before = 0, 0, config.seed, 0.0
+    done, episodes, env_seed, wall_before, resumed = 0, 0, config.seed, 0.0, []
     if resume is not None:
         saved = resume["train_state"]
+        resumed = [*saved.get("resumed", []), {"steps": int(saved["steps"]), "git_commit": git_commit()}]
         distiller.student.load_state_dict(resume["model"])
         distiller.optimizer.load_state_dict(resume["optimizer"])
         distiller.updates, done, episodes = int(saved["updates"]), int(saved["steps"]), int(saved["episodes"])
@@ -227,7 +224,7 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
         rng.bit_generator.state, states.rng.bit_generator.state = saved["explore_rng"], saved["states_rng"]
         torch.set_rng_state(saved["torch_rng"])
         env_seed = int(np.random.SeedSequence([config.seed, done]).generate_state(1)[0])  # a new episode
-        _truncate_log(run_dir / DISTILL_LOG, done)
+        truncate_log(run_dir / DISTILL_LOG, DISTILL_FIELDS, "steps", done)
     started = time.perf_counter() - wall_before
 
     def label(obs: dict[str, np.ndarray]) -> np.ndarray:
@@ -244,7 +241,7 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
                                      "wall_s": time.perf_counter() - started, "teacher": teacher.record,
                                      "explore_rng": rng.bit_generator.state,
                                      "states_rng": states.rng.bit_generator.state,
-                                     "torch_rng": torch.get_rng_state()},
+                                     "torch_rng": torch.get_rng_state(), "resumed": resumed},
                         config=config.raw)
 
     obs, _ = env.reset(seed=env_seed)
@@ -252,7 +249,7 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
     losses: list[float] = []
     agreed: list[bool] = []
     with ExitStack() as stack:
-        handle = stack.enter_context(open(run_dir / DISTILL_LOG, "a" if resume else "w", newline=""))
+        handle = stack.enter_context(open(run_dir / DISTILL_LOG, "w" if resume is None else "a", newline=""))
         writer = csv.DictWriter(handle, fieldnames=DISTILL_FIELDS)
         if resume is None:
             writer.writeheader()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import subprocess
@@ -65,3 +67,17 @@ def read_metrics(run_dir: Path, name: str = METRICS_NAME) -> dict[str, Any]:
 
 def write_metrics(run_dir: Path, metrics: dict[str, Any], name: str = METRICS_NAME) -> None:
     atomic_write_text(run_dir / name, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+
+
+def truncate_log(path: Path, fields: list[str], column: str, last: int) -> None:
+    """Drop the rows of a run's CSV log whose ``column`` exceeds ``last``: those a killed run wrote after
+    the checkpoint it resumes from. Rewritten atomically, so a kill during the rewrite loses nothing."""
+    if not path.exists():
+        return
+    with open(path, newline="") as handle:
+        kept = [row for row in csv.DictReader(handle) if int(row[column]) <= last]
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=fields)
+    writer.writeheader()
+    writer.writerows(kept)
+    atomic_write_text(path, text.getvalue())

@@ -33,7 +33,7 @@ from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.metrics import EVENT_KEYS, new_event_counts, record_events
 from socialdqn_agent.replay import ReplayBuffer, ReplayFileError, saved_files
-from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_PATTERN, git_commit, link_latest
+from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, REPLAY_PATTERN, git_commit, link_latest, truncate_log
 
 LOG_FIELDS = ["episode", "steps", "return", "emotion_group", "epsilon", "global_step", "updates", "loss",
               *[f"n_{a}" for a in ACTIONS], *EVENT_KEYS,
@@ -124,7 +124,7 @@ class Trainer:
         except ReplayFileError as error:
             raise CheckpointError(f"cannot resume from {self.run_dir}: {error}") from error
         self._env_seeded = True
-        _truncate_log(self.run_dir / LOG_NAME, self.episode)
+        truncate_log(self.run_dir / LOG_NAME, LOG_FIELDS, "episode", self.episode)
 
     # --- the loop ---
     def _learn(self, times: int, losses: list[float]) -> None:
@@ -196,19 +196,6 @@ class Trainer:
                     self.save()
             bar.close()
         return self.run_dir / CHECKPOINT_NAME
-
-
-def _truncate_log(path: Path, episodes: int) -> None:
-    """Drop log rows written after the checkpoint a resumed run restarts from."""
-    if not path.exists():
-        return
-    with open(path, newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    kept = [row for row in rows if int(row["episode"]) <= episodes]
-    with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=LOG_FIELDS)
-        writer.writeheader()
-        writer.writerows(kept)
 
 
 def start_run(config: TrainConfig, run_dir: Path) -> Trainer:
