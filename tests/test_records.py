@@ -24,7 +24,6 @@ from socialdqn_common.records import (
     RobotCommand,
     StateRecord,
     StepRecord,
-    parse,
     split_ns,
     stamp_ns,
 )
@@ -317,10 +316,3 @@ def test_transition_definition_uses_state_ref() -> None:
     """Transition embeds StateRef by its short name, which is why the order matters."""
     assert "\nStateRef state\n" in definitions()["socialdqn_msgs/msg/Transition"]
 
-
-def test_parse_reports_a_bad_record_instead_of_raising() -> None:
-    """What node callbacks use: a bad record reaches the log callback and the callback gets None."""
-    errors: list[RecordError] = []
-    assert parse(ActionStatus, "not json", errors.append) is None and "not JSON" in str(errors[0])
-    status = ActionStatus(id="b-1", command="wave", state="started", stamp_ns=5)
-    assert parse(ActionStatus, status.to_json(), errors.append) == status and len(errors) == 1

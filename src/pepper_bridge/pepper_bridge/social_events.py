@@ -85,10 +85,6 @@ class SocialEvents:
             if looking:
                 self.gazes.append(self.clock())
 
-    def touched_between(self, start: float, end: float) -> bool:
-        with self.changed:
-            return any(start <= t <= end for t in self.touches)
-
     def gazed_between(self, start: float, end: float) -> bool:
         """Someone looked at the robot at some moment of [start, end] (already looking at start counts)."""
         with self.changed:

@@ -32,7 +32,6 @@ from socialdqn_agent.presets import ConfigError, preset_names
 from socialdqn_agent.runs import METRICS_NAME, read_metrics
 
 MANIFEST = "sweep.yaml"
-GRID_KEYS = ("presets", "seeds", "vary", "set", "episodes")
 
 
 class SweepError(ValueError):

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from functools import cache
 from typing import Any, ClassVar, TypeVar, get_type_hints
@@ -296,16 +295,6 @@ class StepRecord(Record):
         stamps = [self.started_ns, self.finished_ns, *self.state.stamps_ns, *self.next_state.stamps_ns]
         if any(not 0 <= stamp < 2**63 for stamp in stamps):
             raise RecordError("step: stamps must be non-negative nanoseconds below 2^63")
-
-
-def parse(cls: type[R], text: str, on_error: Callable[[RecordError], None]) -> R | None:
-    """``cls.from_json(text)``, or None after handing the reason to ``on_error`` (a node's log): a bad
-    record is reported and skipped, never raised into a callback."""
-    try:
-        return cls.from_json(text)
-    except RecordError as error:
-        on_error(RecordError(capped(str(error))))
-        return None
 
 
 def stamp_ns(sec: int, nanosec: int) -> int:
