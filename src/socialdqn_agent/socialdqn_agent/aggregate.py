@@ -188,26 +188,30 @@ def _identity(run: Run) -> str:
     return json.dumps(settings, sort_keys=True, default=str)
 
 
+def _refuse_repeats(members: list[Run], key: Callable[[Run], Any], message: Callable[[Run, Run], str]) -> None:
+    """Refuse a group in which two runs share ``key`` (None: the run has none to share)."""
+    first: dict[Any, Run] = {}
+    for run in members:
+        value = key(run)
+        if value is None:
+            continue
+        if value in first:
+            raise AggregateError(message(run, first[value]))
+        first[value] = run
+
+
 def group_runs(runs: list[Run]) -> list[Group]:
     """Runs with the same config apart from seed, git commit and device, in order of first appearance."""
     by_identity: dict[str, list[Run]] = {}
     for run in runs:
         by_identity.setdefault(_identity(run), []).append(run)
     for members in by_identity.values():
-        seen: dict[Any, Run] = {}
-        for run in members:
-            if run.seed in seen:
-                raise AggregateError(f"{run.path}: same config and seed {run.seed} as {seen[run.seed].path}; "
-                                     "a group's runs must be distinct seeds")
-            seen[run.seed] = run
-        teachers: dict[str, Run] = {}
-        for run in members:  # students of one teacher are not independent seeds of the configuration
-            teacher = (run.config.get("teacher") or {}).get("sha256")
-            if teacher in teachers:
-                raise AggregateError(f"{run.path}: the same teacher (sha256 {teacher}) as {teachers[teacher].path}; "
-                                     "a group's distilled runs must have distinct teachers")
-            if teacher is not None:
-                teachers[teacher] = run
+        _refuse_repeats(members, lambda run: (run.seed,), lambda run, first: (
+            f"{run.path}: same config and seed {run.seed} as {first.path}; a group's runs must be distinct seeds"))
+        # students of one teacher are not independent seeds of the configuration
+        _refuse_repeats(members, lambda run: (run.config.get("teacher") or {}).get("sha256"), lambda run, first: (
+            f"{run.path}: the same teacher (sha256 {run.config['teacher']['sha256']}) as {first.path}; "
+            "a group's distilled runs must have distinct teachers"))
     settings = [flatten(members[0].config) for members in by_identity.values()]
     keys = sorted({k for s in settings for k in s} - {*IGNORED_KEYS, "preset"})
     differing = [k for k in keys if len({json.dumps(s.get(k, "unset"), default=str) for s in settings}) > 1]
