@@ -30,6 +30,10 @@ def test_a_shift_moves_content_by_exactly_dy_dx_and_repeats_the_edges() -> None:
     assert torch.equal(out[0], torch.stack([down_left, down_left + 50]).to(torch.uint8))
     assert torch.equal(out[1], torch.stack([up_right, up_right + 50]).to(torch.uint8))
     assert torch.equal(shift_frames(frames, torch.zeros(2, 2, dtype=torch.long)), frames)
+    # as far as the frame is wide or farther: every pixel is the edge's
+    far = shift_frames(frames, torch.tensor([[4, 5], [-9, -7]]))
+    assert torch.equal(far[0, 0], torch.zeros(4, 5, dtype=torch.uint8))
+    assert torch.equal(far[1, 1], torch.full((4, 5), 69, dtype=torch.uint8))
 
 
 def test_a_shift_is_drqs_replicate_pad_and_crop() -> None:

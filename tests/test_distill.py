@@ -142,6 +142,46 @@ def test_an_update_moves_the_student_towards_the_teachers_q_values() -> None:
     assert error() < 0.5 * before
 
 
+def test_with_ema_the_saved_student_is_the_moving_average_of_its_weights_and_statistics() -> None:
+    torch.manual_seed(0)
+    config = build_config("fast", ["learner.augment=none", "distill.lr=1e-3", "distill.ema=0.75"])
+    distiller = Distiller(Teacher(build_network(True, 4).eval(), config, {}), config)
+    rng = np.random.default_rng(0)
+    frames = rng.integers(0, 255, (4, 8, 198, 198), dtype=np.uint8)
+    emotion, target = np.eye(4, dtype=np.float32), rng.normal(size=(4, 4)).astype(np.float32)
+    after: list[dict[str, torch.Tensor]] = []
+    for _ in range(2):
+        distiller.update(frames, emotion, target)
+        after.append({key: value.clone() for key, value in distiller.student.state_dict().items()})
+    saved = distiller.saved_network().state_dict()
+    # the average starts at the first update's weights, then moves a quarter of the way to the second's
+    for key in ("features.0.weight", "features.1.running_mean", "classifier.0.bias"):
+        assert not torch.equal(after[0][key], after[1][key])
+        assert torch.allclose(saved[key], 0.75 * after[0][key] + 0.25 * after[1][key], atol=1e-7)
+    assert distiller.saved_network() is not distiller.student
+    plain = Distiller(Teacher(build_network(True, 4).eval(), build_config("fast"), {}), build_config("fast"))
+    assert plain.saved_network() is plain.student
+    with pytest.raises(ValueError, match="ema must be null or a decay"):
+        build_config("fast", ["distill.ema=1.0"])
+
+
+def test_the_average_changes_what_is_saved_and_not_how_the_student_learns(tmp_path: Path) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    saved = {}
+    for ema in ("null", "0.5"):
+        runs = tmp_path / f"runs-{ema}"
+        assert main(["distill", "--teacher", str(folder), "--steps", "12", "--runs-dir", str(runs), "--no-progress",
+                     *(f"--set={item}" for item in [*SMALL, f"distill.ema={ema}"])]) == 0
+        saved[ema] = load_checkpoint(runs / "latest")
+    plain, averaged = saved["null"], saved["0.5"]
+    assert "student" not in plain and plain["train_state"]["averaged"] == 0
+    assert averaged["train_state"]["averaged"] == averaged["train_state"]["updates"] == 5
+    # the student's own weights are those of the run without the average; the checkpoint's network is not
+    assert all(torch.equal(averaged["student"][key], value) for key, value in plain["model"].items())
+    assert any(not torch.equal(averaged["model"][key], value) for key, value in plain["model"].items())
+    assert plain["train_state"]["agreement"] == averaged["train_state"]["agreement"]
+
+
 def test_a_distil_run_is_an_ordinary_run_folder(tmp_path: Path, capsys) -> None:
     folder = teacher_run(tmp_path / "teacher")
     runs = tmp_path / "runs"
@@ -206,11 +246,13 @@ class Killed(Exception):
     """Stands in for the process being killed mid-run."""
 
 
-def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, capsys, monkeypatch) -> None:
+@pytest.mark.parametrize("ema", [None, 0.5])
+def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, capsys, monkeypatch,
+                                                                ema: float | None) -> None:
     folder = teacher_run(tmp_path / "teacher")
     runs = tmp_path / "runs"
     small = ["distill.capacity=40", "distill.min_size=10", "distill.log_every=10", "distill.update_every=2",
-             "learner.batch_size=4"]
+             "learner.batch_size=4", f"distill.ema={'null' if ema is None else ema}"]
     step = PairedEnv.step
     calls = {"n": 0}
 
@@ -241,14 +283,17 @@ def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, 
     def records_the_student(self, *batch):
         if not first_update:
             first_update.append({key: value.clone() for key, value in self.student.state_dict().items()})
+            first_update.append({key: value.clone() for key, value in self.saved_network().state_dict().items()})
         return update(self, *batch)
 
     monkeypatch.setattr(Distiller, "update", records_the_student)
-    killed_model = load_checkpoint(run)["model"]
+    killed_checkpoint = load_checkpoint(run)
     assert main(["distill", "--resume", str(runs / "latest"), "--no-progress"]) == 0
     assert "at step 20 of 30" in capsys.readouterr().out
-    # the resumed student is the killed one, not a fresh copy of the teacher
-    assert all(torch.equal(first_update[0][key], value) for key, value in killed_model.items())
+    # the resumed student is the killed one, not a fresh copy of the teacher, and so is its average
+    killed_student = killed_checkpoint["model" if ema is None else "student"]
+    assert all(torch.equal(first_update[0][key], value) for key, value in killed_student.items())
+    assert all(torch.equal(first_update[1][key], value) for key, value in killed_checkpoint["model"].items())
     with open(run / DISTILL_LOG, newline="") as handle:
         logged = list(csv.DictReader(handle))
     rows = [(int(r["steps"]), int(r["updates"]), int(r["states"])) for r in logged]
@@ -260,6 +305,7 @@ def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, 
     assert (data["train_state"]["steps"], data["train_state"]["updates"]) == (30, 7)
     assert int(data["optimizer"]["state"][0]["step"]) == 7  # Adam's own count went on too
     assert [entry["steps"] for entry in data["train_state"]["resumed"]] == [20]
+    assert data["train_state"]["averaged"] == (0 if ema is None else 7)
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "has finished (30 of 30 steps)" in capsys.readouterr().err
 
@@ -288,6 +334,12 @@ def test_a_distillation_whose_teacher_changed_is_not_resumed(tmp_path: Path, cap
     torch.save(student, run / CHECKPOINT_NAME)
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "from before distillations could resume" in capsys.readouterr().err
+    student["optimizer"] = {}
+    torch.save(student, run / CHECKPOINT_NAME)
+    config["distill"]["ema"] = 0.99  # a config that averages, a checkpoint without the student's own weights
+    (run / CONFIG_NAME).write_text(yaml.safe_dump(config))
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "holds no student weights besides the average" in capsys.readouterr().err
     (run / CHECKPOINT_NAME).unlink()  # killed before its first checkpoint
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "before its first checkpoint" in capsys.readouterr().err

@@ -72,10 +72,13 @@ class DistillSection:
     capacity: int  # labelled states kept (uint8 frames in RAM: about 0.3 MB each)
     min_size: int  # labelled states before the first update
     log_every: int  # steps per row of distill_log.csv
+    ema: float | None  # decay per update of the saved student's weight average; None saves the last weights
 
     def __post_init__(self) -> None:
         if min(self.steps, self.update_every, self.capacity, self.min_size, self.log_every) < 1:
             raise ValueError("distill: steps, update_every, capacity, min_size and log_every must be >= 1")
+        if self.ema is not None and not 0 < self.ema < 1:
+            raise ValueError(f"distill: ema must be null or a decay in (0, 1), not {self.ema}")
         if not (self.lr > 0 and 0 <= self.epsilon <= 1):
             raise ValueError(f"distill: need lr > 0 and epsilon in [0, 1], not {self.lr} and {self.epsilon}")
         if self.min_size > self.capacity:

@@ -9,6 +9,8 @@ squared error over all four actions, as in Rusu et al. 2016, "Policy distillatio
 usable as Q-values), shifted and under autocast as DQN updates are when ``learner.augment`` is shift
 and ``learner.precision`` bf16. The student starts from the teacher's weights and acts
 (epsilon-greedy), so it is taught on the states its own policy reaches (DAgger, Ross et al. 2011).
+With ``distill.ema`` the checkpoint holds a moving average of the student's weights instead of its
+last ones (:class:`Distiller`).
 
 The run folder has the shape of ``socialdqn train``'s (config.yaml, checkpoint.pt; the log is
 ``distill_log.csv``), so ``socialdqn evaluate``, ``aggregate`` and the agent node read it as they read
@@ -16,7 +18,8 @@ any run. The teacher's path, sha256 and style are recorded as ``teacher`` in con
 
 A killed distillation resumes (:func:`resume_distillation`) from its last checkpoint, written every
 ``distill.log_every`` steps: the student, its optimizer, the counts and the exploration, sampling and
-torch streams (each resume is recorded with its step and commit as ``train_state.resumed``). The
+torch streams, and with ``distill.ema`` the average beside the student's own weights (each resume is
+recorded with its step and commit as ``train_state.resumed``). The
 labelled states (about 2.5 GB) and the episode in progress are not saved: a resumed student starts a
 new episode, from a seed derived from the step, and collects ``distill.min_size`` states again before
 its next update, so it is not bit for bit the student an uninterrupted run would give.
@@ -39,6 +42,7 @@ import yaml
 from sim_human.paired import PairedEnv
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.files import atomic_write_text
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 
 from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
@@ -137,14 +141,28 @@ class LabelledStates:
 
 
 class Distiller:
-    """The student, its optimizer and the update: MSE between its Q-values and the teacher's."""
+    """The student, its optimizer and the update: MSE between its Q-values and the teacher's.
+
+    With ``distill.ema`` the student's weights and BatchNorm statistics are also averaged after every
+    update (an exponential moving average, torch's ``AveragedModel``), and :meth:`saved_network` is that
+    average: the last weights of a run are one draw of a noisy walk, their recent average is steadier.
+    The student still acts with its own weights, so the states it collects, and its updates, are those
+    of a run without the average.
+    """
 
     def __init__(self, teacher: Teacher, config: TrainConfig, device: str = "cpu") -> None:
         self.config, self.device = config, torch.device(device)
         self.teacher = teacher.network.to(self.device).eval()
         self.student = copy.deepcopy(self.teacher).to(self.device, memory_format=torch.channels_last)
         self.optimizer = torch.optim.Adam(self.student.parameters(), lr=config.distill.lr)
+        decay = config.distill.ema
+        self.average = None if decay is None else AveragedModel(
+            self.student, multi_avg_fn=get_ema_multi_avg_fn(decay), use_buffers=True)
         self.updates = 0
+
+    def saved_network(self) -> torch.nn.Module:
+        """The student a checkpoint holds and is evaluated as: the average with ``distill.ema``, else itself."""
+        return self.student if self.average is None else self.average.module
 
     def teacher_q(self, frames: np.ndarray, emotion: np.ndarray) -> np.ndarray:
         return state_q_values(self.teacher, frames, emotion, self.device)
@@ -167,6 +185,8 @@ class Distiller:
         if learner.grad_clip is not None:
             torch.nn.utils.clip_grad_norm_(self.student.parameters(), learner.grad_clip)
         self.optimizer.step()
+        if self.average is not None:
+            self.average.update_parameters(self.student)
         self.updates += 1
         return loss.item()
 
@@ -186,6 +206,9 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
         raise CheckpointError(f"cannot resume {run_dir}: its checkpoint is from before distillations could "
                               "resume; distil again")
     config = TrainConfig.from_dict(yaml.safe_load((run_dir / CONFIG_NAME).read_text()))
+    if config.distill.ema is not None and "student" not in data:
+        raise CheckpointError(f"cannot resume {run_dir}: its config averages the student (distill.ema) but its "
+                              "checkpoint holds no student weights besides the average")
     if int(state["steps"]) >= config.distill.steps:
         raise CheckpointError(f"{run_dir} has finished ({state['steps']} of {config.distill.steps} steps)")
     recorded = config.raw.get("teacher") or state.get("teacher")
@@ -217,7 +240,10 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
     if resume is not None:
         saved = resume["train_state"]
         resumed = [*saved.get("resumed", []), {"steps": int(saved["steps"]), "git_commit": git_commit()}]
-        distiller.student.load_state_dict(resume["model"])
+        distiller.student.load_state_dict(resume["student" if distiller.average is not None else "model"])
+        if distiller.average is not None:
+            distiller.average.module.load_state_dict(resume["model"])
+            distiller.average.n_averaged.fill_(int(saved["averaged"]))
         distiller.optimizer.load_state_dict(resume["optimizer"])
         distiller.updates, done, episodes = int(saved["updates"]), int(saved["steps"]), int(saved["episodes"])
         wall_before = float(saved["wall_s"])
@@ -233,15 +259,18 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
         return q
 
     def save(steps: int, agreement: float | None) -> None:
-        save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=distiller.student.state_dict(),
+        averaged = {} if distiller.average is None else {"student": distiller.student.state_dict()}
+        save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=distiller.saved_network().state_dict(),
                         meta=network_meta(config.social, num_emotions),
-                        optimizer=distiller.optimizer.state_dict(),
+                        optimizer=distiller.optimizer.state_dict(), **averaged,
                         train_state={"distilled": True, "steps": steps, "updates": distiller.updates,
                                      "episodes": episodes, "agreement": agreement,
                                      "wall_s": time.perf_counter() - started, "teacher": teacher.record,
                                      "explore_rng": rng.bit_generator.state,
                                      "states_rng": states.rng.bit_generator.state,
-                                     "torch_rng": torch.get_rng_state(), "resumed": resumed},
+                                     "torch_rng": torch.get_rng_state(), "resumed": resumed,
+                                     "averaged": 0 if distiller.average is None
+                                     else int(distiller.average.n_averaged)},
                         config=config.raw)
 
     obs, _ = env.reset(seed=env_seed)

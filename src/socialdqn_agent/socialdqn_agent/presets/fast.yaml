@@ -66,3 +66,4 @@ distill:                 # socialdqn distill: a student learns a teacher's Q-val
   capacity: 8000         # labelled states in RAM, about 2.5 GB of frames
   min_size: 500
   log_every: 1000
+  ema: null              # the saved student: null = its last weights, or an average of them (decay per update)
