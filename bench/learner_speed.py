@@ -111,10 +111,10 @@ def augment_cost(plain: DQNLearner, buffer: ReplayBuffer, batch_size: int, repea
     frames = buffer.sample(batch_size).frames
     convert_s = median_time(lambda: plain._frames_tensor(frames), repeats)
     pad = config.augment_pad
-    gather_s = median_time(lambda: shift_frames(torch.from_numpy(frames), random_shifts(batch_size, pad)), repeats)
+    moved_s = median_time(lambda: shift_frames(torch.from_numpy(frames), random_shifts(batch_size, pad)), repeats)
     print(f"batch {batch_size}, augment shift (pad {pad}): update {shift_s * 1e3:.0f} ms vs "
-          f"{none_s * 1e3:.0f} ms without (+{shift_s / none_s - 1:.1%}); one state batch: shift gather "
-          f"{gather_s * 1e3:.1f} ms vs plain channels_last conversion {convert_s * 1e3:.1f} ms")
+          f"{none_s * 1e3:.0f} ms without (+{shift_s / none_s - 1:.1%}); one state batch: shift "
+          f"{moved_s * 1e3:.1f} ms vs plain channels_last conversion {convert_s * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":
