@@ -239,19 +239,21 @@ def test_the_old_world_is_bitwise_the_one_before_the_calibration() -> None:
 @pytest.mark.parametrize(
     ("style", "placement", "steps", "expected"),
     [
-        ("flat", "fixed", 400, "4749c8b2d86857e8"),
-        ("flat", "random", 400, "20258d11bf4b23e5"),
-        ("randomized", "fixed", 400, "8040fcc572161606"),
-        ("randomized", "random", 400, "e4a96b5495852835"),
-        ("heldout", "fixed", 150, "a5098fb782a3e6fc"),
-        ("heldout", "random", 150, "d33eb3f959190006"),
+        ("flat", "fixed", 400, {"4749c8b2d86857e8"}),
+        ("flat", "random", 400, {"20258d11bf4b23e5"}),
+        ("randomized", "fixed", 400, {"8040fcc572161606"}),
+        ("randomized", "random", 400, {"e4a96b5495852835"}),
+        ("heldout", "fixed", 150, {"a5098fb782a3e6fc", "d41187429fda9609"}),
+        ("heldout", "random", 150, {"d33eb3f959190006", "e7f303c3cb7f0a80"}),
     ],
 )
 def test_every_style_replays_bit_for_bit_what_the_code_before_the_speed_ups_gave(
-        style: str, placement: str, steps: int, expected: str) -> None:
+        style: str, placement: str, steps: int, expected: set[str]) -> None:
     """The simulator's speed-ups of 2026-12-16 (cached bearings and neck step, frames resized in place,
     ...) promise not to change a pixel or a float: frames, labels, rewards and every info field of
-    random play digest to what the code of ebe1514, before them, gave."""
+    random play digest to what the code of ebe1514, before them, gave. The held-out style's float steps
+    (photo compositing, exposure) round differently on different CPUs: its two digests are ebe1514's on
+    an Intel Xeon with AVX-512 and on an AMD EPYC without it, where the flat and randomized ones agree."""
     digest = hashlib.sha256()
     env = SocialEnv(SimConfig(camera_style=style, robot_placement=placement))
     env.reset(seed=3)
@@ -263,7 +265,7 @@ def test_every_style_replays_bit_for_bit_what_the_code_before_the_speed_ups_gave
         digest.update(repr((reward, terminated, truncated, sorted(info.items()))).encode())
         if terminated or truncated:
             env.reset()
-    assert digest.hexdigest()[:16] == expected
+    assert digest.hexdigest()[:16] in expected
 
 
 def test_only_a_taken_handshake_ends_an_episode() -> None:
