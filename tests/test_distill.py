@@ -340,6 +340,13 @@ def test_a_distillation_whose_teacher_changed_is_not_resumed(tmp_path: Path, cap
     (run / CONFIG_NAME).write_text(yaml.safe_dump(config))
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "holds no student weights besides the average" in capsys.readouterr().err
+    student["student"] = student["model"]
+    torch.save(student, run / CHECKPOINT_NAME)
+    config["distill"]["ema"] = None  # the other way round: the average would be taken for the student
+    (run / CONFIG_NAME).write_text(yaml.safe_dump(config))
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "does not average the student (distill.ema) but its checkpoint holds student weights" in (
+        capsys.readouterr().err)
     (run / CHECKPOINT_NAME).unlink()  # killed before its first checkpoint
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "before its first checkpoint" in capsys.readouterr().err

@@ -175,7 +175,7 @@ class Distiller:
         learner = self.config.learner
         x = torch.from_numpy(frames).to(self.device)
         if learner.augment == "shift":
-            x = shift_frames(x, random_shifts(len(frames), learner.augment_pad).to(self.device))
+            x = shift_frames(x, random_shifts(len(frames), learner.augment_pad))
         self.student.train()
         with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=learner.precision == "bf16"):
             predicted = self.student(x, torch.from_numpy(emotion).to(self.device)).float()
@@ -206,9 +206,11 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
         raise CheckpointError(f"cannot resume {run_dir}: its checkpoint is from before distillations could "
                               "resume; distil again")
     config = TrainConfig.from_dict(yaml.safe_load((run_dir / CONFIG_NAME).read_text()))
-    if config.distill.ema is not None and "student" not in data:
-        raise CheckpointError(f"cannot resume {run_dir}: its config averages the student (distill.ema) but its "
-                              "checkpoint holds no student weights besides the average")
+    averages = config.distill.ema is not None
+    if averages != ("student" in data):
+        raise CheckpointError(f"cannot resume {run_dir}: its config {'averages' if averages else 'does not average'}"
+                              f" the student (distill.ema) but its checkpoint {'holds no' if averages else 'holds'}"
+                              " student weights besides the average")
     if int(state["steps"]) >= config.distill.steps:
         raise CheckpointError(f"{run_dir} has finished ({state['steps']} of {config.distill.steps} steps)")
     recorded = config.raw.get("teacher") or state.get("teacher")

@@ -75,7 +75,7 @@ def shift_frames(frames: torch.Tensor, shifts: torch.Tensor) -> torch.Tensor:
     frames[b, :, clamp(i - dy), clamp(j - dx)], which is replicate-padding by p and cropping at offset
     (p - dy, p - dx). Per sample, one slice copy of the part that stays in view and one broadcast of the
     edge row and of the edge column into the gap (no padded copy, uint8 stays uint8), written straight
-    into the channels_last layout the network runs in: a third of the time of one batched gather.
+    into the channels_last layout the network runs in: on a CPU a third of the time of one batched gather.
     """
     batch, _, height, width = frames.shape
     if shifts.shape != (batch, 2):
@@ -155,7 +155,7 @@ class DQNLearner:
         """A sampled batch of states as the gradient update sees them (shifted when ``augment`` is shift)."""
         if self.config.augment == "none":
             return self._frames_tensor(frames)
-        shifts = random_shifts(len(frames), self.config.augment_pad).to(self.device)
+        shifts = random_shifts(len(frames), self.config.augment_pad)  # read on the host, per sample
         return shift_frames(torch.from_numpy(frames).to(self.device), shifts)
 
     def _autocast(self):
