@@ -164,6 +164,22 @@ class Distiller:
         """The student a checkpoint holds and is evaluated as: the average with ``distill.ema``, else itself."""
         return self.student if self.average is None else self.average.module
 
+    def weights(self) -> dict[str, Any]:
+        """The checkpoint's entries for the student: ``model`` (:meth:`saved_network`) and, with the
+        average, the student's own weights as ``student``."""
+        own = {} if self.average is None else {"student": self.student.state_dict()}
+        return {"model": self.saved_network().state_dict(), **own}
+
+    def averaged(self) -> int:
+        return 0 if self.average is None else int(self.average.n_averaged)
+
+    def load_weights(self, checkpoint: dict[str, Any], averaged: int) -> None:
+        """Undo :meth:`weights` (and :meth:`averaged`) for a resumed run."""
+        self.student.load_state_dict(checkpoint["model" if self.average is None else "student"])
+        if self.average is not None:
+            self.average.module.load_state_dict(checkpoint["model"])
+            self.average.n_averaged.fill_(averaged)
+
     def teacher_q(self, frames: np.ndarray, emotion: np.ndarray) -> np.ndarray:
         return state_q_values(self.teacher, frames, emotion, self.device)
 
@@ -242,10 +258,7 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
     if resume is not None:
         saved = resume["train_state"]
         resumed = [*saved.get("resumed", []), {"steps": int(saved["steps"]), "git_commit": git_commit()}]
-        distiller.student.load_state_dict(resume["student" if distiller.average is not None else "model"])
-        if distiller.average is not None:
-            distiller.average.module.load_state_dict(resume["model"])
-            distiller.average.n_averaged.fill_(int(saved["averaged"]))
+        distiller.load_weights(resume, int(saved.get("averaged", 0)))
         distiller.optimizer.load_state_dict(resume["optimizer"])
         distiller.updates, done, episodes = int(saved["updates"]), int(saved["steps"]), int(saved["episodes"])
         wall_before = float(saved["wall_s"])
@@ -261,18 +274,17 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
         return q
 
     def save(steps: int, agreement: float | None) -> None:
-        averaged = {} if distiller.average is None else {"student": distiller.student.state_dict()}
-        save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=distiller.saved_network().state_dict(),
+        weights = distiller.weights()
+        save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=weights.pop("model"),
                         meta=network_meta(config.social, num_emotions),
-                        optimizer=distiller.optimizer.state_dict(), **averaged,
+                        optimizer=distiller.optimizer.state_dict(), **weights,
                         train_state={"distilled": True, "steps": steps, "updates": distiller.updates,
                                      "episodes": episodes, "agreement": agreement,
                                      "wall_s": time.perf_counter() - started, "teacher": teacher.record,
                                      "explore_rng": rng.bit_generator.state,
                                      "states_rng": states.rng.bit_generator.state,
                                      "torch_rng": torch.get_rng_state(), "resumed": resumed,
-                                     "averaged": 0 if distiller.average is None
-                                     else int(distiller.average.n_averaged)},
+                                     "averaged": distiller.averaged()},
                         config=config.raw)
 
     obs, _ = env.reset(seed=env_seed)
