@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import json
 import subprocess
 import sys
 from dataclasses import replace
@@ -30,7 +31,7 @@ from socialdqn_agent.distill import DISTILL_LOG, Distiller, LabelledStates, Teac
 from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import EpsilonSchedule
 from socialdqn_agent.presets import ConfigError
-from socialdqn_agent.runs import CONFIG_NAME
+from socialdqn_agent.runs import CONFIG_NAME, GATE_NAME
 
 ACTIONS_PLAYED = [2, 1, 3, 0, 2, 3, 1, 1, 2, 3, 0, 3]
 SMALL = ["distill.capacity=12", "distill.min_size=4", "distill.log_every=5", "distill.update_every=2",
@@ -350,3 +351,18 @@ def test_a_distillation_whose_teacher_changed_is_not_resumed(tmp_path: Path, cap
     (run / CHECKPOINT_NAME).unlink()  # killed before its first checkpoint
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "before its first checkpoint" in capsys.readouterr().err
+
+
+def test_a_gated_distillation_teaches_the_next_seed_when_the_student_falls_short(tmp_path: Path, capsys) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    runs = tmp_path / "runs"
+    assert main(["distill", "--teacher", str(folder), "--steps", "12", "--runs-dir", str(runs), "--no-progress",
+                 "--seed", "7", "--min-return", "1000", "--tries", "2",
+                 *(f"--set={item}" for item in [*SMALL, "evaluation.runs=1", "evaluation.steps=10"])]) == 0
+    students = sorted(path for path in runs.iterdir() if not path.is_symlink())
+    assert [yaml.safe_load((path / CONFIG_NAME).read_text())["seed"] for path in students] == [7, 8]
+    record = json.loads((students[0] / GATE_NAME).read_text())
+    assert [(a["seed"], a["run_dir"]) for a in record["attempts"]] == [(7, str(students[0])), (8, str(students[1]))]
+    assert (runs / "latest").resolve() == Path(record["kept"])
+    assert main(["distill", "--resume", str(students[0]), "--min-return", "8"]) == 2
+    assert "--resume continues one run: no --min-return" in capsys.readouterr().err

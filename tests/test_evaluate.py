@@ -160,7 +160,17 @@ def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: 
     assert main(["report", str(run)]) == 0  # the report still reads the training style's metrics.json
 
 
-def test_evaluate_acts_with_one_torch_thread_unless_told(checkpoint: Path, tmp_path: Path) -> None:
+def test_evaluate_acts_with_one_torch_thread_unless_told_and_gives_the_caller_its_own_back(
+        checkpoint: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import socialdqn_agent.evaluate as evaluate
+
+    acting_threads = []
+
+    def counting(*args, **kwargs):  # the real protocol, with the thread count it ran under noted
+        acting_threads.append(torch.get_num_threads())
+        return run_protocol(*args, **kwargs)
+
+    monkeypatch.setattr(evaluate, "run_protocol", counting)
     before = torch.get_num_threads()
     run = tmp_path / "run"
     run.mkdir()
@@ -169,9 +179,10 @@ def test_evaluate_acts_with_one_torch_thread_unless_told(checkpoint: Path, tmp_p
     try:
         torch.set_num_threads(2)
         assert main(["evaluate", str(run), "--policy", "greedy", "--runs", "1", "--steps", "5", "--no-progress"]) == 0
-        assert torch.get_num_threads() == 1
+        torch.set_num_threads(3)
         assert main(["evaluate", str(run), "--policy", "greedy", "--runs", "1", "--steps", "5", "--threads", "2",
                      "--no-progress"]) == 0
-        assert torch.get_num_threads() == 2
+        assert acting_threads == [1, 2]
+        assert torch.get_num_threads() == 3  # e.g. a gated training goes on with its own threads
     finally:
         torch.set_num_threads(before)

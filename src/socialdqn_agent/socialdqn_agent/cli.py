@@ -29,71 +29,84 @@ def training_side() -> set[str]:
             for requirement in metadata.requires("socialdqn_agent") or [] if 'extra == "training"' in requirement}
 
 
+def _gate(args: argparse.Namespace):
+    """The ``--min-return``/``--tries`` gate, or None without it; refused with ``--resume`` (one run goes on)."""
+    from socialdqn_agent.gate import DEFAULT_TRIES, Gate
+
+    if args.min_return is None:
+        if args.tries is not None:
+            raise ConfigError("--tries goes with --min-return")
+        return None
+    if args.resume:
+        raise ConfigError("--resume continues one run: no --min-return or --tries")
+    return Gate(args.min_return, args.tries or DEFAULT_TRIES)
+
+
+def _gate_score(progress: bool) -> Callable[[Path], float]:
+    from socialdqn_agent.evaluate import evaluate_run
+
+    return lambda run_dir: evaluate_run(run_dir, ["greedy"], progress=progress).metrics["greedy"]["mean_return"]
+
+
 def _train(args: argparse.Namespace) -> int:
     from socialdqn_agent.config import build_config
+    from socialdqn_agent.gate import run_gated
     from socialdqn_agent.runs import new_run_dir
     from socialdqn_agent.train import resume_run, start_run
 
+    gate = _gate(args)
     if args.resume:
         run_dir = Path(args.resume).resolve()
         trainer = resume_run(run_dir)
         print(f"resuming {run_dir} at episode {trainer.episode}")
-    else:
-        config = build_config(args.preset, args.set, episodes=args.episodes, seed=args.seed,
-                              social=False if args.no_social else None, device=args.device)
+        print(f"checkpoint: {trainer.train(progress=not args.no_progress)}")
+        return 0
+
+    def configured(seed: int | None):
+        return build_config(args.preset, args.set, episodes=args.episodes, seed=seed,
+                            social=False if args.no_social else None, device=args.device)
+
+    def train(seed: int | None) -> Path:
+        config = configured(seed)
         run_dir = new_run_dir(args.runs_dir)
         trainer = start_run(config, run_dir)
         network = trainer.learner.online
         print(f"run folder: {run_dir}")
         print(f"network: {type(network).__name__}, {network.parameter_count():,} parameters "
               f"({config.env.num_emotion_classes} emotion classes), device {trainer.learner.device}")
-    checkpoint = trainer.train(progress=not args.no_progress)
-    print(f"checkpoint: {checkpoint}")
+        print(f"checkpoint: {trainer.train(progress=not args.no_progress)}")
+        return run_dir
+
+    if gate is None:
+        train(args.seed)
+    else:
+        kept = run_gated(train, _gate_score(not args.no_progress), configured(args.seed).seed, gate)
+        print(f"kept: {kept.run_dir}")
     return 0
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from dataclasses import replace
+    from socialdqn_agent.evaluate import evaluate_run
 
-    import torch
-
-    from socialdqn_agent.checkpoint import load_checkpoint, resolve_checkpoint
-    from socialdqn_agent.config import TrainConfig
-    from socialdqn_agent.evaluate import named_policy, run_protocol
-    from socialdqn_agent.learner import default_device
-    from socialdqn_agent.runs import metrics_name, read_metrics, write_metrics
-
-    torch.set_num_threads(args.threads)
-    checkpoint = resolve_checkpoint(args.run)
-    run_dir = checkpoint.parent
-    device = str(default_device())
-    data = load_checkpoint(checkpoint, device)
-    config = TrainConfig.from_dict(data["config"])
-    runs = args.runs or config.evaluation.runs
-    steps = args.steps or config.evaluation.steps
-    trained = config.env.camera_style
-    env = replace(config.env, camera_style=args.style or trained)
-    name = metrics_name(env.camera_style, trained)
-    if env.camera_style != trained:
-        print(f"style: {env.camera_style} (trained in {trained}); results in {name}")
-    metrics = read_metrics(run_dir, name)
-    for policy in args.policy or DEFAULT_POLICIES:
-        act, extra = named_policy(policy, data, env, config.rewards, runs, steps, args.seed, device)
-        result = run_protocol(policy, act, env, config.rewards, runs, steps, seed=args.seed,
+    policies = args.policy or DEFAULT_POLICIES
+    evaluation = evaluate_run(args.run, policies, args.style, args.runs, args.steps, args.seed, args.threads,
                               progress=not args.no_progress)
-        metrics[policy] = {**result, **extra}
+    metrics = evaluation.metrics
+    if evaluation.style != evaluation.trained_style:
+        print(f"style: {evaluation.style} (trained in {evaluation.trained_style}); results in {evaluation.path.name}")
+    for policy in policies:
+        result = metrics[policy]
         print(f"{policy:>6}: {result['mean_return']:+.2f} +- {result['std_return']:.2f} "
               f"(with time-outs {result['mean_return_with_timeout']:+.2f}); handshakes "
               f"{result['handshake_success']} ok / {result['handshake_fail']} failed; waves "
               f"{result['wave_success']} ok / {result['wave_fail']} failed")
-        if extra:
-            print("  its action per emotion: " + ", ".join(f"{k} {v}" for k, v in extra["emotion_actions"].items()))
-    write_metrics(run_dir, metrics, name)
+        if "emotion_actions" in result:
+            print("  its action per emotion: " + ", ".join(f"{k} {v}" for k, v in result["emotion_actions"].items()))
     for floor in ("random", "emotion-only"):
         if "greedy" in metrics and floor in metrics:
             gap = metrics["greedy"]["mean_return"] - metrics[floor]["mean_return"]
             print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} {floor} by {gap:+.2f} per run")
-    print(f"metrics: {run_dir / name}")
+    print(f"metrics: {evaluation.path}")
     return 0
 
 
@@ -118,8 +131,10 @@ def _train_offline(args: argparse.Namespace) -> int:
 
 def _distill(args: argparse.Namespace) -> int:
     from socialdqn_agent.distill import distill, load_teacher, resume_distillation, student_config
+    from socialdqn_agent.gate import run_gated
     from socialdqn_agent.runs import link_latest, new_run_dir
 
+    gate = _gate(args)
     if args.resume:
         if args.style or args.steps is not None or args.seed is not None or args.set or args.runs_dir:
             raise ConfigError("--resume continues a distillation in its own folder with its own config: no "
@@ -134,13 +149,22 @@ def _distill(args: argparse.Namespace) -> int:
         return 0
     teacher = load_teacher(args.teacher)
     overrides = [*args.set, *([f"distill.steps={args.steps}"] if args.steps is not None else [])]
-    config = student_config(teacher, args.style, overrides, args.seed)  # refused before a run folder exists
-    run_dir = new_run_dir(args.runs_dir or "runs")
-    print(f"run folder: {run_dir}")
+    first = student_config(teacher, args.style, overrides, args.seed)  # refused before a run folder exists
     print(f"teacher: {teacher.record['checkpoint']} (sha256 {teacher.record['sha256']}), "
-          f"{teacher.record['camera_style']} style; student: {config.env.camera_style} style")
-    checkpoint = distill(teacher, config, run_dir, progress=not args.no_progress)
-    print(f"checkpoint: {checkpoint}")
+          f"{teacher.record['camera_style']} style; student: {first.env.camera_style} style")
+
+    def student(seed: int) -> Path:
+        run_dir = new_run_dir(args.runs_dir or "runs")
+        print(f"run folder: {run_dir}")
+        config = student_config(teacher, args.style, overrides, seed)
+        print(f"checkpoint: {distill(teacher, config, run_dir, progress=not args.no_progress)}")
+        return run_dir
+
+    if gate is None:
+        student(first.seed)
+    else:
+        kept = run_gated(student, _gate_score(not args.no_progress), first.seed, gate)
+        print(f"kept: {kept.run_dir}")
     return 0
 
 
@@ -235,6 +259,12 @@ def parser() -> argparse.ArgumentParser:
     train.add_argument("--runs-dir", default="runs")
     train.add_argument("--resume", metavar="RUN", help="continue a killed run from its last checkpoint")
     train.add_argument("--no-progress", action="store_true")
+    train.add_argument("--min-return", type=float, metavar="R",
+                       help="keep the first try whose greedy return in its own style (the paper's protocol) is "
+                            "at least R, training again with the next seed otherwise (make run: 8); each try's "
+                            "verdict in its gate.json. It selects: never for measuring a recipe")
+    train.add_argument("--tries", type=_positive, help="with --min-return: at most this many tries, then the "
+                       "best is kept (default 3)")
     train.set_defaults(func=_train)
 
     evaluate = sub.add_parser("evaluate", help="the paper's protocol: greedy, random and/or emotion-only policy")
@@ -280,6 +310,12 @@ def parser() -> argparse.ArgumentParser:
                          help="override a value of the teacher's config, e.g. --set distill.lr=5e-5")
     student.add_argument("--runs-dir", help="where the run folder goes (default: runs)")
     student.add_argument("--no-progress", action="store_true")
+    student.add_argument("--min-return", type=float, metavar="R",
+                       help="keep the first try whose greedy return in its own style (the paper's protocol) is "
+                            "at least R, training again with the next seed otherwise (make run: 8); each try's "
+                            "verdict in its gate.json. It selects: never for measuring a recipe")
+    student.add_argument("--tries", type=_positive, help="with --min-return: at most this many tries, then the "
+                       "best is kept (default 3)")
     student.set_defaults(func=_distill)
 
     info = sub.add_parser("bag-info", help="topics, message counts and transitions of a bag")

@@ -10,10 +10,14 @@ the world, its seeds and the protocol stay the same, so returns in two styles ar
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from sim_human.config import SimConfig
 from sim_human.env import SocialEnv
 from sim_human.styles import FLAT
@@ -22,9 +26,12 @@ from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.reward import RewardTable
 from tqdm import tqdm
 
-from socialdqn_agent.checkpoint import network_from_checkpoint
+from socialdqn_agent.checkpoint import load_checkpoint, network_from_checkpoint, resolve_checkpoint
+from socialdqn_agent.config import TrainConfig
+from socialdqn_agent.learner import default_device
 from socialdqn_agent.metrics import new_event_counts, record_events
 from socialdqn_agent.policy import EpsilonSchedule, Policy
+from socialdqn_agent.runs import metrics_name, read_metrics, write_metrics
 
 EVAL_SEED_OFFSET = 10_000  # evaluation seeds never coincide with the training seed
 EMOTION_TABLE_SEED_OFFSET = 20_000  # emotion-only's table is measured on other episodes than it is judged on
@@ -149,3 +156,47 @@ def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTa
                                    for j, a in enumerate(ACTIONS)}}
             for i, name in enumerate(classes)},
     }
+
+
+@contextmanager
+def torch_threads(threads: int) -> Iterator[None]:
+    """Evaluate with ``threads`` torch threads, then give the caller (e.g. a training loop) its own back."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Where an evaluation's results went, and all of that metrics file (earlier policies' results kept)."""
+
+    path: Path
+    style: str
+    trained_style: str
+    metrics: dict[str, Any]
+
+
+def evaluate_run(run: str | Path, policies: Sequence[str], style: str | None = None, runs: int | None = None,
+                 steps: int | None = None, seed: int = 0, threads: int = 1, progress: bool = True) -> Evaluation:
+    """The protocol for each policy on a run folder's (or checkpoint file's) network, in ``style`` (default:
+    the run's own), merged into the run's metrics file for that style."""
+    checkpoint = resolve_checkpoint(run)
+    run_dir = checkpoint.parent
+    device = str(default_device())
+    data = load_checkpoint(checkpoint, device)
+    config = TrainConfig.from_dict(data["config"])
+    runs = runs or config.evaluation.runs
+    steps = steps or config.evaluation.steps
+    env = replace(config.env, camera_style=style or config.env.camera_style)
+    name = metrics_name(env.camera_style, config.env.camera_style)
+    metrics = read_metrics(run_dir, name)
+    with torch_threads(threads):
+        for policy in policies:
+            act, extra = named_policy(policy, data, env, config.rewards, runs, steps, seed, device)
+            result = run_protocol(policy, act, env, config.rewards, runs, steps, seed=seed, progress=progress)
+            metrics[policy] = {**result, **extra}
+    write_metrics(run_dir, metrics, name)
+    return Evaluation(run_dir / name, env.camera_style, config.env.camera_style, metrics)
