@@ -105,3 +105,17 @@ def test_the_gate_is_refused_where_it_means_nothing(tmp_path: Path, capsys, extr
     assert main(["train", "--runs-dir", str(tmp_path), *extra]) == 2
     assert message in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+def test_a_gate_killed_during_a_retry_keeps_the_verdicts_so_far(tmp_path: Path) -> None:
+    trained, train, score = folders_scoring(tmp_path, {0: 1.0})
+
+    def killed_on_the_second(seed: int) -> Path:
+        if seed == 1:
+            raise KeyboardInterrupt
+        return train(seed)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_gated(killed_on_the_second, score, 0, Gate(8.0, 3), log=lambda line: None)
+    record = json.loads((tmp_path / "seed0" / GATE_NAME).read_text())
+    assert record["kept"] is None and [(a["seed"], a["greedy_return"]) for a in record["attempts"]] == [(0, 1.0)]

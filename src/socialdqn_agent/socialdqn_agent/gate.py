@@ -2,10 +2,10 @@
 again with the next seed, up to a number of tries.
 
 Why: one seed of a recipe is one draw, and a few draws fail. A distilled student does no better than its
-teacher: of 26 teacher/student pairs measured (docs/transfer.md, "Keeping a failed draw out of make run"),
-the teachers under +8 in their flat style had students at +0.60 and -0.60, and one student of a +9.68
-teacher scored +0.00 where the same teacher distilled again gave +11.24. Only the run's own style is
-looked at, never the held-out one.
+teacher: of 16 teachers on record (docs/transfer.md, "Keeping a failed draw out of make run"), the two
+under +8 in their flat style had students at +0.60 and -0.60, and of the other 14 teachers' 20 students
+one scored +0.00 where the same teacher distilled again gave +11.24. Only the run's own style is looked
+at, never the held-out one.
 
 It selects, so it is for the policy a user deploys (``make run``), never for measuring a recipe: a sweep
 or ``socialdqn aggregate`` over gated runs would report the draws that passed. Every try keeps its folder
@@ -62,21 +62,26 @@ def run_gated(train: Callable[[int], Path], score: Callable[[Path], float], firs
     attempts: list[Attempt] = []
     for seed in range(first_seed, first_seed + gate.tries):
         run_dir = train(seed)
-        attempt = Attempt(run_dir, seed, score(run_dir))
-        attempts.append(attempt)
-        passed = attempt.greedy_return >= gate.min_return
-        log(f"gate: seed {seed} scores {attempt.greedy_return:+.2f} greedy in its own style, "
+        attempts.append(Attempt(run_dir, seed, score(run_dir)))
+        passed = attempts[-1].greedy_return >= gate.min_return
+        log(f"gate: seed {seed} scores {attempts[-1].greedy_return:+.2f} greedy in its own style, "
             f"{'at or above' if passed else 'under'} {gate.min_return:+.2f}")
+        _record(attempts, gate, None)  # a kill before the gate decides keeps the verdicts so far
         if passed:
             break
     kept = kept_attempt(attempts, gate)
     if kept.greedy_return < gate.min_return:
         log(f"gate: WARNING: no try of {gate.tries} reached {gate.min_return:+.2f}; keeping the best, "
             f"seed {kept.seed} ({kept.greedy_return:+.2f})")
-    record = {"min_return": gate.min_return, "tries": gate.tries, "kept": str(kept.run_dir),
+    _record(attempts, gate, kept)
+    link_latest(kept.run_dir)
+    return kept
+
+
+def _record(attempts: list[Attempt], gate: Gate, kept: Attempt | None) -> None:
+    """Every try's ``gate.json``: the rule, all tries so far, and the kept one (null while undecided)."""
+    record = {"min_return": gate.min_return, "tries": gate.tries, "kept": None if kept is None else str(kept.run_dir),
               "attempts": [{**asdict(a), "run_dir": str(a.run_dir)} for a in attempts]}
     for attempt in attempts:
         atomic_write_text(attempt.run_dir / GATE_NAME,
                           json.dumps({**record, "this": str(attempt.run_dir)}, indent=2) + "\n")
-    link_latest(kept.run_dir)
-    return kept
