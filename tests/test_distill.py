@@ -364,5 +364,12 @@ def test_a_gated_distillation_teaches_the_next_seed_when_the_student_falls_short
     record = json.loads((students[0] / GATE_NAME).read_text())
     assert [(a["seed"], a["run_dir"]) for a in record["attempts"]] == [(7, str(students[0])), (8, str(students[1]))]
     assert (runs / "latest").resolve() == Path(record["kept"])
+    plain = tmp_path / "plain"
+    assert main(["distill", "--teacher", str(folder), "--steps", "12", "--runs-dir", str(plain), "--no-progress",
+                 "--seed", "8", *(f"--set={item}" for item in SMALL)]) == 0
+    first, retried = (load_checkpoint(path)["model"] for path in students)
+    alone = load_checkpoint(plain / "latest")["model"]
+    assert all(torch.equal(retried[key], alone[key]) for key in alone)  # the retry is seed 8's plain run
+    assert any(not torch.equal(first[key], alone[key]) for key in alone)
     assert main(["distill", "--resume", str(students[0]), "--min-return", "8"]) == 2
     assert "--resume continues one run: no --min-return" in capsys.readouterr().err

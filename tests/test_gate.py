@@ -9,7 +9,7 @@ import pytest
 import torch
 from socialdqn_agent.checkpoint import load_checkpoint
 from socialdqn_agent.cli import main
-from socialdqn_agent.gate import Gate, run_gated
+from socialdqn_agent.gate import GATE_EVAL_SEED, Gate, run_gated
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.runs import GATE_NAME, METRICS_NAME
 
@@ -64,37 +64,41 @@ def test_a_gate_needs_at_least_one_try() -> None:
 
 
 def test_train_tries_the_next_seed_and_its_second_try_is_that_seeds_plain_run(tmp_path: Path, capsys) -> None:
+    threads = torch.get_num_threads()
     gated = tmp_path / "gated"
-    assert main([*TINY_TRAIN, "--runs-dir", str(gated), "--seed", "3", "--min-return", "1000", "--tries", "2"]) == 0
+    assert main([*TINY_TRAIN, "--runs-dir", str(gated), "--seed", "3", "--min-return", "1000"]) == 0
     out = capsys.readouterr().out
     folders = sorted(path for path in gated.iterdir() if not path.is_symlink())
-    assert len(folders) == 2
+    assert len(folders) == 3  # --tries defaults to 3
     record = json.loads((folders[0] / GATE_NAME).read_text())
-    assert [a["seed"] for a in record["attempts"]] == [3, 4]
+    assert [a["seed"] for a in record["attempts"]] == [3, 4, 5]
     for folder, attempt in zip(folders, record["attempts"], strict=True):
-        assert attempt["run_dir"] == str(folder)
-        # the score is the paper's protocol as `socialdqn evaluate` writes it, with the run's own settings
+        assert attempt["run_dir"] == str(folder.resolve())
+        assert not (folder / METRICS_NAME).exists()  # the gate's score is not what `socialdqn evaluate` reports
+        # the score is the paper's protocol with the run's settings, on the gate's own evaluation episodes
+        assert main(["evaluate", str(folder), "--policy", "greedy", "--seed", str(GATE_EVAL_SEED),
+                     "--no-progress"]) == 0
         greedy = json.loads((folder / METRICS_NAME).read_text())["greedy"]
         assert (greedy["runs"], greedy["steps_per_run"], greedy["style"]) == (1, 20, "randomized")
         assert greedy["mean_return"] == attempt["greedy_return"]
     best = max(record["attempts"], key=lambda a: a["greedy_return"])
     assert (gated / "latest").resolve() == Path(best["run_dir"]) and f"kept: {best['run_dir']}" in out
-    assert "WARNING: no try of 2 reached +1000.00" in out
+    assert "WARNING: no try of 3 reached +1000.00" in out
     plain = tmp_path / "plain"
     assert main([*TINY_TRAIN, "--runs-dir", str(plain), "--seed", "4"]) == 0
-    first, retried = (load_checkpoint(folder) for folder in folders)
+    first, retried = (load_checkpoint(folder) for folder in folders[:2])
     alone = load_checkpoint(plain / "latest")
     assert retried["learner"]["learn_calls"] == 3  # steps 32, 36, 40: the equality covers seeded updates too
     assert all(torch.equal(retried["model"][key], alone["model"][key]) for key in alone["model"])
     assert any(not torch.equal(first["model"][key], alone["model"][key]) for key in alone["model"])
-    assert torch.get_num_threads() == 2  # the gate's evaluation (one thread) gave the process its threads back
+    assert torch.get_num_threads() == threads  # the gate's evaluation (one thread) gave the process its own back
 
 
 def test_a_gate_that_the_first_try_passes_trains_once(tmp_path: Path) -> None:
     assert main([*TINY_TRAIN, "--runs-dir", str(tmp_path), "--min-return", "-1000"]) == 0
     folders = [path for path in tmp_path.iterdir() if not path.is_symlink()]
     assert len(folders) == 1
-    assert json.loads((folders[0] / GATE_NAME).read_text())["kept"] == str(folders[0])
+    assert json.loads((folders[0] / GATE_NAME).read_text())["kept"] == str(folders[0].resolve())
 
 
 @pytest.mark.parametrize(("extra", "message"), [

@@ -12,6 +12,7 @@ import sys
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from socialdqn_common.errors import CommandError
 from socialdqn_data.bag import BagError
@@ -19,6 +20,10 @@ from socialdqn_data.bag import BagError
 from socialdqn_agent.checkpoint import CheckpointError
 from socialdqn_agent.presets import ConfigError, preset_names
 from socialdqn_agent.runs import DEFAULT_POLICIES, POLICIES, STYLE_METRICS
+
+if TYPE_CHECKING:  # the training side, imported inside the commands
+    from socialdqn_agent.config import TrainConfig
+    from socialdqn_agent.gate import Gate
 
 COMMANDS = "socialdqn.commands"  # entry points of other packages' subcommands: add_parser(subparsers)
 
@@ -29,7 +34,7 @@ def training_side() -> set[str]:
             for requirement in metadata.requires("socialdqn_agent") or [] if 'extra == "training"' in requirement}
 
 
-def _gate(args: argparse.Namespace):
+def _gate(args: argparse.Namespace) -> Gate | None:
     """The ``--min-return``/``--tries`` gate, or None without it; refused with ``--resume`` (one run goes on)."""
     from socialdqn_agent.gate import DEFAULT_TRIES, Gate
 
@@ -42,10 +47,11 @@ def _gate(args: argparse.Namespace):
     return Gate(args.min_return, args.tries or DEFAULT_TRIES)
 
 
-def _gate_score(progress: bool) -> Callable[[Path], float]:
-    from socialdqn_agent.evaluate import evaluate_run
+def _gate_score(device: str, progress: bool) -> Callable[[Path], float]:
+    """The gate's score of a run, evaluated on the device it trained on."""
+    from socialdqn_agent.gate import gate_score
 
-    return lambda run_dir: evaluate_run(run_dir, ["greedy"], progress=progress).metrics["greedy"]["mean_return"]
+    return lambda run_dir: gate_score(run_dir, device, progress)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -62,7 +68,7 @@ def _train(args: argparse.Namespace) -> int:
         print(f"checkpoint: {trainer.train(progress=not args.no_progress)}")
         return 0
 
-    def configured(seed: int | None):
+    def configured(seed: int | None) -> TrainConfig:
         return build_config(args.preset, args.set, episodes=args.episodes, seed=seed,
                             social=False if args.no_social else None, device=args.device)
 
@@ -80,33 +86,36 @@ def _train(args: argparse.Namespace) -> int:
     if gate is None:
         train(args.seed)
     else:
-        kept = run_gated(train, _gate_score(not args.no_progress), configured(args.seed).seed, gate)
+        first = configured(args.seed)
+        kept = run_gated(train, _gate_score(first.torch_device(), not args.no_progress), first.seed, gate)
         print(f"kept: {kept.run_dir}")
     return 0
 
 
-def _evaluate(args: argparse.Namespace) -> int:
-    from socialdqn_agent.evaluate import evaluate_run
+def _print_result(policy: str, result: dict) -> None:
+    print(f"{policy:>6}: {result['mean_return']:+.2f} +- {result['std_return']:.2f} "
+          f"(with time-outs {result['mean_return_with_timeout']:+.2f}); handshakes "
+          f"{result['handshake_success']} ok / {result['handshake_fail']} failed; waves "
+          f"{result['wave_success']} ok / {result['wave_fail']} failed")
+    if "emotion_actions" in result:
+        print("  its action per emotion: " + ", ".join(f"{k} {v}" for k, v in result["emotion_actions"].items()))
 
-    policies = args.policy or DEFAULT_POLICIES
-    evaluation = evaluate_run(args.run, policies, args.style, args.runs, args.steps, args.seed, args.threads,
-                              progress=not args.no_progress)
-    metrics = evaluation.metrics
-    if evaluation.style != evaluation.trained_style:
-        print(f"style: {evaluation.style} (trained in {evaluation.trained_style}); results in {evaluation.path.name}")
-    for policy in policies:
-        result = metrics[policy]
-        print(f"{policy:>6}: {result['mean_return']:+.2f} +- {result['std_return']:.2f} "
-              f"(with time-outs {result['mean_return_with_timeout']:+.2f}); handshakes "
-              f"{result['handshake_success']} ok / {result['handshake_fail']} failed; waves "
-              f"{result['wave_success']} ok / {result['wave_fail']} failed")
-        if "emotion_actions" in result:
-            print("  its action per emotion: " + ", ".join(f"{k} {v}" for k, v in result["emotion_actions"].items()))
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from socialdqn_agent.evaluate import evaluate_policies, load_target, record_results
+
+    target = load_target(args.run, args.style)
+    if target.env.camera_style != target.trained_style:
+        print(f"style: {target.env.camera_style} (trained in {target.trained_style}); results in "
+              f"{target.metrics_path.name}")
+    results = evaluate_policies(target, args.policy or DEFAULT_POLICIES, args.runs, args.steps, args.seed,
+                                args.threads, progress=not args.no_progress, on_result=_print_result)
+    metrics = record_results(target, results)
     for floor in ("random", "emotion-only"):
         if "greedy" in metrics and floor in metrics:
             gap = metrics["greedy"]["mean_return"] - metrics[floor]["mean_return"]
             print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} {floor} by {gap:+.2f} per run")
-    print(f"metrics: {evaluation.path}")
+    print(f"metrics: {target.metrics_path}")
     return 0
 
 
@@ -163,7 +172,7 @@ def _distill(args: argparse.Namespace) -> int:
     if gate is None:
         student(first.seed)
     else:
-        kept = run_gated(student, _gate_score(not args.no_progress), first.seed, gate)
+        kept = run_gated(student, _gate_score(first.torch_device(), not args.no_progress), first.seed, gate)
         print(f"kept: {kept.run_dir}")
     return 0
 
@@ -243,6 +252,16 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     add_parser(sub)
 
 
+def _add_gate(command: argparse.ArgumentParser) -> None:
+    command.add_argument("--min-return", type=float, metavar="R",
+                         help="keep the first try whose greedy return in its own style (the paper's protocol on "
+                              "episodes of its own) is at least R, training again with the next seed otherwise "
+                              "(make run: 8); each try's verdict in its gate.json. It selects: never for "
+                              "measuring a recipe")
+    command.add_argument("--tries", type=_positive,
+                         help="with --min-return: at most this many tries, then the best is kept (default 3)")
+
+
 def parser() -> argparse.ArgumentParser:
     styles = _camera_styles()
     main = argparse.ArgumentParser(prog="socialdqn", description=__doc__.split("\n\n")[0])
@@ -259,12 +278,7 @@ def parser() -> argparse.ArgumentParser:
     train.add_argument("--runs-dir", default="runs")
     train.add_argument("--resume", metavar="RUN", help="continue a killed run from its last checkpoint")
     train.add_argument("--no-progress", action="store_true")
-    train.add_argument("--min-return", type=float, metavar="R",
-                       help="keep the first try whose greedy return in its own style (the paper's protocol) is "
-                            "at least R, training again with the next seed otherwise (make run: 8); each try's "
-                            "verdict in its gate.json. It selects: never for measuring a recipe")
-    train.add_argument("--tries", type=_positive, help="with --min-return: at most this many tries, then the "
-                       "best is kept (default 3)")
+    _add_gate(train)
     train.set_defaults(func=_train)
 
     evaluate = sub.add_parser("evaluate", help="the paper's protocol: greedy, random and/or emotion-only policy")
@@ -310,12 +324,7 @@ def parser() -> argparse.ArgumentParser:
                          help="override a value of the teacher's config, e.g. --set distill.lr=5e-5")
     student.add_argument("--runs-dir", help="where the run folder goes (default: runs)")
     student.add_argument("--no-progress", action="store_true")
-    student.add_argument("--min-return", type=float, metavar="R",
-                       help="keep the first try whose greedy return in its own style (the paper's protocol) is "
-                            "at least R, training again with the next seed otherwise (make run: 8); each try's "
-                            "verdict in its gate.json. It selects: never for measuring a recipe")
-    student.add_argument("--tries", type=_positive, help="with --min-return: at most this many tries, then the "
-                       "best is kept (default 3)")
+    _add_gate(student)
     student.set_defaults(func=_distill)
 
     info = sub.add_parser("bag-info", help="topics, message counts and transitions of a bag")

@@ -10,7 +10,7 @@ the world, its seeds and the protocol stay the same, so returns in two styles ar
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -170,33 +170,55 @@ def torch_threads(threads: int) -> Iterator[None]:
 
 
 @dataclass(frozen=True)
-class Evaluation:
-    """Where an evaluation's results went, and all of that metrics file (earlier policies' results kept)."""
+class EvaluationTarget:
+    """A run's checkpoint loaded for the protocol, in the style it is to be evaluated in."""
 
-    path: Path
-    style: str
-    trained_style: str
-    metrics: dict[str, Any]
+    metrics_path: Path  # where `socialdqn evaluate` records the results: the run's file for that style
+    checkpoint: dict[str, Any]
+    config: TrainConfig
+    env: SimConfig  # the run's world, rendered in the evaluated style
+    device: str
+
+    @property
+    def trained_style(self) -> str:
+        return self.config.env.camera_style
 
 
-def evaluate_run(run: str | Path, policies: Sequence[str], style: str | None = None, runs: int | None = None,
-                 steps: int | None = None, seed: int = 0, threads: int = 1, progress: bool = True) -> Evaluation:
-    """The protocol for each policy on a run folder's (or checkpoint file's) network, in ``style`` (default:
-    the run's own), merged into the run's metrics file for that style."""
+def load_target(run: str | Path, style: str | None = None, device: str | None = None) -> EvaluationTarget:
+    """A run folder's (or checkpoint file's) network and world, in ``style`` (default: the run's own), on
+    ``device`` (default: the first CUDA device, else the CPU)."""
     checkpoint = resolve_checkpoint(run)
-    run_dir = checkpoint.parent
-    device = str(default_device())
+    device = device or str(default_device())
     data = load_checkpoint(checkpoint, device)
     config = TrainConfig.from_dict(data["config"])
+    env = replace(config.env, camera_style=style or config.env.camera_style)
+    return EvaluationTarget(checkpoint.parent / metrics_name(env.camera_style, config.env.camera_style), data,
+                            config, env, device)
+
+
+def evaluate_policies(target: EvaluationTarget, policies: Sequence[str], runs: int | None = None,
+                      steps: int | None = None, seed: int = 0, threads: int = 1, progress: bool = True,
+                      on_result: Callable[[str, dict[str, Any]], None] | None = None) -> dict[str, dict[str, Any]]:
+    """The protocol for each policy (default runs and steps: the run's config), each result passed to
+    ``on_result`` as soon as it is in; nothing is written."""
+    config = target.config
     runs = runs or config.evaluation.runs
     steps = steps or config.evaluation.steps
-    env = replace(config.env, camera_style=style or config.env.camera_style)
-    name = metrics_name(env.camera_style, config.env.camera_style)
-    metrics = read_metrics(run_dir, name)
+    results = {}
     with torch_threads(threads):
         for policy in policies:
-            act, extra = named_policy(policy, data, env, config.rewards, runs, steps, seed, device)
-            result = run_protocol(policy, act, env, config.rewards, runs, steps, seed=seed, progress=progress)
-            metrics[policy] = {**result, **extra}
+            act, extra = named_policy(policy, target.checkpoint, target.env, config.rewards, runs, steps, seed,
+                                      target.device)
+            result = run_protocol(policy, act, target.env, config.rewards, runs, steps, seed=seed, progress=progress)
+            results[policy] = {**result, **extra}
+            if on_result is not None:
+                on_result(policy, results[policy])
+    return results
+
+
+def record_results(target: EvaluationTarget, results: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Merge results into the run's metrics file for their style (other policies' results kept); the whole file."""
+    run_dir, name = target.metrics_path.parent, target.metrics_path.name
+    metrics = {**read_metrics(run_dir, name), **results}
     write_metrics(run_dir, metrics, name)
-    return Evaluation(run_dir / name, env.camera_style, config.env.camera_style, metrics)
+    return metrics
