@@ -26,7 +26,7 @@ from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.runs import GATE_NAME, link_latest
 
 DEFAULT_TRIES = 3
-GATE_EVAL_SEED = 30_000  # the protocol's episodes for the gate: none of those `socialdqn evaluate` reports
+GATE_EVAL_SEED = 30_000  # the protocol's episodes for the gate: none of those `socialdqn evaluate` reports by default
 
 
 @dataclass(frozen=True)
