@@ -47,16 +47,20 @@ def _gate(args: argparse.Namespace) -> Gate | None:
     return Gate(args.min_return, args.tries or DEFAULT_TRIES)
 
 
-def _gate_score(device: str, progress: bool) -> Callable[[Path], float]:
-    """The gate's score of a run, evaluated on the device it trained on."""
-    from socialdqn_agent.gate import gate_score
+def _train_once_or_gated(train: Callable[[int], Path], seed: int, device: str, gate: Gate | None,
+                         progress: bool) -> None:
+    """``train(seed)``, or with a gate its tries (each scored on ``device``, where it trained) and the kept one."""
+    from socialdqn_agent.gate import gate_score, run_gated
 
-    return lambda run_dir: gate_score(run_dir, device, progress)
+    if gate is None:
+        train(seed)
+        return
+    kept = run_gated(train, lambda run_dir: gate_score(run_dir, device, progress), seed, gate)
+    print(f"kept: {kept.run_dir}")
 
 
 def _train(args: argparse.Namespace) -> int:
     from socialdqn_agent.config import build_config
-    from socialdqn_agent.gate import run_gated
     from socialdqn_agent.runs import new_run_dir
     from socialdqn_agent.train import resume_run, start_run
 
@@ -72,7 +76,7 @@ def _train(args: argparse.Namespace) -> int:
         return build_config(args.preset, args.set, episodes=args.episodes, seed=seed,
                             social=False if args.no_social else None, device=args.device)
 
-    def train(seed: int | None) -> Path:
+    def train(seed: int) -> Path:
         config = configured(seed)
         run_dir = new_run_dir(args.runs_dir)
         trainer = start_run(config, run_dir)
@@ -83,12 +87,8 @@ def _train(args: argparse.Namespace) -> int:
         print(f"checkpoint: {trainer.train(progress=not args.no_progress)}")
         return run_dir
 
-    if gate is None:
-        train(args.seed)
-    else:
-        first = configured(args.seed)
-        kept = run_gated(train, _gate_score(first.torch_device(), not args.no_progress), first.seed, gate)
-        print(f"kept: {kept.run_dir}")
+    first = configured(args.seed)
+    _train_once_or_gated(train, first.seed, first.torch_device(), gate, not args.no_progress)
     return 0
 
 
@@ -140,7 +140,6 @@ def _train_offline(args: argparse.Namespace) -> int:
 
 def _distill(args: argparse.Namespace) -> int:
     from socialdqn_agent.distill import distill, load_teacher, resume_distillation, student_config
-    from socialdqn_agent.gate import run_gated
     from socialdqn_agent.runs import link_latest, new_run_dir
 
     gate = _gate(args)
@@ -169,11 +168,7 @@ def _distill(args: argparse.Namespace) -> int:
         print(f"checkpoint: {distill(teacher, config, run_dir, progress=not args.no_progress)}")
         return run_dir
 
-    if gate is None:
-        student(first.seed)
-    else:
-        kept = run_gated(student, _gate_score(first.torch_device(), not args.no_progress), first.seed, gate)
-        print(f"kept: {kept.run_dir}")
+    _train_once_or_gated(student, first.seed, first.torch_device(), gate, not args.no_progress)
     return 0
 
 
