@@ -38,6 +38,7 @@ BAD = [
     (wire.ActionCommand, topics.ACTION, wire.ActionCommand(id="g-1", action="x" * 10_000, agent="g"), 3),
     (wire.EpisodeRequest, topics.EPISODE, wire.EpisodeRequest(request="", episode=1, agent="g"), 3),
 ]
+CAMERA_REPEATS = 50  # 5 s of bad camera images
 
 
 def main() -> int:
@@ -53,6 +54,13 @@ def main() -> int:
         for publisher, msg, _ in publishers:
             publisher.publish(msg)
         rclpy.spin_once(node, timeout_sec=0.2)
+    # Camera subscribers take sensor-data QoS (best effort, the last 5 frames): under load the
+    # simulator's frames push a bad one out before it is read, as on the robot. Keep offering them.
+    cameras = [(publisher, msg) for publisher, msg, _ in publishers if publisher.topic_name == topics.CAMERA]
+    for _ in range(CAMERA_REPEATS):
+        for publisher, msg in cameras:
+            publisher.publish(msg)
+        rclpy.spin_once(node, timeout_sec=0.1)
     time.sleep(0.5)  # let reliable deliveries drain before the publishers go away
     node.destroy_node()
     rclpy.shutdown()
