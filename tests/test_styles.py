@@ -46,8 +46,9 @@ def test_training_never_imports_the_held_out_style(style: str, tmp_path: Path) -
     assert "sim_human.heldout" not in modules
 
 
-@pytest.mark.parametrize("style", ["randomized", "heldout"])
-def test_a_renderer_set_back_to_its_state_draws_the_same_frames(style: str) -> None:
+@pytest.mark.parametrize(("style", "size"), [("randomized", (320, 240)), ("heldout", (320, 240)),
+                                           ("randomized", (640, 480)), ("heldout", (640, 480))])
+def test_a_renderer_set_back_to_its_state_draws_the_same_frames(style: str, size: tuple[int, int]) -> None:
     """What a checkpoint keeps of the renderer (the seed, its stream, the frame draws not yet used)
     is enough to draw on exactly: a fresh renderer set to the state draws the same episodes."""
     from sim_human.env import SocialEnv
@@ -59,16 +60,63 @@ def test_a_renderer_set_back_to_its_state_draws_the_same_frames(style: str) -> N
             out += [env.render_frame() for _ in range(7)]  # the state is then taken mid-block of frame draws
         return out
 
-    first = SocialEnv(SimConfig(camera_style=style))
+    config = SimConfig(camera_style=style, camera_width=size[0], camera_height=size[1])
+    first = SocialEnv(config)
     first.reset(seed=5)
     frames(first, 2)
     state, world = first.renderer.get_state(), first.rng.getstate()
     expected = frames(first, 3)
-    second = SocialEnv(SimConfig(camera_style=style))  # a new process's renderer, on another stream
+    second = SocialEnv(config)  # a new process's renderer, on another stream
     second.rng.setstate(world)
     second.renderer.set_state(state)
     drawn = frames(second, 3)
     assert all((a == b).all() for a, b in zip(drawn, expected, strict=True))
-    fresh = SocialEnv(SimConfig(camera_style=style))
+    fresh = SocialEnv(config)
     fresh.rng.setstate(world)
     assert not all((a == b).all() for a, b in zip(frames(fresh, 3), expected, strict=True))
+
+
+# the camera's own artefacts off: what is left is the room and the person, which must not depend on the mode
+QUIET = {"dr_noise_std": 0.0, "dr_flicker": 0.0, "dr_compression": 0.0, "dr_motion_blur": 0.0}
+
+
+@pytest.mark.parametrize(("style", "overrides", "limit"), [
+    # mean grey-level gap per frame, measured: at most 0.8 (the person's edges); 14 to 17 when the room was
+    # laid out in frame pixels
+    ("flat", {}, 2.0),
+    # at most 2.1 (edges, the blur's box rounding); 40 on average when the draws depended on the frame size
+    ("randomized", QUIET, 4.0),
+    # at most 7.4 before its sensor (edges, the floor texture's aliasing, the person's mip level); 30 before
+    ("heldout", {}, 10.0),
+])
+def test_a_640x480_frame_averaged_down_shows_what_the_320x240_frame_does(style: str, overrides: dict,
+                                                                         limit: float) -> None:
+    """One room and person in both of Pepper's camera modes: the robot's perception reads 640x480 and the
+    agent averages it down to 320x240 (socialdqn_common.state), so the simulator's two modes must agree."""
+    import cv2
+    import numpy as np
+    from sim_human.camera import Camera
+    from sim_human.styles import Scene, make_renderer
+
+    def renderer(width: int, height: int):
+        config = SimConfig(camera_style=style, camera_width=width, camera_height=height, **overrides)
+        drawn = make_renderer(config, Camera(config))
+        drawn.seed(5)
+        return drawn
+
+    qvga, vga = renderer(320, 240), renderer(640, 480)
+    rng = np.random.default_rng(1)
+    gaps = []
+    for _ in range(3):
+        qvga.new_episode()
+        vga.new_episode()
+        for _ in range(4):
+            scene = Scene(float(rng.uniform(-0.3, 0.3)), (0.0, 0.0), 0.0,
+                          (float(rng.uniform(1.0, 5.0)), float(rng.uniform(-1.0, 1.0))),
+                          float(np.pi + rng.uniform(-1.0, 1.0)), float(np.pi), "positive")
+            small = (qvga.draw if style == "heldout" else qvga.render)(scene)  # heldout: before its sensor
+            large = (vga.draw if style == "heldout" else vga.render)(scene)
+            assert large.shape == (480, 640)
+            averaged = cv2.resize(large, (320, 240), interpolation=cv2.INTER_AREA)
+            gaps.append(np.abs(small.astype(np.float32) - averaged).mean())
+    assert max(gaps) < limit, gaps

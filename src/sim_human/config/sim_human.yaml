@@ -8,6 +8,7 @@ sim_human:
     seed: 0
     emotion_override: ""       # "", neutral, positive or negative
     alternate_neutral_hsclose: false
+    resolution: qvga           # 320x240; vga: 640x480, the robot's perception mode (docs/simulator.md)
     camera_style: randomized   # as make run trains; flat, or heldout (a robot-like domain for recording bags)
     room_scale: 0.5            # the calibrated 10 x 6 m hall; 1.0 with idle_action_rule robot_last: the old world
     idle_action_rule: reacted

@@ -29,6 +29,9 @@ SHOULDER_HEIGHT_M = 1.45
 HIP_HEIGHT_M = 0.9
 FACING_COS = 0.15  # a chest or face turned further than this from the camera shows its back
 MIN_DEPTH_M = 0.3  # nearer than this (or behind) the person is not drawn
+# rooms are laid out in the pixels of a frame this wide (the default capture, SimDRLSR's 320x240) and
+# scaled to the camera's width, so a 640x480 frame averaged down shows what a 320x240 one does
+LAYOUT_WIDTH = 320
 
 
 @dataclass(frozen=True)
@@ -98,11 +101,25 @@ class Projection:
 
     def __init__(self, width: int, height: int, hfov_deg: float, height_m: float, tilt_rad: float = 0.0) -> None:
         self.width, self.height = width, height
+        self.hfov_deg, self.tilt_rad = hfov_deg, tilt_rad
+        self.layout_scale = width / LAYOUT_WIDTH
         self.cx, self.cy = width / 2, height / 2
         self.half_fov = math.radians(hfov_deg) / 2
         self.focal = self.cx / math.tan(self.half_fov)
         self.height_m = height_m
         self.horizon = self.cy + self.focal * math.tan(tilt_rad)  # the row of points at the camera's height
+
+    def from_layout(self, pixels: float) -> int:
+        """A length or position drawn in a :data:`LAYOUT_WIDTH`-wide frame, in this frame's pixels
+        (unchanged at that width)."""
+        return int(round(pixels * self.layout_scale))
+
+    def at_layout(self) -> Projection:
+        """The same camera with a :data:`LAYOUT_WIDTH`-wide frame (itself at that width)."""
+        if self.width == LAYOUT_WIDTH:
+            return self
+        return Projection(LAYOUT_WIDTH, int(round(self.height / self.layout_scale)), self.hfov_deg, self.height_m,
+                          self.tilt_rad)
 
     def max_shift(self, yaw_deg: float) -> int:
         """Columns the view moves when the head turns ``yaw_deg`` (the background strip's margin)."""
@@ -154,27 +171,33 @@ class Camera:
         self.panorama = self._room_panorama(room_seed)
 
     def _room_panorama(self, seed: int) -> np.ndarray:
-        """A wide strip of wall, shelves, windows and floor; head yaw selects a window of it."""
+        """A wide strip of wall, shelves, windows and floor; head yaw selects a window of it. It is laid
+        out in the pixels of a :data:`LAYOUT_WIDTH`-wide frame and scaled to this one, so every camera
+        mode sees the same room."""
         rng = np.random.default_rng(seed)
         width = self.width + 2 * self.max_shift
+        at = self.projection.from_layout
         pano = np.empty((self.height, width), np.uint8)
-        floor_row = int(self.cy + 22)
-        pano[:28] = 205  # ceiling
-        pano[28:floor_row] = 150  # wall
+        floor_row = int(self.cy + 22 * self.projection.layout_scale)
+        pano[:at(28)] = 205  # ceiling
+        pano[at(28):floor_row] = 150  # wall
         floor = np.linspace(110, 70, self.height - floor_row).astype(np.uint8)
         pano[floor_row:] = floor[:, None]
         x = 0
-        while x < width:  # shelves, windows and doors at fixed azimuths
+        while at(x) < width:  # shelves, windows and doors at fixed azimuths
             kind = rng.integers(0, 3)
             span = int(rng.integers(25, 70))
+            columns = slice(at(x), at(x + span))
             if kind == 0:  # shelf with rows of books
-                pano[60:floor_row, x:x + span] = 95
-                for row in range(68, floor_row, 12):
-                    pano[row:row + 2, x:x + span] = 60
+                pano[at(60):floor_row, columns] = 95
+                row = 68
+                while at(row) < floor_row:
+                    pano[at(row):at(row + 2), columns] = 60
+                    row += 12
             elif kind == 1:  # bright window
-                pano[45:100, x:x + span] = 235
+                pano[at(45):at(100), columns] = 235
             else:  # door
-                pano[55:floor_row, x:x + span // 2] = 120
+                pano[at(55):floor_row, at(x):at(x + span // 2)] = 120
             x += span + int(rng.integers(8, 40))
         return pano
 

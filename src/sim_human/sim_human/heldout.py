@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 from skimage import data
 
-from sim_human.camera import FACING_COS, PERSON_HEIGHT_M, Camera
+from sim_human.camera import FACING_COS, LAYOUT_WIDTH, PERSON_HEIGHT_M, Camera
 from sim_human.config import SimConfig
 from sim_human.styles import Scene
 from sim_human.tables import EMOTION_GROUPS
@@ -227,13 +227,18 @@ def _texture(name: str, size: int) -> np.ndarray:
 
 
 @cache
-def room_panorama(width: int, height: int, focal: float, camera_height: float) -> np.ndarray:
-    """The held-out hall as a strip wider than the camera's sweep: ceiling, wall with pictures, floor."""
+def room_panorama(width: int, height: int, focal: float, camera_height: float, scale: float = 1.0) -> np.ndarray:
+    """The held-out hall as a strip wider than the camera's sweep: ceiling, wall with pictures, floor.
+    Sizes on the wall are in a :data:`~sim_human.camera.LAYOUT_WIDTH`-wide frame's pixels, times ``scale``."""
+
+    def at(pixels: float) -> int:
+        return int(round(pixels * scale))
+
     cy = height / 2
     ceiling_row = int(round(cy - focal * (CEILING_M - camera_height) / WALL_DISTANCE_M))
     floor_row = int(round(cy + focal * camera_height / WALL_DISTANCE_M))
     pano = np.empty((height, width), np.float32)
-    wall = _texture(WALLPAPER, 96)
+    wall = _texture(WALLPAPER, at(96))
     tiles = np.tile(wall, (height // wall.shape[0] + 1, width // wall.shape[1] + 1))[:height, :width]
     pano[:] = 120 + 0.45 * (tiles - tiles.mean())
     rows = np.arange(ceiling_row, dtype=np.float32)
@@ -241,18 +246,21 @@ def room_panorama(width: int, height: int, focal: float, camera_height: float) -
     for depth in (10.0, 13.0, 16.0):  # rows of light panels, nearer ones higher and thicker
         row = int(round(cy - focal * (CEILING_M - camera_height) / depth))
         thick = max(2, int(round(focal * 0.3 / depth)))
-        for x in range(20, width, 90):
+        panel = 20
+        while at(panel) < width:
+            x = at(panel)
             pano[max(0, row - thick):row, x:x + int(focal * 1.2 / depth)] = 235
-    x = 14
+            panel += 90
+    x, border = at(14), at(3)
     for name in PICTURES:
-        picture = _texture(name, 70 if name != "hubble_deep_field" else 120)[:48]
-        top = ceiling_row + 8
-        span = min(picture.shape[1], width - x - 4)
+        picture = _texture(name, at(70 if name != "hubble_deep_field" else 120))[:at(48)]
+        top = ceiling_row + at(8)
+        span = min(picture.shape[1], width - x - at(4))
         if span <= 0:
             break
-        pano[top - 3:top + picture.shape[0] + 3, x - 3:x + span + 3] = 30  # the frame
+        pano[top - border:top + picture.shape[0] + border, x - border:x + span + border] = 30  # the frame
         pano[top:top + picture.shape[0], x:x + span] = picture[:, :span]
-        x += span + 38
+        x += span + at(38)
     depth_rows = np.arange(floor_row, height, dtype=np.float32) + 0.5 - cy
     depth = focal * camera_height / depth_rows  # metres to the floor seen in each row
     lateral = (np.arange(width, dtype=np.float32) - width / 2)[None, :] * depth[:, None] / focal
@@ -266,9 +274,9 @@ def room_panorama(width: int, height: int, focal: float, camera_height: float) -
 
 
 @cache
-def _noise_fields(height: int, width: int) -> np.ndarray:
+def _noise_fields(height: int, width: int, pad: int) -> np.ndarray:
     rng = np.random.default_rng(11)
-    return rng.standard_normal((NOISE_PATTERNS, height + NOISE_PAD, width + NOISE_PAD), np.float32)
+    return rng.standard_normal((NOISE_PATTERNS, height + pad, width + pad), np.float32)
 
 
 @cache
@@ -287,10 +295,11 @@ class HeldoutCamera:
     def __init__(self, config: SimConfig, camera: Camera) -> None:
         self.camera = camera
         self.width, self.height = camera.width, camera.height
-        self.panorama = room_panorama(camera.width + 2 * camera.max_shift + ROOM_SLACK_PX, camera.height,
-                                      camera.focal, camera.camera_height)
+        self.scale = camera.width / LAYOUT_WIDTH  # the draws below are in a layout-wide frame's pixels
+        self.panorama = room_panorama(camera.width + 2 * camera.max_shift + self._at(ROOM_SLACK_PX), camera.height,
+                                      camera.focal, camera.camera_height, self.scale)
         self.people = tuple(person_views(index) for index in range(len(PEOPLE)))
-        self.noise_fields = _noise_fields(self.height, self.width)
+        self.noise_fields = _noise_fields(self.height, self.width, math.ceil(NOISE_PAD * self.scale))
         self.vignette = _vignette(self.height, self.width)
         self.seed(0)
         self.new_episode()
@@ -308,7 +317,7 @@ class HeldoutCamera:
         """Who walks in, where the room starts, and this episode's exposure, gamma, noise and compression."""
         rng = self.rng
         self.person = self.people[int(rng.integers(len(self.people)))]
-        self.room_offset = int(rng.integers(ROOM_SLACK_PX + 1))
+        self.room_offset = self._at(int(rng.integers(ROOM_SLACK_PX + 1)))
         self.gain = (self.vignette * rng.uniform(0.75, 1.2)).astype(np.float32)
         self.tone = np.clip(255.0 * (np.arange(256) / 255.0) ** rng.uniform(0.8, 1.25), 0, 255).astype(np.uint8)
         self.noise = self.noise_fields * np.float32(rng.uniform(2.0, 5.0))  # read noise, grey levels
@@ -327,12 +336,16 @@ class HeldoutCamera:
 
     def expose(self, frame: np.ndarray) -> np.ndarray:
         """This camera's sensor: exposure and vignetting, read noise, gamma, then JPEG (one seeded frame each)."""
-        pattern, dy, dx = self.rng.integers(NOISE_PATTERNS), *self.rng.integers(NOISE_PAD, size=2)
+        pattern, offsets = self.rng.integers(NOISE_PATTERNS), self.rng.integers(NOISE_PAD, size=2)
+        dy, dx = (self._at(offset) for offset in offsets)
         noise = self.noise[pattern, dy:dy + self.height, dx:dx + self.width]
         exposed = cv2.add(cv2.multiply(frame, self.gain, dtype=cv2.CV_32F), noise, dtype=cv2.CV_8U)  # saturates
         grey = cv2.LUT(exposed, self.tone)
         _, jpeg = cv2.imencode(".jpg", grey, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
         return cv2.imdecode(jpeg, cv2.IMREAD_GRAYSCALE)
+
+    def _at(self, pixels: float) -> int:
+        return int(round(pixels * self.scale))
 
     def _draw_person(self, frame: np.ndarray, scene: Scene) -> None:
         projection = self.camera.projection

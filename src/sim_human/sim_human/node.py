@@ -14,7 +14,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from socialdqn_common import topics
-from socialdqn_common.camera import FRAME_ID
+from socialdqn_common.camera import FRAME_ID, NAOQI_RESOLUTIONS
 from socialdqn_common.messages import parse_message, to_message
 from socialdqn_common.records import ActionStatus, RobotCommand, split_ns
 from socialdqn_common.runtime import StartupError, declare, run_node
@@ -42,6 +42,8 @@ class SimHumanNode(Node):
         override = declare(self, "emotion_override", "", f"force every human's group: {EMOTION_GROUPS} or ''")
         alternate = declare(self, "alternate_neutral_hsclose", False, "use the alternate Neutral HSClose row")
         style = declare(self, "camera_style", RANDOMIZED, f"how the camera draws the world: one of {STYLES}")
+        resolution = declare(self, "resolution", "qvga",
+                             f"camera mode as Pepper's top camera: one of {tuple(NAOQI_RESOLUTIONS)}")
         world = SimConfig()  # the calibrated world by default; the old one: room_scale 1.0, idle_action_rule robot_last
         room_scale = declare(self, "room_scale", world.room_scale, "the hall's size (docs/simulator.md)")
         idle_rule = declare(self, "idle_action_rule", world.idle_action_rule,
@@ -52,13 +54,17 @@ class SimHumanNode(Node):
             raise StartupError(f"sim_human: rate must be > 0, not {self.rate}")
         if self.encoding not in ENCODINGS:
             raise StartupError(f"sim_human: encoding must be one of {ENCODINGS}, not {self.encoding!r}")
+        if resolution not in NAOQI_RESOLUTIONS:
+            raise StartupError(f"sim_human: resolution must be one of {tuple(NAOQI_RESOLUTIONS)}, not {resolution!r}")
+        _, width, height = NAOQI_RESOLUTIONS[resolution]
         if camera_qos not in ("reliable", "best_effort"):
             raise StartupError(f"sim_human: camera_reliability must be reliable or best_effort, not {camera_qos!r}")
         try:
             config = SimConfig.from_dict({"emotion_override": override or None,
                                           "alternate_neutral_hsclose": alternate, "camera_style": style,
                                           "room_scale": room_scale, "idle_action_rule": idle_rule,
-                                          "robot_placement": placement})
+                                          "robot_placement": placement, "camera_width": width,
+                                          "camera_height": height})
             self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
         except (TypeError, ValueError) as error:
             raise StartupError(f"sim_human: {error}") from error
@@ -78,7 +84,8 @@ class SimHumanNode(Node):
         self._wall0 = time.perf_counter()
         self._ticks_done = 0
         self.create_timer(max(self.tick_s / self.rate, 0.002), self.on_timer)
-        self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {self.encoding}, "
+        self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {width}x{height} "
+                               f"{self.encoding}, "
                                f"{style} style, room_scale {config.room_scale:g}, idle_action_rule "
                                f"{config.idle_action_rule}, robot_placement {config.robot_placement}")
 

@@ -31,7 +31,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from sim_human.camera import FACING_COS, Body, Camera, Face, Figure, Projection
+from sim_human.camera import FACING_COS, LAYOUT_WIDTH, Body, Camera, Face, Figure, Projection
 from sim_human.config import SimConfig
 from sim_human.styles import Scene
 
@@ -185,7 +185,7 @@ class RandomizedCamera:
         self._noise_level = int(rng.integers(0, NOISE_LEVELS))
         self.lut = self._tone_curve(2.0 ** jitter(cfg.dr_exposure_stops), math.exp(jitter(cfg.dr_gamma)),
                                     1.0 + jitter(cfg.dr_contrast), self._pedestal(self._noise_level))
-        self.blur = box_size(rng.uniform(0.0, 1.0) * s * cfg.dr_blur_px)
+        self.blur = box_size(rng.uniform(0.0, 1.0) * s * cfg.dr_blur_px * self._scale)
         self.loss = rng.uniform(*COMPRESSION_LOSS) * s if rng.random() < cfg.dr_compression else 0.0
         self.sharp, self.background = self._room()
         self.look = self._look()
@@ -194,6 +194,8 @@ class RandomizedCamera:
     def render(self, scene: Scene) -> np.ndarray:
         """One (camera_height, camera_width) uint8 frame of ``scene``."""
         y, x, flicker, smear = self._next_frame_draw()
+        if self._scale != 1.0:  # the draws are in layout pixels
+            y, x, smear = (int(round(value * self._scale)) for value in (y, x, smear))
         start = self.max_shift - self.projection.shift(scene.head_yaw, self.max_shift)
         height, width = self.projection.height, self.projection.width
         window = self.background[:, start:start + width]
@@ -216,9 +218,14 @@ class RandomizedCamera:
         self.rng = np.random.default_rng(seed)
         self._sigma_max = cfg.dr_strength * cfg.dr_noise_std
         self._flicker_max = cfg.dr_strength * cfg.dr_flicker * 128
-        shape = (cfg.camera_height + NOISE_PAD, cfg.camera_width + NOISE_PAD)
+        self._scale = cfg.camera_width / LAYOUT_WIDTH
+        layout = (int(round(cfg.camera_height / self._scale)) + NOISE_PAD, LAYOUT_WIDTH + NOISE_PAD)
         noisy = self._sigma_max > 0 or self._flicker_max > 0
-        self._unit_noise = self.rng.standard_normal(shape, np.float32) if noisy else None
+        self._unit_noise = self.rng.standard_normal(layout, np.float32) if noisy else None
+        if noisy and self._scale != 1.0:  # per-pixel noise of this sensor, from a stream of its own
+            pad = math.ceil(NOISE_PAD * self._scale)
+            shape = (cfg.camera_height + pad, cfg.camera_width + pad)
+            self._unit_noise = self.rng.spawn(1)[0].standard_normal(shape, np.float32)
         self._banks: dict[tuple[int, int], np.ndarray] = {}
         self._draws: list[list[int]] = []
         self._frame_draws = FRAME_DRAWS
@@ -268,8 +275,11 @@ class RandomizedCamera:
         It is drawn at 1/ROOM_SCALE of the frame's resolution, which a camera's softness hides."""
         cfg, rng, proj = self.config, self.rng, self.projection
         full = (proj.height, -(-(proj.width + 2 * self.max_shift) // BLOCK) * BLOCK)
-        height, width = full[0] // ROOM_SCALE, full[1] // ROOM_SCALE
-        horizon, focal = proj.horizon / ROOM_SCALE, proj.focal / ROOM_SCALE
+        layout = proj.at_layout()  # drawn at the layout's size, so any camera mode draws the same room
+        layout_shift = layout.max_shift(cfg.robot_focus_yaw_deg + 2)
+        height = layout.height // ROOM_SCALE
+        width = -(-(layout.width + 2 * layout_shift) // BLOCK) * BLOCK // ROOM_SCALE
+        horizon, focal = layout.horizon / ROOM_SCALE, layout.focal / ROOM_SCALE
         wall_m, ceiling_m = rng.uniform(*WALL_DISTANCE_M), rng.uniform(*CEILING_M)
         floor_row = int(min(max(horizon + focal * proj.height_m / wall_m, 1), height - 1))
         ceiling_row = int(min(max(horizon - focal * (ceiling_m - proj.height_m) / wall_m, 0), floor_row - 1))
