@@ -68,7 +68,8 @@ def main() -> None:
     print(f"  = {1e3 / rate:.2f} ms per step; simulated time per step {sim_seconds / args.steps:.1f} s")
     print(f"  by this process's CPU time (less sensitive to other load): {args.steps / cpu:,.0f} steps/s")
     ticks = sim_seconds / env.config.tick_s / args.steps
-    print(f"  {ticks:.0f} world ticks of {env.config.tick_s} s per step; one {width}x{height} frame: {render_us:.1f} us")
+    print(f"  {ticks:.0f} world ticks of {env.config.tick_s} s per step; "
+          f"one {width}x{height} frame: {render_us:.1f} us")
     print(f"speed-up over SimDRLSR's ~11 s per step: {11.0 * rate:,.0f}x; "
           f"{sim_seconds / elapsed:,.0f}x faster than real time")
     if args.against:
