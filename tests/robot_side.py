@@ -8,7 +8,7 @@ import importlib.abc
 import sys
 
 # what a robot install (agent, bridge, perception, recorder) must not need
-TRAINING_SIDE = ("sim_human", "gymnasium", "flask", "matplotlib", "ray", "rliable", "pandas")
+TRAINING_SIDE = ("sim_human", "gymnasium", "flask", "matplotlib", "ray", "rliable", "arch", "pandas")
 
 
 class RefuseTrainingSide(importlib.abc.MetaPathFinder):

@@ -355,11 +355,15 @@ def test_style_aggregates_the_other_styles_evaluation_and_the_share_kept(tmp_pat
     assert group["random_mean"] == -20.0 and group["emotion_only_mean"] == 2.0
     assert group["transfer"]["per_seed"] == pytest.approx([0.8, 0.5])
     assert group["transfer"]["of_means"] == pytest.approx(0.68)
+    # a resample of the two seeds is s0 twice (24 / 30), s1 twice (10 / 20) or both (34 / 50), a quarter,
+    # a quarter and half of the time: the 95 % interval runs from the one seed's share to the other's. Had
+    # the two advantages been resampled apart, 10 / 30 and 24 / 20 would be in reach.
+    assert group["transfer"]["of_means_ci"] == pytest.approx([0.5, 0.8])
     assert group["transfer"]["own_greedy_mean"] == pytest.approx(5.0)
     assert socialdqn(["aggregate", *map(str, runs), "--style", "heldout", "--reps", "200", "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert "evaluated in the heldout style" in printed
-    assert "68% of the group means (per seed: 80%, 50%)" in printed
+    assert "68% [50%, 80%] of the group means (per seed: 80%, 50%)" in printed
     assert "| -3.00 [-10.00, 4.00] | -3.00 [-10.00, 4.00] | -20.00 | 2.00 |" in printed
 
 
@@ -374,7 +378,21 @@ def test_style_without_an_in_style_advantage_keeps_no_share(tmp_path: Path) -> N
     runs = [_held_out(make_run(tmp_path, "s0", 0, -25.0, random=-20.0), -19.0, -20.0, 0.0)]
     group, = aggregate(runs, style="heldout", reps=200)["groups"]
     assert group["transfer"]["per_seed"] == [None] and group["transfer"]["of_means"] is None
+    assert group["transfer"]["of_means_ci"] is None
     assert "n/a (no in-style advantage)" in format_table(aggregate(runs, style="heldout", reps=200))
+
+
+def test_the_share_kept_has_no_interval_from_one_seed_or_with_a_seed_that_has_nothing_to_keep(
+        tmp_path: Path) -> None:
+    one = [_held_out(make_run(tmp_path, "s0", 0, 10.0, random=-20.0), 4.0, -20.0, 1.0)]
+    group, = aggregate(one, style="heldout", reps=200)["groups"]
+    assert group["transfer"]["of_means"] == pytest.approx(0.8) and group["transfer"]["of_means_ci"] is None
+    # in-style advantages 30 and -5: the means' share exists (24 + 1) / 25, but a resample of the second
+    # seed alone has no in-style advantage to keep a share of
+    both = [*one, _held_out(make_run(tmp_path, "s1", 1, -25.0, random=-20.0), -19.0, -20.0, 0.0)]
+    group, = aggregate(both, style="heldout", reps=200)["groups"]
+    assert group["transfer"]["of_means"] == pytest.approx(1.0) and group["transfer"]["of_means_ci"] is None
+    assert "100% of the group means" in format_table(aggregate(both, style="heldout", reps=200))
 
 
 def test_style_not_evaluated_names_the_command(tmp_path: Path) -> None:

@@ -18,7 +18,7 @@ setup(
     # training is an extra (the referee study is the socialdqn_referee package).
     install_requires=["setuptools", "numpy", "torch", "pyyaml", "tqdm", "lz4", "hri_perception", "socialdqn_common",
                       "socialdqn_data"],
-    extras_require={"training": ["sim_human", "matplotlib", "ray", "rliable", "pandas"]},
+    extras_require={"training": ["sim_human", "matplotlib", "ray", "rliable", "arch", "pandas"]},
     zip_safe=False,
     description="SocialDQN: Q-network, replay, DQN learner, training/evaluation CLI and the agent node.",
     license="GPL-3.0-only",

@@ -4,7 +4,8 @@ One training seed says little about a configuration; following Agarwal et al. (2
 grouped by configuration and each group reports the mean and the interquartile mean (IQM) of the per-seed
 greedy returns with stratified-bootstrap 95 % confidence intervals, and IQM learning curves with bands.
 ``--style`` aggregates the evaluations in another camera style (``socialdqn evaluate RUN --style S``) instead,
-with the share of each run's in-style advantage over random that survives there (visual transfer). A style's
+with the share of each run's in-style advantage over random that survives there (visual transfer), and of the
+group's means with a paired bootstrap CI over seeds. A style's
 evaluation without the random policy takes the in-style one: that policy never reads the frames, so with the
 same world and seeds its return is the same in every style.
 """
@@ -27,6 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.stats  # noqa: E402
 import yaml  # noqa: E402
+from arch.bootstrap import IIDBootstrap  # noqa: E402
 from rliable import library as rly  # noqa: E402
 from rliable import metrics  # noqa: E402
 from socialdqn_common.actions import ACTIONS
@@ -338,15 +340,29 @@ def _mean_of(values: list[float | None]) -> float | None:
     return float(np.mean(known)) if known else None
 
 
-def transfer(runs: list[Run]) -> dict[str, Any] | None:
-    """Per seed, and of the group's means, the share of the in-style advantage over random kept (None in-style)."""
+def _kept_of_means(gains: np.ndarray) -> np.ndarray:
+    """The share kept of the means, from (runs x 2) advantages over random: (this style, in-style)."""
+    return np.array([gains[:, 0].mean() / gains[:, 1].mean()])
+
+
+def transfer(runs: list[Run], reps: int, seed: int) -> dict[str, Any] | None:
+    """Per seed, and of the group's means, the share of the in-style advantage over random kept (None in-style).
+
+    The share of the means gets a bootstrap CI over seeds, each seed's two advantages resampled together
+    (it is a ratio of paired means), where there are two seeds or more and every one has an in-style advantage.
+    """
     compared = [run for run in runs if run.own is not None and run.random is not None]
     if not compared:
         return None
-    own_gain = float(np.mean([run.own[0] - run.own[1] for run in compared]))
-    gain = float(np.mean([run.greedy - run.random for run in compared]))
+    gains = np.array([[run.greedy - run.random, run.own[0] - run.own[1]] for run in compared])
+    own_gain, gain = float(gains[:, 1].mean()), float(gains[:, 0].mean())
+    interval = None
+    if len(compared) >= 2 and (gains[:, 1] > 0).all():  # rliable's stratified bootstrap would split the pairs
+        low, high = IIDBootstrap(gains, seed=np.random.default_rng(seed)).conf_int(
+            _kept_of_means, reps=reps, method="percentile", size=CONFIDENCE)[:, 0]
+        interval = [float(low), float(high)]
     return {"per_seed": [run.kept for run in runs], "of_means": gain / own_gain if own_gain > 0 else None,
-            "own_greedy_mean": float(np.mean([run.own[0] for run in compared]))}
+            "of_means_ci": interval, "own_greedy_mean": float(np.mean([run.own[0] for run in compared]))}
 
 
 def aggregate(paths: list[str | Path], *, style: str | None = None, seed: int = 0, reps: int = 2000,
@@ -376,7 +392,7 @@ def aggregate(paths: list[str | Path], *, style: str | None = None, seed: int = 
             "random_mean": float(np.mean(randoms)) if randoms else None,
             "random_runs": len(randoms),
             "emotion_only_mean": _mean_of([run.emotion_only for run in group.runs]),
-            "transfer": transfer(group.runs),
+            "transfer": transfer(group.runs, reps, seed),
             "curve": learning_curve(group.runs, window, reps, seed),
             "by_emotion": emotion_profile(group.runs),
         })
@@ -408,6 +424,8 @@ def format_table(result: dict[str, Any]) -> str:
         kept = g.get("transfer")
         if kept:
             share = "n/a (no in-style advantage)" if kept["of_means"] is None else f"{kept['of_means']:.0%}"
+            if kept.get("of_means_ci"):
+                share += " [{:.0%}, {:.0%}]".format(*kept["of_means_ci"])
             seeds = ", ".join("n/a" if k is None else f"{k:.0%}" for k in kept["per_seed"])
             lines.append(f"Advantage over random kept, {g['label']}: {share} of the group means (per seed: {seeds}).")
     if result["comparison"]:

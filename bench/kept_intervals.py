@@ -1,0 +1,56 @@
+"""The share of the in-style advantage kept in another style, with its paired bootstrap CI, for groups on record.
+
+Reads pairs of ``socialdqn aggregate`` outputs, ``DIR/own/aggregate.json`` and ``DIR/heldout/aggregate.json``
+(docs/img/transfer-seeds/*), matches their groups by run folders, and computes what ``socialdqn aggregate
+--style heldout`` reports today (``aggregate.transfer``), also for files written before it reported the
+interval. A group evaluated without the random policy takes ``--random``: that policy never reads the frames,
+and on the same evaluation seed every run's random return is the same.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from socialdqn_agent.aggregate import Run, transfer
+
+
+def kept_rows(folder: Path, random_default: float | None, reps: int) -> list[str]:
+    own = {tuple(g["runs"]): g for g in json.loads((folder / "own" / "aggregate.json").read_text())["groups"]}
+    rows = []
+    for held in json.loads((folder / "heldout" / "aggregate.json").read_text())["groups"]:
+        mine = own.get(tuple(held["runs"]))
+        if mine is None:
+            continue
+        random = next((g["random_mean"] for g in (held, mine) if g["random_mean"] is not None), random_default)
+        if random is None:
+            continue
+        runs = [Run(Path(path), {}, heldout, random, np.array([]), {}, None, (in_style, random))
+                for path, heldout, in_style in zip(held["runs"], held["greedy_returns"], mine["greedy_returns"],
+                                                   strict=True)]
+        result = transfer(runs, reps, 0)
+        share = "n/a" if result["of_means"] is None else f"{result['of_means']:.1%}"
+        if result["of_means_ci"]:
+            share += " [{:.1%}, {:.1%}]".format(*result["of_means_ci"])
+        rows.append(f"| {folder.name} | {held['label']} | {held['n']} | {result['own_greedy_mean']:+.2f} | "
+                    f"{np.mean(held['greedy_returns']):+.2f} | {share} |")
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folders", nargs="+", type=Path, help="folders with own/ and heldout/ aggregate.json")
+    parser.add_argument("--random", type=float, help="the random policy's return where a group has none")
+    parser.add_argument("--reps", type=int, default=2000)
+    args = parser.parse_args()
+    print("| folder | group | n | own style | held-out | kept of the means [95 % CI] |")
+    print("|---|---|---|---|---|---|")
+    for folder in args.folders:
+        for row in kept_rows(folder, args.random, args.reps):
+            print(row)
+
+
+if __name__ == "__main__":
+    main()
