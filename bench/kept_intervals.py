@@ -3,8 +3,9 @@
 Reads pairs of ``socialdqn aggregate`` outputs, ``DIR/own/aggregate.json`` and ``DIR/heldout/aggregate.json``
 (docs/img/transfer-seeds/*), matches their groups by run folders, and computes what ``socialdqn aggregate
 --style heldout`` reports today (``aggregate.transfer``), also for files written before it reported the
-interval. A group evaluated without the random policy takes ``--random``: that policy never reads the frames,
-and on the same evaluation seed every run's random return is the same.
+interval. The files keep only a group's mean random return, which every run is given: that is what
+``aggregate`` computes from the runs' own when they are all the same, as they are on one evaluation seed (the
+random policy never reads the frames). A group evaluated without the random policy takes ``--random``.
 """
 
 from __future__ import annotations

@@ -34,6 +34,12 @@ MIN_DEPTH_M = 0.3  # nearer than this (or behind) the person is not drawn
 LAYOUT_WIDTH = 320
 
 
+def layout_pixels(pixels: float, scale: float) -> int:
+    """A length or position laid out in a :data:`LAYOUT_WIDTH`-wide frame, in the pixels of a frame ``scale``
+    times as wide (unchanged at scale 1)."""
+    return int(round(pixels * scale))
+
+
 @dataclass(frozen=True)
 class Body:
     """A person's proportions in metres; the flat style's person is the default."""
@@ -110,9 +116,8 @@ class Projection:
         self.horizon = self.cy + self.focal * math.tan(tilt_rad)  # the row of points at the camera's height
 
     def from_layout(self, pixels: float) -> int:
-        """A length or position drawn in a :data:`LAYOUT_WIDTH`-wide frame, in this frame's pixels
-        (unchanged at that width)."""
-        return int(round(pixels * self.layout_scale))
+        """:func:`layout_pixels` for this frame."""
+        return layout_pixels(pixels, self.layout_scale)
 
     def at_layout(self) -> Projection:
         """The same camera with a :data:`LAYOUT_WIDTH`-wide frame (itself at that width)."""
@@ -122,8 +127,10 @@ class Projection:
                           self.tilt_rad)
 
     def max_shift(self, yaw_deg: float) -> int:
-        """Columns the view moves when the head turns ``yaw_deg`` (the background strip's margin)."""
-        return int(math.ceil(self.focal * math.radians(yaw_deg)))
+        """Columns the view moves when the head turns ``yaw_deg`` (the background strip's margin), taken
+        from the layout's frame so that strips of every size span the same azimuths."""
+        layout = self.at_layout()
+        return self.from_layout(math.ceil(layout.focal * math.radians(yaw_deg)))
 
     def shift(self, head_yaw: float, max_shift: int) -> int:
         shift = int(round(self.focal * head_yaw))

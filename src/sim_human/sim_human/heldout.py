@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 from skimage import data
 
-from sim_human.camera import FACING_COS, LAYOUT_WIDTH, PERSON_HEIGHT_M, Camera
+from sim_human.camera import FACING_COS, PERSON_HEIGHT_M, Camera, layout_pixels
 from sim_human.config import SimConfig
 from sim_human.styles import Scene
 from sim_human.tables import EMOTION_GROUPS
@@ -232,7 +232,7 @@ def room_panorama(width: int, height: int, focal: float, camera_height: float, s
     Sizes on the wall are in a :data:`~sim_human.camera.LAYOUT_WIDTH`-wide frame's pixels, times ``scale``."""
 
     def at(pixels: float) -> int:
-        return int(round(pixels * scale))
+        return layout_pixels(pixels, scale)
 
     cy = height / 2
     ceiling_row = int(round(cy - focal * (CEILING_M - camera_height) / WALL_DISTANCE_M))
@@ -295,11 +295,12 @@ class HeldoutCamera:
     def __init__(self, config: SimConfig, camera: Camera) -> None:
         self.camera = camera
         self.width, self.height = camera.width, camera.height
-        self.scale = camera.width / LAYOUT_WIDTH  # the draws below are in a layout-wide frame's pixels
+        self._at = camera.projection.from_layout  # the room and the draws below are in a layout frame's pixels
+        scale = camera.projection.layout_scale
         self.panorama = room_panorama(camera.width + 2 * camera.max_shift + self._at(ROOM_SLACK_PX), camera.height,
-                                      camera.focal, camera.camera_height, self.scale)
+                                      camera.focal, camera.camera_height, scale)
         self.people = tuple(person_views(index) for index in range(len(PEOPLE)))
-        self.noise_fields = _noise_fields(self.height, self.width, math.ceil(NOISE_PAD * self.scale))
+        self.noise_fields = _noise_fields(self.height, self.width, math.ceil(NOISE_PAD * scale))
         self.vignette = _vignette(self.height, self.width)
         self.seed(0)
         self.new_episode()
@@ -343,9 +344,6 @@ class HeldoutCamera:
         grey = cv2.LUT(exposed, self.tone)
         _, jpeg = cv2.imencode(".jpg", grey, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
         return cv2.imdecode(jpeg, cv2.IMREAD_GRAYSCALE)
-
-    def _at(self, pixels: float) -> int:
-        return int(round(pixels * self.scale))
 
     def _draw_person(self, frame: np.ndarray, scene: Scene) -> None:
         projection = self.camera.projection

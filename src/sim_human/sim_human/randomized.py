@@ -31,12 +31,12 @@ from typing import Any
 import cv2
 import numpy as np
 
-from sim_human.camera import FACING_COS, LAYOUT_WIDTH, Body, Camera, Face, Figure, Projection
+from sim_human.camera import FACING_COS, LAYOUT_WIDTH, Body, Camera, Face, Figure, Projection, layout_pixels
 from sim_human.config import SimConfig
 from sim_human.styles import Scene
 
 TRAINING_PHOTOS = ("brick", "grass", "gravel", "moon", "page", "text", "clock", "cell")  # heldout uses others
-EXPRESSION_MIN_RADIUS_PX = 5  # smaller faces draw the same plain mouth whatever the emotion
+EXPRESSION_MIN_RADIUS_PX = 5  # smaller faces (in a 320-wide frame) draw the same plain mouth whatever the emotion
 BLOCK = 8  # compression block size (JPEG's)
 ROOM_SCALE = 2  # the room is drawn at half the frame's resolution
 COMPRESSION_LOSS = (0.2, 0.8)  # the fraction of a block's detail a compressed episode loses
@@ -151,6 +151,7 @@ class RandomizedCamera:
     def __init__(self, config: SimConfig, camera: Camera) -> None:
         self.config = config
         self.base_body = camera.body  # the flat style's person, whom each episode's person varies
+        self._scale = camera.projection.layout_scale  # the stream's pixel draws are in the layout's pixels
         training_photos()  # read now (about 0.5 s, once per process), not in some later episode
         self._restart(None)
         self.new_episode()
@@ -194,8 +195,8 @@ class RandomizedCamera:
     def render(self, scene: Scene) -> np.ndarray:
         """One (camera_height, camera_width) uint8 frame of ``scene``."""
         y, x, flicker, smear = self._next_frame_draw()
-        if self._scale != 1.0:  # the draws are in layout pixels
-            y, x, smear = (int(round(value * self._scale)) for value in (y, x, smear))
+        if self._scale != 1.0:
+            y, x, smear = (layout_pixels(value, self._scale) for value in (y, x, smear))
         start = self.max_shift - self.projection.shift(scene.head_yaw, self.max_shift)
         height, width = self.projection.height, self.projection.width
         window = self.background[:, start:start + width]
@@ -218,10 +219,11 @@ class RandomizedCamera:
         self.rng = np.random.default_rng(seed)
         self._sigma_max = cfg.dr_strength * cfg.dr_noise_std
         self._flicker_max = cfg.dr_strength * cfg.dr_flicker * 128
-        self._scale = cfg.camera_width / LAYOUT_WIDTH
         layout = (int(round(cfg.camera_height / self._scale)) + NOISE_PAD, LAYOUT_WIDTH + NOISE_PAD)
         noisy = self._sigma_max > 0 or self._flicker_max > 0
-        self._unit_noise = self.rng.standard_normal(layout, np.float32) if noisy else None
+        # the layout-sized field is drawn at every frame size, so the stream goes on the same
+        layout_field = self.rng.standard_normal(layout, np.float32) if noisy else None
+        self._unit_noise = layout_field
         if noisy and self._scale != 1.0:  # per-pixel noise of this sensor, from a stream of its own
             pad = math.ceil(NOISE_PAD * self._scale)
             shape = (cfg.camera_height + pad, cfg.camera_width + pad)
@@ -280,6 +282,8 @@ class RandomizedCamera:
         height = layout.height // ROOM_SCALE
         width = -(-(layout.width + 2 * layout_shift) // BLOCK) * BLOCK // ROOM_SCALE
         horizon, focal = layout.horizon / ROOM_SCALE, layout.focal / ROOM_SCALE
+        # scaled as a whole, then cut to the frame's strip (whose width rounds to 8 columns on its own)
+        scaled_width = max(full[1], layout_pixels(width * ROOM_SCALE, self._scale))
         wall_m, ceiling_m = rng.uniform(*WALL_DISTANCE_M), rng.uniform(*CEILING_M)
         floor_row = int(min(max(horizon + focal * proj.height_m / wall_m, 1), height - 1))
         ceiling_row = int(min(max(horizon - focal * (ceiling_m - proj.height_m) / wall_m, 0), floor_row - 1))
@@ -295,7 +299,8 @@ class RandomizedCamera:
             self._distractor(room, wall_m, horizon, focal)
         light = 1.0 + rng.uniform(-0.35, 0.35) * self.config.dr_strength * np.linspace(-1, 1, width, dtype=np.float32)
         room *= light[None, :]
-        room = cv2.resize(np.clip(room, 0, 255).astype(np.uint8), full[::-1], interpolation=cv2.INTER_LINEAR)
+        room = cv2.resize(np.clip(room, 0, 255).astype(np.uint8), (scaled_width, full[0]),
+                          interpolation=cv2.INTER_LINEAR)[:, :full[1]]
         sharp = cv2.LUT(room, self.lut)
         return sharp, self._finish(sharp.copy())
 
@@ -415,7 +420,7 @@ class RandomizedCamera:
         """Stripes or checks on the top, at their size in metres (finer than 2 pixels: plain)."""
         look = self.look
         step = 2 / (fig.scale * look.pattern_m)  # stripes per pixel, both shades
-        if step > 0.5:
+        if step * self._scale > 0.5:  # finer than 2 pixels of the layout's frame
             return
         y0, y1 = max(0, fig.shoulder), min(frame.shape[0], fig.hip + 1)
         x0, x1 = max(0, fig.left_x), min(frame.shape[1], fig.right_x + 1)
@@ -444,7 +449,7 @@ class RandomizedCamera:
         face = fig.face_layout()
         cv2.circle(frame, (face.x - face.eye_dx, face.eye_y), face.eye_r, look.eyes, -1)
         cv2.circle(frame, (face.x + face.eye_dx, face.eye_y), face.eye_r, look.eyes, -1)
-        if radius < EXPRESSION_MIN_RADIUS_PX:
+        if radius < EXPRESSION_MIN_RADIUS_PX * self._scale:
             cv2.line(frame, (face.x - face.eye_dx, face.mouth_y), (face.x + face.eye_dx, face.mouth_y), look.mouth,
                      face.line)
             return
