@@ -54,7 +54,7 @@ offline:                 # socialdqn train-offline: updates on the recorded tran
   checkpoint_every: 1000
 distill:                 # socialdqn distill: a student learns a teacher's Q-values in another camera style
   steps: 10000           # student-driven steps, each state labelled by the teacher (DAgger's data)
-  update_every: 2        # one update every 2 steps: 4,751 in 10,000 steps (fast: 4, for make run's budget)
+  update_every: 2        # one update every 2 steps: 4,751 in 10,000 steps (as fast)
   lr: 1.0e-4
   epsilon: 0.1
   capacity: 8000         # labelled states in RAM, about 2.5 GB of frames
