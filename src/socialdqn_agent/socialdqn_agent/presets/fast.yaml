@@ -61,7 +61,7 @@ offline:                 # socialdqn train-offline: updates on the recorded tran
 distill:                 # socialdqn distill: a student learns a teacher's Q-values in another camera style
   steps: 10000           # student-driven steps, each state labelled by the teacher (DAgger's data)
   update_every: 2        # 4,751 updates; 4 (the DQN updates' ratio) until 2026-12-17 transferred worse: held-out
-                         # -2.94 [-4.73, -1.24] over nine paired teachers (docs/transfer.md), for 4 min less
+                         # -2.94 [-4.73, -1.24] over nine paired teachers (docs/transfer.md), for 4 min less on the AMD VM
   lr: 1.0e-4
   epsilon: 0.1
   capacity: 8000         # labelled states in RAM, about 2.5 GB of frames
