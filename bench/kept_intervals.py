@@ -28,7 +28,8 @@ def kept_rows(folder: Path, random_default: float | None, reps: int) -> list[str
         random = next((g["random_mean"] for g in (held, mine) if g["random_mean"] is not None), random_default)
         if random is None:
             continue
-        runs = [Run(Path(path), {}, heldout, random, np.array([]), {}, None, (in_style, random))
+        runs = [Run(path=Path(path), config={}, greedy=heldout, random=random, returns=np.array([]), by_emotion={},
+                    own=(in_style, random))
                 for path, heldout, in_style in zip(held["runs"], held["greedy_returns"], mine["greedy_returns"],
                                                    strict=True)]
         result = transfer(runs, reps, 0)

@@ -31,7 +31,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from sim_human.camera import FACING_COS, LAYOUT_WIDTH, Body, Camera, Face, Figure, Projection, layout_pixels
+from sim_human.camera import FACING_COS, Body, Camera, Face, Figure, Projection, layout_pixels
 from sim_human.config import SimConfig
 from sim_human.styles import Scene
 
@@ -152,6 +152,8 @@ class RandomizedCamera:
         self.config = config
         self.base_body = camera.body  # the flat style's person, whom each episode's person varies
         self._scale = camera.projection.layout_scale  # the stream's pixel draws are in the layout's pixels
+        layout = camera.projection.at_layout()
+        self._layout_noise_shape = (layout.height + NOISE_PAD, layout.width + NOISE_PAD)
         training_photos()  # read now (about 0.5 s, once per process), not in some later episode
         self._restart(None)
         self.new_episode()
@@ -219,11 +221,9 @@ class RandomizedCamera:
         self.rng = np.random.default_rng(seed)
         self._sigma_max = cfg.dr_strength * cfg.dr_noise_std
         self._flicker_max = cfg.dr_strength * cfg.dr_flicker * 128
-        layout = (int(round(cfg.camera_height / self._scale)) + NOISE_PAD, LAYOUT_WIDTH + NOISE_PAD)
         noisy = self._sigma_max > 0 or self._flicker_max > 0
         # the layout-sized field is drawn at every frame size, so the stream goes on the same
-        layout_field = self.rng.standard_normal(layout, np.float32) if noisy else None
-        self._unit_noise = layout_field
+        self._unit_noise = self.rng.standard_normal(self._layout_noise_shape, np.float32) if noisy else None
         if noisy and self._scale != 1.0:  # per-pixel noise of this sensor, from a stream of its own
             pad = math.ceil(NOISE_PAD * self._scale)
             shape = (cfg.camera_height + pad, cfg.camera_width + pad)
