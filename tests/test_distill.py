@@ -248,12 +248,17 @@ class Killed(Exception):
 
 
 @pytest.mark.parametrize("ema", [None, 0.5])
-def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, capsys, monkeypatch,
-                                                                ema: float | None) -> None:
+def test_a_killed_distillation_resumes_into_the_run_it_would_have_been(tmp_path: Path, capsys, monkeypatch,
+                                                                        ema: float | None) -> None:
     folder = teacher_run(tmp_path / "teacher")
-    runs = tmp_path / "runs"
-    small = ["distill.capacity=40", "distill.min_size=10", "distill.log_every=10", "distill.update_every=2",
+    # a ring of 16 states, so the rebuild at step 20 (21 states seen) must leave out the first 5
+    small = ["distill.capacity=16", "distill.min_size=10", "distill.log_every=10", "distill.update_every=2",
              "learner.batch_size=4", f"distill.ema={'null' if ema is None else ema}"]
+    command = ["distill", "--teacher", str(folder), "--steps", "30", "--no-progress",
+               *(f"--set={item}" for item in small)]
+    assert main([*command, "--runs-dir", str(tmp_path / "whole")]) == 0
+    whole = (tmp_path / "whole" / "latest").resolve()
+    runs = tmp_path / "runs"
     step = PairedEnv.step
     calls = {"n": 0}
 
@@ -265,50 +270,73 @@ def test_a_killed_distillation_resumes_from_its_last_checkpoint(tmp_path: Path, 
 
     monkeypatch.setattr(PairedEnv, "step", dies_at_step_25)
     with pytest.raises(Killed):
-        main(["distill", "--teacher", str(folder), "--steps", "30", "--runs-dir", str(runs), "--no-progress",
-              *(f"--set={item}" for item in small)])
+        main([*command, "--runs-dir", str(runs)])
     run = (runs / "latest").resolve()
     killed = load_checkpoint(run)["train_state"]
-    # the checkpoint of step 20: states from step 0 on, updates every 2nd step once 10 are held: steps 10, ..., 20
-    assert (killed["steps"], killed["updates"]) == (20, 6)
+    # the checkpoint of step 20: updates every 2nd step once 10 states are held: steps 10, 12, ..., 20
+    assert (killed["steps"], killed["updates"], len(killed["actions"])) == (20, 6, 20)
     with open(run / DISTILL_LOG, "a", newline="") as handle:  # a row written after it, as a kill can leave
-        handle.write("24,7,0.1,0.5,1,25,1.0\n")
+        handle.write("24,8,0.1,0.5,1,16,1.0\n")
     monkeypatch.setattr(PairedEnv, "step", step)
     capsys.readouterr()
     for extra in (["--steps", "40"], ["--seed", "3"], ["--set", "distill.lr=1e-3"], ["--runs-dir", str(runs)]):
         assert main(["distill", "--resume", str(runs / "latest"), *extra]) == 2
         assert "own config" in capsys.readouterr().err
-    update = Distiller.update
-    first_update: list[dict[str, torch.Tensor]] = []
-
-    def records_the_student(self, *batch):
-        if not first_update:
-            first_update.append({key: value.clone() for key, value in self.student.state_dict().items()})
-            first_update.append({key: value.clone() for key, value in self.saved_network().state_dict().items()})
-        return update(self, *batch)
-
-    monkeypatch.setattr(Distiller, "update", records_the_student)
-    killed_checkpoint = load_checkpoint(run)
     assert main(["distill", "--resume", str(runs / "latest"), "--no-progress"]) == 0
     assert "at step 20 of 30" in capsys.readouterr().out
-    # the resumed student is the killed one, not a fresh copy of the teacher, and so is its average
-    killed_student = killed_checkpoint["model" if ema is None else "student"]
-    assert all(torch.equal(first_update[0][key], value) for key, value in killed_student.items())
-    assert all(torch.equal(first_update[1][key], value) for key, value in killed_checkpoint["model"].items())
-    with open(run / DISTILL_LOG, newline="") as handle:
-        logged = list(csv.DictReader(handle))
-    rows = [(int(r["steps"]), int(r["updates"]), int(r["states"])) for r in logged]
-    # states are collected anew from step 20: 10 held again at step 29, so one more update (step 30)
-    assert rows == [(10, 1, 11), (20, 6, 21), (30, 7, 11)]
-    assert float(logged[2]["wall_s"]) >= float(logged[1]["wall_s"])  # the wall time goes on from the checkpoint
-    assert int(logged[2]["episodes"]) >= int(logged[1]["episodes"])
-    data = load_checkpoint(run)
-    assert (data["train_state"]["steps"], data["train_state"]["updates"]) == (30, 7)
-    assert int(data["optimizer"]["state"][0]["step"]) == 7  # Adam's own count went on too
-    assert [entry["steps"] for entry in data["train_state"]["resumed"]] == [20]
-    assert data["train_state"]["averaged"] == (0 if ema is None else 7)
+
+    def logged(folder: Path) -> list[dict[str, str]]:
+        with open(folder / DISTILL_LOG, newline="") as handle:
+            return list(csv.DictReader(handle))
+
+    rows = logged(run)
+    assert [(int(r["steps"]), int(r["updates"]), int(r["states"])) for r in rows] == [(10, 1, 11), (20, 6, 16),
+                                                                                      (30, 11, 16)]
+    assert float(rows[2]["wall_s"]) >= float(rows[1]["wall_s"])  # the wall time goes on from the checkpoint
+    unclocked = [{key: value for key, value in row.items() if key != "wall_s"} for row in rows]
+    assert unclocked == [{key: value for key, value in row.items() if key != "wall_s"} for row in logged(whole)]
+    resumed, uninterrupted = load_checkpoint(run), load_checkpoint(whole)
+    for entry in ("model", *(() if ema is None else ("student",))):  # the student and its average, bit for bit
+        assert all(torch.equal(value, uninterrupted[entry][key]) for key, value in resumed[entry].items()), entry
+    adam, whole_adam = resumed["optimizer"]["state"], uninterrupted["optimizer"]["state"]
+    assert int(adam[0]["step"]) == 11
+    assert all(torch.equal(adam[index]["exp_avg_sq"], whole_adam[index]["exp_avg_sq"]) for index in whole_adam)
+    state = resumed["train_state"]
+    assert torch.equal(state["actions"], uninterrupted["train_state"]["actions"])
+    assert state["state_sha256"] == uninterrupted["train_state"]["state_sha256"]
+    assert [entry["steps"] for entry in state["resumed"]] == [20]
+    assert state["averaged"] == (0 if ema is None else 11)
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "has finished (30 of 30 steps)" in capsys.readouterr().err
+
+
+def test_a_resume_whose_replay_reaches_another_world_is_refused(tmp_path: Path, capsys) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    runs = tmp_path / "runs"
+    assert main(["distill", "--teacher", str(folder), "--steps", "10", "--runs-dir", str(runs), "--no-progress",
+                 *(f"--set={item}" for item in SMALL)]) == 0
+    run = (runs / "latest").resolve()
+    config = yaml.safe_load((run / CONFIG_NAME).read_text())
+    config["distill"]["steps"] = 20  # as if killed before the end
+    (run / CONFIG_NAME).write_text(yaml.safe_dump(config))
+    student = load_checkpoint(run)
+    recorded = student["train_state"]["actions"].clone()
+    student["train_state"]["actions"][3] = (int(recorded[3]) + 1) % 4  # as another simulator would diverge
+    torch.save(student, run / CHECKPOINT_NAME)
+    capsys.readouterr()
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "reached another world than the killed run's" in capsys.readouterr().err
+    student["train_state"]["actions"] = recorded[:-1]
+    torch.save(student, run / CHECKPOINT_NAME)
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "records 9 actions for 10 steps" in capsys.readouterr().err
+    del student["train_state"]["actions"]  # as distill wrote it before the exact resume
+    torch.save(student, run / CHECKPOINT_NAME)
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "records no actions" in capsys.readouterr().err
+    student["train_state"]["actions"] = recorded
+    torch.save(student, run / CHECKPOINT_NAME)
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 0  # the file as written resumes
 
 
 def test_a_distillation_whose_teacher_changed_is_not_resumed(tmp_path: Path, capsys) -> None:

@@ -151,7 +151,7 @@ def _distill(args: argparse.Namespace) -> int:
         teacher, config, saved = resume_distillation(run_dir)
         link_latest(run_dir)
         print(f"resuming {run_dir} at step {saved['train_state']['steps']} of {config.distill.steps}; "
-              "its labelled states are collected anew")
+              "replaying its actions to rebuild the labelled states")
         checkpoint = distill(teacher, config, run_dir, progress=not args.no_progress, resume=saved)
         print(f"checkpoint: {checkpoint}")
         return 0

@@ -18,18 +18,22 @@ any run. The teacher's path, sha256 and style are recorded as ``teacher`` in con
 
 A killed distillation resumes (:func:`resume_distillation`) from its last checkpoint, written every
 ``distill.log_every`` steps: the student, its optimizer, the counts and the exploration, sampling and
-torch streams, and with ``distill.ema`` the average beside the student's own weights (each resume is
-recorded with its step and commit as ``train_state.resumed``). The
-labelled states (about 2.5 GB) and the episode in progress are not saved: a resumed student starts a
-new episode, from a seed derived from the step, and collects ``distill.min_size`` states again before
-its next update, so it is not bit for bit the student an uninterrupted run would give.
+torch streams, with ``distill.ema`` the average beside the student's own weights, and every action
+taken (each resume is recorded with its step and commit as ``train_state.resumed``). The labelled
+states (about 2.5 GB) are not saved: the world is seeded and no style draws from the actions' streams,
+so replaying the recorded actions rebuilds the episode in progress and the states the ring held, and
+the resumed run is the uninterrupted one (bit for bit with the same torch threads). A digest of the
+last state, saved beside the actions, tells if the replay reached another world, as a changed
+simulator would give; that resume is refused.
 """
 
 from __future__ import annotations
 
 import copy
 import csv
+import hashlib
 import time
+from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
@@ -135,6 +139,10 @@ class LabelledStates:
         self.frames[index], self.emotion[index], self.q[index] = frames, emotion, q
         self.added += 1
 
+    def skip(self) -> None:
+        """Count a state without storing it: one a later state overwrites before it is sampled (a rebuild's)."""
+        self.added += 1
+
     def sample(self, batch: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         index = self.rng.integers(0, len(self), batch)
         return self.frames[index], self.emotion[index], self.q[index]
@@ -221,6 +229,12 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
     if "optimizer" not in data:
         raise CheckpointError(f"cannot resume {run_dir}: its checkpoint is from before distillations could "
                               "resume; distil again")
+    if "actions" not in state:
+        raise CheckpointError(f"cannot resume {run_dir}: its checkpoint records no actions to rebuild its labelled "
+                              "states from (written before 2026-12-17's exact resume); distil again")
+    if len(state["actions"]) != int(state["steps"]):
+        raise CheckpointError(f"cannot resume {run_dir}: its checkpoint records {len(state['actions'])} actions "
+                              f"for {state['steps']} steps")
     config = TrainConfig.from_dict(yaml.safe_load((run_dir / CONFIG_NAME).read_text()))
     averages = config.distill.ema is not None
     if averages != ("student" in data):
@@ -239,6 +253,42 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
     return teacher, config, data
 
 
+def state_digest(obs: dict[str, np.ndarray], teacher_frames: np.ndarray) -> str:
+    """sha256 of one state in both pictures (the student's frames and emotion, the teacher's frames)."""
+    digest = hashlib.sha256()
+    for array in (obs["frames"], obs["emotion"], teacher_frames):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()
+
+
+Observation = dict[str, np.ndarray]
+
+
+def replay_actions(env: PairedEnv, states: LabelledStates, label: Callable[[Observation], np.ndarray], seed: int,
+                   actions: list[int], progress: bool = False) -> tuple[Observation, np.ndarray, int]:
+    """The env and the labelled states as ``actions`` from a reset with ``seed`` left them, labelling only the
+    states the ring still holds; the last observation, its teacher Q-values and the episodes that ended."""
+    from tqdm import tqdm
+
+    first_kept = len(actions) + 1 - states.capacity  # states count from the reset's, number 0
+    obs, _ = env.reset(seed=seed)
+    teacher_q = label(obs) if first_kept <= 0 else None
+    if teacher_q is None:
+        states.skip()
+    episodes = 0
+    for number, action in enumerate(tqdm(actions, disable=not progress, unit="step", desc="replay",
+                                         dynamic_ncols=True), start=1):
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            episodes += 1
+            obs, _ = env.reset()
+        if number >= first_kept:
+            teacher_q = label(obs)
+        else:
+            states.skip()
+    return obs, teacher_q, episodes
+
+
 def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool = True,
             resume: dict[str, Any] | None = None) -> Path:
     """Teach the student for ``config.distill.steps`` steps, or the rest of them from ``resume`` (the
@@ -254,17 +304,16 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
     distiller = Distiller(teacher, config, config.torch_device())
     states = LabelledStates(settings.capacity, env.observation_space["frames"].shape, num_emotions, config.seed)
     rng = np.random.default_rng(config.seed)
-    done, episodes, env_seed, wall_before, resumed = 0, 0, config.seed, 0.0, []
+    done, episodes, wall_before, resumed, actions = 0, 0, 0.0, [], []
     if resume is not None:
         saved = resume["train_state"]
         resumed = [*saved.get("resumed", []), {"steps": int(saved["steps"]), "git_commit": git_commit()}]
         distiller.load_weights(resume, int(saved.get("averaged", 0)))
         distiller.optimizer.load_state_dict(resume["optimizer"])
         distiller.updates, done, episodes = int(saved["updates"]), int(saved["steps"]), int(saved["episodes"])
-        wall_before = float(saved["wall_s"])
+        wall_before, actions = float(saved["wall_s"]), saved["actions"].tolist()
         rng.bit_generator.state, states.rng.bit_generator.state = saved["explore_rng"], saved["states_rng"]
         torch.set_rng_state(saved["torch_rng"])
-        env_seed = int(np.random.SeedSequence([config.seed, done]).generate_state(1)[0])  # a new episode
         truncate_log(run_dir / DISTILL_LOG, DISTILL_FIELDS, "steps", done)
     started = time.perf_counter() - wall_before
 
@@ -273,7 +322,7 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
         states.add(obs["frames"], obs["emotion"], q)
         return q
 
-    def save(steps: int, agreement: float | None) -> None:
+    def save(steps: int, agreement: float | None, obs: dict[str, np.ndarray]) -> None:
         weights = distiller.weights()
         save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=weights.pop("model"),
                         meta=network_meta(config.social, num_emotions),
@@ -284,11 +333,15 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
                                      "explore_rng": rng.bit_generator.state,
                                      "states_rng": states.rng.bit_generator.state,
                                      "torch_rng": torch.get_rng_state(), "resumed": resumed,
-                                     "averaged": distiller.averaged()},
+                                     "averaged": distiller.averaged(),
+                                     "actions": torch.tensor(actions, dtype=torch.uint8),
+                                     "state_sha256": state_digest(obs, env.second_frames())},
                         config=config.raw)
 
-    obs, _ = env.reset(seed=env_seed)
-    teacher_q = label(obs)
+    obs, teacher_q, replayed = replay_actions(env, states, label, config.seed, actions, progress)
+    if resume is not None and (replayed, state_digest(obs, env.second_frames())) != (episodes, saved["state_sha256"]):
+        raise CheckpointError(f"cannot resume {run_dir}: replaying its {done} recorded actions reached another "
+                              "world than the killed run's (the simulator changed since?); distil again")
     losses: list[float] = []
     agreed: list[bool] = []
     with ExitStack() as stack:
@@ -302,7 +355,8 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
             student_q = distiller.student_q(obs["frames"], obs["emotion"])
             agreed.append(int(np.argmax(student_q)) == int(np.argmax(teacher_q)))
             action = explore(rng, settings.epsilon)
-            obs, _, terminated, truncated, _ = env.step(int(np.argmax(student_q)) if action is None else action)
+            actions.append(int(np.argmax(student_q)) if action is None else action)
+            obs, _, terminated, truncated, _ = env.step(actions[-1])
             if terminated or truncated:
                 episodes += 1
                 obs, _ = env.reset()
@@ -318,7 +372,7 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
                 writer.writerow(row)
                 handle.flush()
                 bar.set_postfix(loss=row["loss"], agree=row["agreement"])
-                save(step, row["agreement"])
+                save(step, row["agreement"], obs)
                 losses.clear()
                 agreed.clear()
     return run_dir / CHECKPOINT_NAME
