@@ -119,6 +119,29 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _agreement(args: argparse.Namespace) -> int:
+    from socialdqn_agent.agreement import decision_agreement, reference_of
+    from socialdqn_agent.evaluate import load_target
+    from socialdqn_agent.runs import AGREEMENT_NAME, write_metrics
+
+    target = load_target(args.run, args.style)
+    reference = reference_of(target, args.reference)
+    print(f"the run in the {target.env.camera_style} style against {reference.record['checkpoint']} in the "
+          f"{reference.config.env.camera_style} style")
+    result = decision_agreement(target, reference, args.runs, args.steps, args.seed, args.threads,
+                                progress=not args.no_progress)
+    name = AGREEMENT_NAME.format(style=target.env.camera_style)
+    write_metrics(target.metrics_path.parent, result, name)
+    print(f"same action as the reference: {result['agreement']:.1%} of {result['states']} states "
+          f"(emotion-only: {result['emotion_only_agreement']:.1%})")
+    for emotion, row in result["by_emotion"].items():
+        if row["states"]:
+            print(f"  {emotion}: {row['agreement']:.1%} (emotion-only {row['emotion_only_agreement']:.1%}) "
+                  f"of {row['states']}")
+    print(f"agreement: {target.metrics_path.parent / name}")
+    return 0
+
+
 def _train_offline(args: argparse.Namespace) -> int:
     from socialdqn_agent.config import build_config
     from socialdqn_agent.offline import load_init, train_offline
@@ -291,6 +314,19 @@ def parser() -> argparse.ArgumentParser:
                                "second thread gains little and, with other work on the cores, costs ~10x the CPU)")
     evaluate.add_argument("--no-progress", action="store_true")
     evaluate.set_defaults(func=_evaluate)
+
+    agreement = sub.add_parser("agreement", help="how often the run chooses what a reference policy chooses on "
+                               "its own style's picture of the same state (default: the teacher it was distilled from)")
+    agreement.add_argument("run", help="run folder (e.g. runs/latest) or checkpoint file")
+    agreement.add_argument("--style", choices=styles, help="camera style the run is shown (default: its own)")
+    agreement.add_argument("--reference", metavar="RUN", help="the reference run (default: the run's recorded "
+                           "teacher); shown its own training style, in the same world")
+    agreement.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
+    agreement.add_argument("--steps", type=int, help="consecutive steps per run (paper: 500)")
+    agreement.add_argument("--seed", type=int, default=0)
+    agreement.add_argument("--threads", type=_positive, default=1, help="torch CPU threads")
+    agreement.add_argument("--no-progress", action="store_true")
+    agreement.set_defaults(func=_agreement)
 
     offline = sub.add_parser("train-offline", help="train on transitions recorded by the node graph")
     offline.add_argument("--bags", nargs="+", required=True, help="bag folders (with metadata.yaml)")

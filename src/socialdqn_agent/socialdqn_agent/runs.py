@@ -21,6 +21,7 @@ POLICIES = ("greedy", "random", "emotion-only")  # what socialdqn evaluate evalu
 DEFAULT_POLICIES = ("greedy", "random")  # the paper's pair; emotion-only (a floor) on request
 REPLAY_PATTERN = "replay-{episode:06d}.npz"  # one per checkpoint, so a kill between writes loses nothing
 PLOTS_DIR = "plots"
+AGREEMENT_NAME = "agreement-{style}.json"  # socialdqn agreement: decisions against a reference, per style
 GATE_NAME = "gate.json"  # socialdqn train/distill --min-return: each try's verdict and which try was kept
 
 

@@ -1,0 +1,92 @@
+"""Decisions across renderers: does a policy shown one camera style choose what a reference policy
+chooses on another style's picture of the same state?
+
+Returns say how well a policy does; they do not say whether it decides for the reasons a clear view
+gives. Here the run acts greedily in the evaluated style, on the evaluation protocol's episodes (its
+seeds, its steps, the run's own actions driving the world), and every state is also rendered in the
+reference's training style (:class:`sim_human.paired.PairedEnv`), where the reference, by default the
+teacher a distilled run records, chooses too. The share of states where the two choose the same
+action is set beside that of the emotion-only floor (the best fixed action per emotion) with the
+same reference: a policy whose pictures carry what the reference reads agrees more than the floor.
+A flat teacher judged against itself in another style measures how much of its own decision survives
+the change of pictures.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sim_human.paired import PairedEnv
+from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import CLASS_NAMES
+from tqdm import tqdm
+
+from socialdqn_agent.checkpoint import network_from_checkpoint
+from socialdqn_agent.distill import Teacher, load_teacher
+from socialdqn_agent.evaluate import EVAL_SEED_OFFSET, EvaluationTarget, emotion_only, greedy_policy, torch_threads
+from socialdqn_agent.presets import ConfigError
+
+
+def reference_of(target: EvaluationTarget, reference: str | Path | None = None) -> Teacher:
+    """The reference policy: ``reference`` (a run folder or checkpoint) or the teacher the run records; refused
+    unless its world is the run's, camera style aside, since the two must see one state."""
+    if reference is None:
+        recorded = target.config.raw.get("teacher")
+        if not isinstance(recorded, dict) or "checkpoint" not in recorded:
+            raise ConfigError("the run records no teacher (it was not distilled): name a reference with --reference")
+        reference = recorded["checkpoint"]
+    teacher = load_teacher(reference, target.device)
+    if replace(teacher.config.env, camera_style=target.env.camera_style) != target.env:
+        raise ConfigError(f"the reference {teacher.record['checkpoint']} was trained in another world than the run "
+                          "(its env settings differ, camera style aside): the two would not see one state")
+    return teacher
+
+
+def decision_agreement(target: EvaluationTarget, reference: Teacher, runs: int | None = None,
+                       steps: int | None = None, seed: int = 0, threads: int = 1,
+                       progress: bool = True) -> dict[str, Any]:
+    """How often the run (greedy, in ``target.env``'s style) and the emotion-only floor choose the reference's
+    greedy action on the reference's picture of the same state, overall and per observed emotion class, with
+    the counts of every (reference, run) pair of actions."""
+    config = target.config
+    runs, steps = runs or config.evaluation.runs, steps or config.evaluation.steps
+    classes = CLASS_NAMES[target.env.num_emotion_classes]
+    pairs = np.zeros((len(classes), len(ACTIONS), len(ACTIONS)), np.int64)  # [emotion, reference, run]
+    floor_agrees = np.zeros(len(classes), np.int64)
+    with torch_threads(threads):
+        network, _ = network_from_checkpoint(target.checkpoint, target.device,
+                                             expect_emotions=target.env.num_emotion_classes)
+        act = greedy_policy(network, target.device)
+        reference_act = greedy_policy(reference.network, target.device)
+        floor, floor_record = emotion_only(target.env, config.rewards, runs, steps, seed=seed)
+        env = PairedEnv(target.env, reference.config.env.camera_style, rewards=config.rewards)
+        bar = tqdm(total=runs * steps, disable=not progress, desc="agreement", unit="step")
+        for run in range(runs):
+            obs, _ = env.reset(seed=seed + EVAL_SEED_OFFSET + run)
+            for _ in range(steps):
+                action, observed = act(obs), int(np.argmax(obs["emotion"]))
+                chosen = reference_act({"frames": env.second_frames(), "emotion": obs["emotion"]})
+                pairs[observed, chosen, action] += 1
+                floor_agrees[observed] += floor(obs) == chosen
+                obs, _, terminated, truncated, _ = env.step(action)
+                if terminated or truncated:
+                    obs, _ = env.reset()
+                bar.update(1)
+        bar.close()
+
+    def shares(matrix: np.ndarray, floor_count: int) -> dict[str, Any]:
+        states = int(matrix.sum())
+        return {"states": states,
+                "agreement": round(float(np.trace(matrix)) / states, 4) if states else None,
+                "emotion_only_agreement": round(floor_count / states, 4) if states else None}
+
+    return {"style": target.env.camera_style, "reference": reference.record,
+            "reference_style": reference.config.env.camera_style, "runs": runs, "steps_per_run": steps,
+            "seed": seed, **shares(pairs.sum(axis=0), int(floor_agrees.sum())),
+            "by_emotion": {name: shares(pairs[i], int(floor_agrees[i])) for i, name in enumerate(classes)},
+            "pairs": {"rows": "reference's action", "columns": "run's action", "actions": list(ACTIONS),
+                      "counts": pairs.sum(axis=0).tolist()},
+            "emotion_actions": floor_record["emotion_actions"]}
