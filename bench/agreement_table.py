@@ -1,0 +1,50 @@
+"""Decisions across renderers over seeds: the ``agreement-<style>.json`` that ``socialdqn agreement`` wrote
+into each run, one row per run, then the mean agreement and its margin over the emotion-only floor with
+95 % bootstrap intervals over runs (arch's ``IIDBootstrap``, percentile; each run's two shares resampled
+together, as ``socialdqn aggregate`` pairs a run's two returns). Markdown, for docs/transfer.md."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from arch.bootstrap import IIDBootstrap
+
+
+def read(run: Path, style: str) -> dict:
+    path = run / f"agreement-{style}.json"
+    if not path.is_file():
+        raise SystemExit(f"{path}: missing; run socialdqn agreement {run} --style {style} first")
+    return json.loads(path.read_text())
+
+
+def interval(values: np.ndarray, reps: int, sign: str = "") -> str:
+    """The mean and its 95 % percentile bootstrap interval, as percentages (``sign="+"`` for differences)."""
+    low, high = IIDBootstrap(values, seed=np.random.default_rng(0)).conf_int(np.mean, reps=reps,
+                                                                              method="percentile").ravel()
+    return f"{np.mean(values):{sign}.1%} [{low:{sign}.1%}, {high:{sign}.1%}]"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("runs", nargs="+", type=Path, help="run folders")
+    parser.add_argument("--style", required=True, help="the style the runs were shown")
+    parser.add_argument("--reps", type=int, default=2000)
+    args = parser.parse_args()
+    results = [read(run.resolve(), args.style) for run in args.runs]
+    print("| run | states | same action as the reference | emotion-only | margin |")
+    print("|---|---|---|---|---|")
+    for run, result in zip(args.runs, results, strict=True):
+        margin = result["agreement"] - result["emotion_only_agreement"]
+        print(f"| {run} | {result['states']} | {result['agreement']:.1%} | {result['emotion_only_agreement']:.1%} | "
+              f"{margin:+.1%} |")
+    agreement = np.array([r["agreement"] for r in results])
+    floor = np.array([r["emotion_only_agreement"] for r in results])
+    print(f"\n{len(results)} runs: agreement {interval(agreement, args.reps)}, "
+          f"emotion-only {interval(floor, args.reps)}, margin {interval(agreement - floor, args.reps, '+')}")
+
+
+if __name__ == "__main__":
+    main()
