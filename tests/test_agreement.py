@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -14,7 +15,7 @@ from socialdqn_agent.agreement import decision_agreement, reference_of
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, network_meta, save_checkpoint
 from socialdqn_agent.cli import main
 from socialdqn_agent.config import build_config
-from socialdqn_agent.evaluate import EVAL_SEED_OFFSET, load_target
+from socialdqn_agent.evaluate import EVAL_SEED_OFFSET, evaluate_policies, load_target
 from socialdqn_agent.network import build_network
 from socialdqn_agent.presets import ConfigError
 from socialdqn_common.actions import ACTIONS
@@ -23,7 +24,7 @@ WORLD = ["env.room_scale=0.7"]
 
 
 def fixed_action_run(folder: Path, action: int, style: str = "flat", overrides: tuple[str, ...] = (),
-                     raw: dict | None = None) -> Path:
+                     raw: dict[str, object] | None = None) -> Path:
     """A run whose greedy policy always chooses ``action``: zero last-layer weights, that action's bias highest."""
     torch.manual_seed(5)
     network = build_network(True, 4)
@@ -37,26 +38,37 @@ def fixed_action_run(folder: Path, action: int, style: str = "flat", overrides: 
     return folder
 
 
+def target(folder: Path, style: str | None = None):
+    return load_target(folder, style, device="cpu")
+
+
 def test_each_state_is_judged_against_the_references_choice_and_so_is_the_emotion_only_floor(tmp_path: Path) -> None:
-    reference = fixed_action_run(tmp_path / "reference", 3)
-    same = decision_agreement(load_target(fixed_action_run(tmp_path / "same", 3, "randomized")),
-                              reference_of(load_target(tmp_path / "same"), reference), runs=2, steps=30,
+    run = target(fixed_action_run(tmp_path / "run", 3, "randomized"))
+    same = decision_agreement(run, reference_of(run, fixed_action_run(tmp_path / "handshake", 3)), runs=2, steps=30,
                               progress=False)
     assert (same["states"], same["agreement"], same["style"], same["reference_style"]) == (60, 1.0, "randomized",
                                                                                            "flat")
     assert same["pairs"]["counts"] == [[0] * 4] * 3 + [[0, 0, 0, 60]]  # every state: handshake, handshake
-    other = decision_agreement(load_target(fixed_action_run(tmp_path / "other", 1, "randomized")),
-                               reference_of(load_target(tmp_path / "other"), reference), runs=2, steps=30,
-                               progress=False)
-    assert other["agreement"] == 0.0 and other["pairs"]["counts"][3] == [0, 60, 0, 0]
-    # the floor agrees on exactly the classes whose fixed action is the reference's, handshake
-    assert other["emotion_actions"] == same["emotion_actions"]
-    seen = {name: row for name, row in other["by_emotion"].items() if row["states"]}
-    assert sum(row["states"] for row in seen.values()) == 60 and len(seen) >= 2
-    for name, row in seen.items():
-        assert row["emotion_only_agreement"] == (1.0 if other["emotion_actions"][name] == "handshake" else 0.0), name
-    expected = sum(row["states"] for name, row in seen.items() if other["emotion_actions"][name] == "handshake")
-    assert other["emotion_only_agreement"] == round(expected / 60, 4)
+    # the states are the evaluation protocol's: the same return as socialdqn evaluate gives
+    assert same["mean_return"] == evaluate_policies(run, ["greedy"], 2, 30, progress=False)["greedy"]["mean_return"]
+    floor_agreed = set()
+    for reference_action in (0, 2):  # against a run that always shakes hands
+        other = decision_agreement(run, reference_of(run, fixed_action_run(tmp_path / f"ref{reference_action}",
+                                                                           reference_action)),
+                                   runs=2, steps=30, progress=False)
+        assert other["agreement"] == 0.0
+        assert other["pairs"]["counts"][reference_action] == [0, 0, 0, 60]
+        # the floor agrees on exactly the classes whose fixed action is the reference's
+        seen = {name: row for name, row in other["by_emotion"].items() if row["states"]}
+        assert sum(row["states"] for row in seen.values()) == 60 and len(seen) >= 2
+        for name, row in seen.items():
+            agrees = other["emotion_actions"][name] == ACTIONS[reference_action]
+            assert row["emotion_only_agreement"] == (1.0 if agrees else 0.0), name
+            floor_agreed |= {name} if agrees else set()
+        expected = sum(row["states"] for name, row in seen.items()
+                       if other["emotion_actions"][name] == ACTIONS[reference_action])
+        assert other["emotion_only_agreement"] == round(expected / 60, 4)
+    assert floor_agreed  # some class's floor chose one of the two references' actions: the check can fail
 
 
 class Recorder(torch.nn.Module):
@@ -67,13 +79,13 @@ class Recorder(torch.nn.Module):
         self.network, self.seen = network, []
 
     def forward(self, frames: torch.Tensor, emotion: torch.Tensor) -> torch.Tensor:
-        self.seen.append(frames[0].numpy().copy())
+        self.seen.append(frames[0].cpu().numpy().copy())
         return self.network(frames, emotion)
 
 
 def test_the_reference_sees_the_states_the_run_acts_on_in_its_own_style(tmp_path: Path) -> None:
-    run = load_target(fixed_action_run(tmp_path / "run", 1, "randomized"))
-    reference = reference_of(run, fixed_action_run(tmp_path / "reference", 1))
+    run = target(fixed_action_run(tmp_path / "run", 1, "randomized"), "heldout")  # shown the held-out style
+    reference = reference_of(run, fixed_action_run(tmp_path / "reference", 3))
     recorder = Recorder(reference.network)
     decision_agreement(run, replace(reference, network=recorder), runs=2, steps=6, seed=4, progress=False)
     flat = SocialEnv(replace(run.env, camera_style="flat"))  # the same world, as the reference was trained on it
@@ -82,26 +94,32 @@ def test_the_reference_sees_the_states_the_run_acts_on_in_its_own_style(tmp_path
         obs, _ = flat.reset(seed=4 + EVAL_SEED_OFFSET + episode)  # the evaluation protocol's episodes
         for _ in range(6):
             expected.append(obs["frames"])
-            obs, _, terminated, truncated, _ = flat.step(1)  # the run's one action drives the world
+            obs, _, terminated, truncated, _ = flat.step(1)  # the run's action drives the world, not the reference's
             if terminated or truncated:
                 obs, _ = flat.reset()
     assert len(recorder.seen) == 12 and all(np.array_equal(a, b) for a, b in zip(recorder.seen, expected, strict=True))
 
 
 def test_a_reference_from_another_world_or_none_at_all_is_refused(tmp_path: Path, capsys) -> None:
-    run = load_target(fixed_action_run(tmp_path / "run", 0, "randomized"))
-    other_world = fixed_action_run(tmp_path / "other", 0, overrides=("env.room_scale=1.0",))
-    with pytest.raises(ConfigError, match="another world"):
-        reference_of(run, other_world)
+    run = target(fixed_action_run(tmp_path / "run", 0, "randomized", overrides=("env.dr_noise_std=3.0",)))
+    with pytest.raises(ConfigError, match=r"\(env.room_scale differ\)"):
+        reference_of(run, fixed_action_run(tmp_path / "far", 0, overrides=("env.room_scale=1.0",)))
+    # the randomized style's ranges draw only the run's picture when the reference sees the flat style
+    assert reference_of(run, fixed_action_run(tmp_path / "flat", 0)).config.env.dr_noise_std == 6.0
+    with pytest.raises(ConfigError, match=r"\(env.dr_noise_std differ\)"):
+        reference_of(target(tmp_path / "run", "heldout"), fixed_action_run(tmp_path / "randomized", 0, "randomized"))
     with pytest.raises(ConfigError, match="records no teacher"):
         reference_of(run)
     assert main(["agreement", str(tmp_path / "run"), "--no-progress"]) == 2
     assert "--reference" in capsys.readouterr().err
 
 
-def test_a_distilled_run_is_judged_against_its_teacher_by_default(tmp_path: Path, capsys) -> None:
+def test_a_distilled_run_is_judged_against_its_teacher_by_default_while_it_is_unchanged(tmp_path: Path,
+                                                                                       capsys) -> None:
     teacher = fixed_action_run(tmp_path / "teacher", 2)
-    record = {"checkpoint": str((teacher / CHECKPOINT_NAME).resolve()), "sha256": "-", "camera_style": "flat"}
+    path = (teacher / CHECKPOINT_NAME).resolve()
+    record = {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+              "camera_style": "flat"}
     student = fixed_action_run(tmp_path / "student", 2, "randomized", raw={"teacher": record})
     assert main(["agreement", str(student), "--style", "heldout", "--runs", "1", "--steps", "20",
                  "--no-progress"]) == 0
@@ -110,3 +128,7 @@ def test_a_distilled_run_is_judged_against_its_teacher_by_default(tmp_path: Path
     assert "same action as the reference: 100.0% of 20 states" in out
     written = json.loads((student / "agreement-heldout.json").read_text())
     assert (written["agreement"], written["reference"]["checkpoint"]) == (1.0, record["checkpoint"])
+    fixed_action_run(tmp_path / "retrained", 1)
+    (tmp_path / "retrained" / CHECKPOINT_NAME).replace(path)  # the teacher's file, trained again since
+    assert main(["agreement", str(student), "--runs", "1", "--steps", "5", "--no-progress"]) == 2
+    assert "changed since it was distilled" in capsys.readouterr().err

@@ -14,35 +14,49 @@ the change of pictures.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from sim_human.config import DR_BOUNDS
 from sim_human.paired import PairedEnv
+from sim_human.styles import RANDOMIZED
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES
-from tqdm import tqdm
 
-from socialdqn_agent.checkpoint import network_from_checkpoint
+from socialdqn_agent.checkpoint import CheckpointError, network_from_checkpoint
 from socialdqn_agent.distill import Teacher, load_teacher
-from socialdqn_agent.evaluate import EVAL_SEED_OFFSET, EvaluationTarget, emotion_only, greedy_policy, torch_threads
+from socialdqn_agent.evaluate import EvaluationTarget, emotion_only, greedy_policy, run_protocol, torch_threads
 from socialdqn_agent.presets import ConfigError
 
 
 def reference_of(target: EvaluationTarget, reference: str | Path | None = None) -> Teacher:
-    """The reference policy: ``reference`` (a run folder or checkpoint) or the teacher the run records; refused
-    unless its world is the run's, camera style aside, since the two must see one state."""
+    """The reference policy: ``reference`` (a run folder or checkpoint) or the teacher the run records, refused if
+    that file changed since; and refused unless its world is the run's, since the two must see one state."""
     if reference is None:
         recorded = target.config.raw.get("teacher")
-        if not isinstance(recorded, dict) or "checkpoint" not in recorded:
+        if not isinstance(recorded, dict) or not {"checkpoint", "sha256"} <= recorded.keys():
             raise ConfigError("the run records no teacher (it was not distilled): name a reference with --reference")
-        reference = recorded["checkpoint"]
-    teacher = load_teacher(reference, target.device)
-    if replace(teacher.config.env, camera_style=target.env.camera_style) != target.env:
+        teacher = load_teacher(recorded["checkpoint"], target.device, option="its teacher")
+        if teacher.record["sha256"] != recorded["sha256"]:
+            raise CheckpointError(f"the run's teacher {recorded['checkpoint']} changed since it was distilled "
+                                  f"(sha256 {teacher.record['sha256']}, recorded {recorded['sha256']})")
+    else:
+        teacher = load_teacher(reference, target.device, option="--reference")
+    differing = _world_differences(teacher, target)
+    if differing:
         raise ConfigError(f"the reference {teacher.record['checkpoint']} was trained in another world than the run "
-                          "(its env settings differ, camera style aside): the two would not see one state")
+                          f"(env.{', env.'.join(differing)} differ): the two would not see one state")
     return teacher
+
+
+def _world_differences(reference: Teacher, target: EvaluationTarget) -> list[str]:
+    """The env settings that change the states or the reference's picture of them: all but the camera style,
+    and the randomized style's ranges only where the reference sees that style (they draw no other picture)."""
+    ignored = {"camera_style", *(() if reference.config.env.camera_style == RANDOMIZED else DR_BOUNDS)}
+    return [field.name for field in fields(target.env) if field.name not in ignored
+            and getattr(target.env, field.name) != getattr(reference.config.env, field.name)]
 
 
 def decision_agreement(target: EvaluationTarget, reference: Teacher, runs: int | None = None,
@@ -50,7 +64,7 @@ def decision_agreement(target: EvaluationTarget, reference: Teacher, runs: int |
                        progress: bool = True) -> dict[str, Any]:
     """How often the run (greedy, in ``target.env``'s style) and the emotion-only floor choose the reference's
     greedy action on the reference's picture of the same state, overall and per observed emotion class, with
-    the counts of every (reference, run) pair of actions."""
+    the counts of every (reference, run) pair of actions and the run's return on those episodes."""
     config = target.config
     runs, steps = runs or config.evaluation.runs, steps or config.evaluation.steps
     classes = CLASS_NAMES[target.env.num_emotion_classes]
@@ -59,23 +73,19 @@ def decision_agreement(target: EvaluationTarget, reference: Teacher, runs: int |
     with torch_threads(threads):
         network, _ = network_from_checkpoint(target.checkpoint, target.device,
                                              expect_emotions=target.env.num_emotion_classes)
-        act = greedy_policy(network, target.device)
-        reference_act = greedy_policy(reference.network, target.device)
+        act, reference_act = greedy_policy(network, target.device), greedy_policy(reference.network, target.device)
         floor, floor_record = emotion_only(target.env, config.rewards, runs, steps, seed=seed)
         env = PairedEnv(target.env, reference.config.env.camera_style, rewards=config.rewards)
-        bar = tqdm(total=runs * steps, disable=not progress, desc="agreement", unit="step")
-        for run in range(runs):
-            obs, _ = env.reset(seed=seed + EVAL_SEED_OFFSET + run)
-            for _ in range(steps):
-                action, observed = act(obs), int(np.argmax(obs["emotion"]))
-                chosen = reference_act({"frames": env.second_frames(), "emotion": obs["emotion"]})
-                pairs[observed, chosen, action] += 1
-                floor_agrees[observed] += floor(obs) == chosen
-                obs, _, terminated, truncated, _ = env.step(action)
-                if terminated or truncated:
-                    obs, _ = env.reset()
-                bar.update(1)
-        bar.close()
+
+        def act_and_compare(obs: dict[str, np.ndarray]) -> int:
+            action, observed = act(obs), int(np.argmax(obs["emotion"]))
+            chosen = reference_act({"frames": env.second_frames(), "emotion": obs["emotion"]})
+            pairs[observed, chosen, action] += 1
+            floor_agrees[observed] += floor(obs) == chosen
+            return action
+
+        played = run_protocol("agreement", act_and_compare, target.env, config.rewards, runs, steps, seed=seed,
+                              progress=progress, env=env)
 
     def shares(matrix: np.ndarray, floor_count: int) -> dict[str, Any]:
         states = int(matrix.sum())
@@ -85,7 +95,7 @@ def decision_agreement(target: EvaluationTarget, reference: Teacher, runs: int |
 
     return {"style": target.env.camera_style, "reference": reference.record,
             "reference_style": reference.config.env.camera_style, "runs": runs, "steps_per_run": steps,
-            "seed": seed, **shares(pairs.sum(axis=0), int(floor_agrees.sum())),
+            "seed": seed, "mean_return": played["mean_return"], **shares(pairs.sum(axis=0), int(floor_agrees.sum())),
             "by_emotion": {name: shares(pairs[i], int(floor_agrees[i])) for i, name in enumerate(classes)},
             "pairs": {"rows": "reference's action", "columns": "run's action", "actions": list(ACTIONS),
                       "counts": pairs.sum(axis=0).tolist()},

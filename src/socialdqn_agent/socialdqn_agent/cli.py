@@ -133,7 +133,8 @@ def _agreement(args: argparse.Namespace) -> int:
     name = AGREEMENT_NAME.format(style=target.env.camera_style)
     write_metrics(target.metrics_path.parent, result, name)
     print(f"same action as the reference: {result['agreement']:.1%} of {result['states']} states "
-          f"(emotion-only: {result['emotion_only_agreement']:.1%})")
+          f"(emotion-only: {result['emotion_only_agreement']:.1%}); the run's greedy return on them "
+          f"{result['mean_return']:+.2f}")
     for emotion, row in result["by_emotion"].items():
         if row["states"]:
             print(f"  {emotion}: {row['agreement']:.1%} (emotion-only {row['emotion_only_agreement']:.1%}) "
@@ -321,8 +322,8 @@ def parser() -> argparse.ArgumentParser:
     agreement.add_argument("--style", choices=styles, help="camera style the run is shown (default: its own)")
     agreement.add_argument("--reference", metavar="RUN", help="the reference run (default: the run's recorded "
                            "teacher); shown its own training style, in the same world")
-    agreement.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
-    agreement.add_argument("--steps", type=int, help="consecutive steps per run (paper: 500)")
+    agreement.add_argument("--runs", type=_positive, help="default: the run's config (paper: 5)")
+    agreement.add_argument("--steps", type=_positive, help="consecutive steps per run (paper: 500)")
     agreement.add_argument("--seed", type=int, default=0)
     agreement.add_argument("--threads", type=_positive, default=1, help="torch CPU threads")
     agreement.add_argument("--no-progress", action="store_true")

@@ -22,9 +22,11 @@ torch streams, with ``distill.ema`` the average beside the student's own weights
 taken (each resume is recorded with its step and commit as ``train_state.resumed``). The labelled
 states (about 2.5 GB) are not saved: the world is seeded and no style draws from the actions' streams,
 so replaying the recorded actions rebuilds the episode in progress and the states the ring held, and
-the resumed run is the uninterrupted one (bit for bit with the same torch threads). A digest of the
-last state, saved beside the actions, tells if the replay reached another world, as a changed
-simulator would give; that resume is refused.
+the resumed run is the uninterrupted one (bit for bit on the CPU with the same torch build and
+threads; the replay's time counts in ``wall_s``). A digest of the last state's pictures, saved beside
+the actions, tells if the replay reached another world, as a changed simulator would give; that
+resume is refused. The teacher's labels are computed again and not checked: another torch build or
+device may change their last bits, and the run then goes on as a close, not exact, continuation.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import time
 from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +67,8 @@ from socialdqn_agent.presets import ConfigError, apply_override
 from socialdqn_agent.runs import CONFIG_NAME, git_commit, truncate_log
 from socialdqn_agent.train import seed_everything
 
+Observation = dict[str, np.ndarray]
+
 DISTILL_LOG = "distill_log.csv"
 DISTILL_FIELDS = ["steps", "updates", "loss", "agreement", "episodes", "states", "wall_s"]
 DEFAULT_STUDENT_STYLE = "randomized"
@@ -78,11 +83,12 @@ class Teacher:
     record: dict[str, str]  # checkpoint (absolute path), sha256 (as sha256sum prints it), camera_style
 
 
-def load_teacher(run_or_checkpoint: str | Path, device: str = "cpu") -> Teacher:
-    data, record = load_recorded(run_or_checkpoint, "--teacher", device)
+def load_teacher(run_or_checkpoint: str | Path, device: str = "cpu", option: str = "--teacher") -> Teacher:
+    """A trained run's network and config (``option`` names the flag in errors)."""
+    data, record = load_recorded(run_or_checkpoint, option, device)
     if not isinstance(data.get("config"), dict):
-        raise CheckpointError(f"--teacher {record['checkpoint']} records no config: distillation needs the world "
-                              "it was trained in")
+        raise CheckpointError(f"{option} {record['checkpoint']} records no config: the world it was trained in "
+                              "is needed")
     config = TrainConfig.from_dict(data["config"])
     network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
     return Teacher(network, config, {**record, "camera_style": config.env.camera_style})
@@ -253,15 +259,12 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
     return teacher, config, data
 
 
-def state_digest(obs: dict[str, np.ndarray], teacher_frames: np.ndarray) -> str:
+def state_digest(obs: Observation, teacher_frames: np.ndarray) -> str:
     """sha256 of one state in both pictures (the student's frames and emotion, the teacher's frames)."""
     digest = hashlib.sha256()
     for array in (obs["frames"], obs["emotion"], teacher_frames):
         digest.update(np.ascontiguousarray(array).tobytes())
     return digest.hexdigest()
-
-
-Observation = dict[str, np.ndarray]
 
 
 def replay_actions(env: PairedEnv, states: LabelledStates, label: Callable[[Observation], np.ndarray], seed: int,
@@ -272,16 +275,14 @@ def replay_actions(env: PairedEnv, states: LabelledStates, label: Callable[[Obse
 
     first_kept = len(actions) + 1 - states.capacity  # states count from the reset's, number 0
     obs, _ = env.reset(seed=seed)
-    teacher_q = label(obs) if first_kept <= 0 else None
-    if teacher_q is None:
-        states.skip()
     episodes = 0
-    for number, action in enumerate(tqdm(actions, disable=not progress, unit="step", desc="replay",
-                                         dynamic_ncols=True), start=1):
-        obs, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            episodes += 1
-            obs, _ = env.reset()
+    replayed = tqdm(actions, disable=not progress or not actions, unit="step", desc="replay", dynamic_ncols=True)
+    for number, action in enumerate(chain([None], replayed)):  # None: the reset's state
+        if action is not None:
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                episodes += 1
+                obs, _ = env.reset()
         if number >= first_kept:
             teacher_q = label(obs)
         else:
@@ -317,12 +318,12 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
         truncate_log(run_dir / DISTILL_LOG, DISTILL_FIELDS, "steps", done)
     started = time.perf_counter() - wall_before
 
-    def label(obs: dict[str, np.ndarray]) -> np.ndarray:
+    def label(obs: Observation) -> np.ndarray:
         q = distiller.teacher_q(env.second_frames(), obs["emotion"])
         states.add(obs["frames"], obs["emotion"], q)
         return q
 
-    def save(steps: int, agreement: float | None, obs: dict[str, np.ndarray]) -> None:
+    def save(steps: int, agreement: float | None, obs: Observation) -> None:
         weights = distiller.weights()
         save_checkpoint(run_dir / CHECKPOINT_NAME, model_state=weights.pop("model"),
                         meta=network_meta(config.social, num_emotions),
@@ -339,7 +340,8 @@ def distill(teacher: Teacher, config: TrainConfig, run_dir: Path, progress: bool
                         config=config.raw)
 
     obs, teacher_q, replayed = replay_actions(env, states, label, config.seed, actions, progress)
-    if resume is not None and (replayed, state_digest(obs, env.second_frames())) != (episodes, saved["state_sha256"]):
+    if resume is not None and (replayed, state_digest(obs, env.second_frames())) != (
+            episodes, resume["train_state"]["state_sha256"]):
         raise CheckpointError(f"cannot resume {run_dir}: replaying its {done} recorded actions reached another "
                               "world than the killed run's (the simulator changed since?); distil again")
     losses: list[float] = []

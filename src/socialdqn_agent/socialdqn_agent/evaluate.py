@@ -107,8 +107,11 @@ def named_policy(name: str, checkpoint: dict[str, Any], env_config: SimConfig, r
 
 
 def run_protocol(policy_name: str, act, env_config: SimConfig, rewards: RewardTable, runs: int = 5,
-                 steps: int = 500, seed: int = 0, progress: bool = True) -> dict[str, Any]:
-    env = SocialEnv(env_config, rewards)
+                 steps: int = 500, seed: int = 0, progress: bool = True, env: SocialEnv | None = None
+                 ) -> dict[str, Any]:
+    """The protocol's episodes with ``act`` choosing; in ``env`` if given (a subclass that also renders another
+    style, built from ``env_config`` and ``rewards``), else in a fresh :class:`SocialEnv`."""
+    env = env or SocialEnv(env_config, rewards)
     returns, returns_with_timeout = [], []
     counts = new_event_counts()
     episodes = 0
