@@ -307,8 +307,8 @@ def parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--style", choices=styles,
                           help="camera style to render in (default: the run's); another style's results go to "
                           + STYLE_METRICS.format(style="<style>"))
-    evaluate.add_argument("--runs", type=int, help="default: the run's config (paper: 5)")
-    evaluate.add_argument("--steps", type=int, help="consecutive steps per run (paper: 500)")
+    evaluate.add_argument("--runs", type=_positive, help="default: the run's config (paper: 5)")
+    evaluate.add_argument("--steps", type=_positive, help="consecutive steps per run (paper: 500)")
     evaluate.add_argument("--seed", type=int, default=0)
     evaluate.add_argument("--threads", type=_positive, default=1,
                           help="torch CPU threads (default 1: the policy acts on one state at a time, where a "
