@@ -45,6 +45,9 @@ def main() -> None:
     print(f"paired env step (randomized + flat, 8 frames each): {env_s * 1e3:.2f} ms")
     print(f"student forward, one state: {student_s * 1e3:.2f} ms; teacher forward: {teacher_s * 1e3:.2f} ms")
     print(f"distillation update, batch {config.learner.batch_size} with shifts: {update_s * 1e3:.0f} ms")
+    kill, capacity = config.distill.steps - config.distill.log_every, config.distill.capacity
+    print(f"a resume from step {kill:,} replays {kill:,} paired steps and labels the {capacity:,} states kept: "
+          f"about {(kill * env_s + capacity * teacher_s):.0f} s (from the two figures above)")
     for every in (2, 4):
         per_step = env_s + student_s + teacher_s + update_s / every
         print(f"one update every {every} steps: {per_step * 1e3:.0f} ms a step, "
