@@ -310,15 +310,20 @@ def test_a_killed_distillation_resumes_into_the_run_it_would_have_been(tmp_path:
     assert "has finished (30 of 30 steps)" in capsys.readouterr().err
 
 
-def test_a_resume_whose_replay_reaches_another_world_is_refused(tmp_path: Path, capsys) -> None:
-    folder = teacher_run(tmp_path / "teacher")
-    runs = tmp_path / "runs"
-    assert main(["distill", "--teacher", str(folder), "--steps", "10", "--runs-dir", str(runs), "--no-progress",
+def seemingly_killed(teacher: Path, runs: Path, steps: int) -> tuple[Path, dict]:
+    """A finished distillation of ``steps`` steps whose config asks for 20: it looks killed at its last checkpoint."""
+    assert main(["distill", "--teacher", str(teacher), "--steps", str(steps), "--runs-dir", str(runs), "--no-progress",
                  *(f"--set={item}" for item in SMALL)]) == 0
     run = (runs / "latest").resolve()
     config = yaml.safe_load((run / CONFIG_NAME).read_text())
-    config["distill"]["steps"] = 20  # as if killed before the end
+    config["distill"]["steps"] = 20
     (run / CONFIG_NAME).write_text(yaml.safe_dump(config))
+    return run, config
+
+
+def test_a_resume_whose_replay_reaches_another_world_is_refused(tmp_path: Path, capsys) -> None:
+    folder = teacher_run(tmp_path / "teacher")
+    run, _ = seemingly_killed(folder, tmp_path / "runs", 10)
     student = load_checkpoint(run)
     recorded = student["train_state"]["actions"].clone()
     student["train_state"]["actions"][3] = (int(recorded[3]) + 1) % 4  # as another simulator would diverge
@@ -341,13 +346,7 @@ def test_a_resume_whose_replay_reaches_another_world_is_refused(tmp_path: Path, 
 
 def test_a_distillation_whose_teacher_changed_is_not_resumed(tmp_path: Path, capsys) -> None:
     folder = teacher_run(tmp_path / "teacher")
-    runs = tmp_path / "runs"
-    assert main(["distill", "--teacher", str(folder), "--steps", "12", "--runs-dir", str(runs), "--no-progress",
-                 *(f"--set={item}" for item in SMALL)]) == 0
-    run = (runs / "latest").resolve()
-    config = yaml.safe_load((run / CONFIG_NAME).read_text())
-    config["distill"]["steps"] = 20  # as if killed before the end
-    (run / CONFIG_NAME).write_text(yaml.safe_dump(config))
+    run, config = seemingly_killed(folder, tmp_path / "runs", 12)
     data = load_checkpoint(folder)
     data["model"] = {key: value + 1 for key, value in data["model"].items()}
     torch.save(data, folder / CHECKPOINT_NAME)
