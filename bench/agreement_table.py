@@ -11,10 +11,11 @@ from pathlib import Path
 
 import numpy as np
 from arch.bootstrap import IIDBootstrap
+from socialdqn_agent.runs import AGREEMENT_NAME
 
 
 def read(run: Path, style: str) -> dict:
-    path = run / f"agreement-{style}.json"
+    path = run / AGREEMENT_NAME.format(style=style)
     if not path.is_file():
         raise SystemExit(f"{path}: missing; run socialdqn agreement {run} --style {style} first")
     return json.loads(path.read_text())

@@ -25,9 +25,9 @@ from sim_human.styles import RANDOMIZED
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES
 
-from socialdqn_agent.checkpoint import CheckpointError, network_from_checkpoint
+from socialdqn_agent.checkpoint import CheckpointError
 from socialdqn_agent.distill import Teacher, load_teacher
-from socialdqn_agent.evaluate import EvaluationTarget, emotion_only, greedy_policy, run_protocol, torch_threads
+from socialdqn_agent.evaluate import EvaluationTarget, greedy_policy, named_policy, run_protocol, torch_threads
 from socialdqn_agent.presets import ConfigError
 
 
@@ -71,10 +71,11 @@ def decision_agreement(target: EvaluationTarget, reference: Teacher, runs: int |
     pairs = np.zeros((len(classes), len(ACTIONS), len(ACTIONS)), np.int64)  # [emotion, reference, run]
     floor_agrees = np.zeros(len(classes), np.int64)
     with torch_threads(threads):
-        network, _ = network_from_checkpoint(target.checkpoint, target.device,
-                                             expect_emotions=target.env.num_emotion_classes)
-        act, reference_act = greedy_policy(network, target.device), greedy_policy(reference.network, target.device)
-        floor, floor_record = emotion_only(target.env, config.rewards, runs, steps, seed=seed)
+        def policy(name: str):  # as socialdqn evaluate builds it
+            return named_policy(name, target.checkpoint, target.env, config.rewards, runs, steps, seed, target.device)
+
+        (act, _), (floor, floor_record) = policy("greedy"), policy("emotion-only")
+        reference_act = greedy_policy(reference.network, target.device)
         env = PairedEnv(target.env, reference.config.env.camera_style, rewards=config.rewards)
 
         def act_and_compare(obs: dict[str, np.ndarray]) -> int:
