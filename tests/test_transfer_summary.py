@@ -1,0 +1,69 @@
+"""bench/transfer_summary.py: the headline table of docs/transfer.md, pooled from the aggregate files on record."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+import transfer_summary  # noqa: E402
+from transfer_summary import Row, record_floors, summarize  # noqa: E402
+
+
+def _group(label: str, runs: list[str], returns: list[float], random: float | None) -> dict:
+    return {"label": label, "runs": runs, "greedy_returns": returns, "random_mean": random, "emotion_only_mean": None}
+
+
+def _write(folder: Path, own: list[dict], heldout: list[dict]) -> None:
+    for style, groups in (("own", own), ("heldout", heldout)):
+        (folder / style).mkdir(parents=True)
+        (folder / style / "aggregate.json").write_text(json.dumps({"groups": groups}))
+
+
+@pytest.fixture
+def record(tmp_path: Path) -> Path:
+    """Two folders on record: one with two groups, one whose group was evaluated without the random policy."""
+    _write(tmp_path / "a", own=[_group("fast x=1", ["r1", "r2"], [10.0, 14.0], -20.0),
+                                _group("fast x=2", ["r3"], [0.0], -20.0)],
+           heldout=[_group("fast x=1", ["r1", "r2"], [4.0, 12.0], -20.0),
+                    _group("fast x=2", ["r3"], [-5.0], -20.0)])
+    _write(tmp_path / "b", own=[_group("fast", ["r4"], [20.0], None)], heldout=[_group("fast", ["r4"], [-20.0], None)])
+    return tmp_path
+
+
+def test_a_pooled_row_pairs_each_run_with_its_own_style(record: Path) -> None:
+    summary = summarize(Row("pooled", (("a", "x=1"), ("b", "fast"))), record, random=-20.0, reps=200)
+    assert len(summary.runs) == 3
+    assert summary.own[0] == pytest.approx((10 + 14 + 20) / 3)
+    assert summary.heldout[0] == pytest.approx((4 + 12 - 20) / 3)
+    # advantages over random: held-out 24, 32, 0 (mean 56/3); own 30, 34, 40 (mean 104/3)
+    assert summary.kept["of_means"] == pytest.approx(56 / 104)
+    low, high = summary.kept["of_means_ci"]
+    assert low < 56 / 104 < high
+
+
+def test_a_source_must_name_exactly_one_group(record: Path) -> None:
+    with pytest.raises(SystemExit, match="2 groups of a match 'fast x'"):
+        summarize(Row("ambiguous", (("a", "fast x"),)), record, random=-20.0, reps=200)
+    with pytest.raises(SystemExit, match="0 groups of a match 'y=3'"):
+        summarize(Row("missing", (("a", "y=3"),)), record, random=-20.0, reps=200)
+
+
+def test_the_floors_on_record_must_agree(record: Path) -> None:
+    with pytest.raises(SystemExit, match="not one floor"):  # no emotion-only floor on record yet
+        record_floors(record)
+    own = json.loads((record / "a" / "own" / "aggregate.json").read_text())
+    own["groups"][0]["emotion_only_mean"] = 2.5
+    (record / "a" / "own" / "aggregate.json").write_text(json.dumps(own))
+    assert record_floors(record) == (-20.0, 2.5)
+
+
+def test_every_row_of_the_record_in_the_repo_resolves() -> None:
+    random, emotion_only = record_floors(transfer_summary.RECORD)
+    assert random < emotion_only
+    for row in transfer_summary.ROWS:
+        summary = summarize(row, transfer_summary.RECORD, random, reps=50)
+        assert all(run.random == random for run in summary.runs)
