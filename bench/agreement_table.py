@@ -1,7 +1,8 @@
-"""Decisions across renderers over seeds: the ``agreement-<style>.json`` that ``socialdqn agreement`` wrote
-into each run, one row per run, then the mean agreement and its margin over the emotion-only floor with
-95 % bootstrap intervals over runs (arch's ``IIDBootstrap``, percentile; each run's two shares resampled
-together, as ``socialdqn aggregate`` pairs a run's two returns). Markdown, for docs/transfer.md."""
+"""Decisions across renderers over seeds: each run's comparison with its teacher (``agreement-<style>.json``),
+or with itself, as ``socialdqn agreement`` wrote it, one row per run, then the mean agreement and its margin
+over the emotion-only floor with 95 % bootstrap intervals over runs (arch's ``IIDBootstrap``, percentile; each
+run's two shares resampled together, as ``socialdqn aggregate`` pairs a run's two returns). Markdown, for
+docs/transfer.md."""
 
 from __future__ import annotations
 
@@ -11,13 +12,20 @@ from pathlib import Path
 
 import numpy as np
 from arch.bootstrap import IIDBootstrap
-from socialdqn_agent.runs import AGREEMENT_NAME
+from socialdqn_agent.checkpoint import CHECKPOINT_NAME, file_sha256
+from socialdqn_agent.runs import AGREEMENT_NAME, agreement_name
 
 
-def read(run: Path, style: str) -> dict:
-    path = run / AGREEMENT_NAME.format(style=style)
+def read(run: Path, style: str, against_itself: bool) -> dict:
+    """The run's comparison with its teacher, or (``against_itself``) with its own checkpoint."""
+    if against_itself:
+        path = run / agreement_name(style, file_sha256(run / CHECKPOINT_NAME), None)
+        command = f"socialdqn agreement {run} --style {style} --reference {run}"
+    else:
+        path = run / AGREEMENT_NAME.format(style=style)
+        command = f"socialdqn agreement {run} --style {style}"
     if not path.is_file():
-        raise SystemExit(f"{path}: missing; run socialdqn agreement {run} --style {style} first")
+        raise SystemExit(f"{path}: missing; run {command} first")
     return json.loads(path.read_text())
 
 
@@ -32,9 +40,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("runs", nargs="+", type=Path, help="run folders")
     parser.add_argument("--style", required=True, help="the style the runs were shown")
+    parser.add_argument("--itself", action="store_true",
+                        help="each run compared with itself (--reference the run) rather than with its teacher")
     parser.add_argument("--reps", type=int, default=2000)
     args = parser.parse_args()
-    results = [read(run.resolve(), args.style) for run in args.runs]
+    results = [read(run.resolve(), args.style, args.itself) for run in args.runs]
     print("| run | states | same action as the reference | emotion-only | margin |")
     print("|---|---|---|---|---|")
     for run, result in zip(args.runs, results, strict=True):

@@ -132,3 +132,25 @@ def test_a_distilled_run_is_judged_against_its_teacher_by_default_while_it_is_un
     (tmp_path / "retrained" / CHECKPOINT_NAME).replace(path)  # the teacher's file, trained again since
     assert main(["agreement", str(student), "--runs", "1", "--steps", "5", "--no-progress"]) == 2
     assert "changed since it was distilled" in capsys.readouterr().err
+
+
+def test_comparisons_with_other_references_are_each_kept_beside_the_teachers(tmp_path: Path) -> None:
+    teacher = fixed_action_run(tmp_path / "teacher", 2)
+    path = (teacher / CHECKPOINT_NAME).resolve()
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    student = fixed_action_run(tmp_path / "student", 2, "randomized",
+                               raw={"teacher": {"checkpoint": str(path), "sha256": digest, "camera_style": "flat"}})
+    others = [fixed_action_run(tmp_path / f"other{action}", action) for action in (0, 1)]
+    for reference in (None, *others, teacher):  # the teacher named explicitly: the same file as by default
+        argv = ["agreement", str(student), "--runs", "1", "--steps", "10", "--no-progress"]
+        assert main(argv + ([] if reference is None else ["--reference", str(reference)])) == 0
+    names = {}
+    for other in others:
+        other_digest = hashlib.sha256((other / CHECKPOINT_NAME).read_bytes()).hexdigest()
+        names[f"agreement-randomized-vs-{other_digest[:12]}.json"] = str((other / CHECKPOINT_NAME).resolve())
+    names["agreement-randomized.json"] = str(path)
+    assert {p.name for p in student.glob("agreement-*.json")} == set(names)
+    for name, checkpoint in names.items():
+        written = json.loads((student / name).read_text())
+        assert written["reference"]["checkpoint"] == checkpoint
+        assert written["agreement"] == (1.0 if checkpoint == str(path) else 0.0)

@@ -122,7 +122,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _agreement(args: argparse.Namespace) -> int:
     from socialdqn_agent.agreement import decision_agreement, reference_of
     from socialdqn_agent.evaluate import load_target
-    from socialdqn_agent.runs import AGREEMENT_NAME, write_metrics
+    from socialdqn_agent.runs import agreement_name, write_metrics
 
     target = load_target(args.run, args.style)
     reference = reference_of(target, args.reference)
@@ -130,7 +130,9 @@ def _agreement(args: argparse.Namespace) -> int:
           f"{reference.config.env.camera_style} style")
     result = decision_agreement(target, reference, args.runs, args.steps, args.seed, args.threads,
                                 progress=not args.no_progress)
-    name = AGREEMENT_NAME.format(style=target.env.camera_style)
+    teacher = target.config.raw.get("teacher")
+    name = agreement_name(target.env.camera_style, reference.record["sha256"],
+                          teacher.get("sha256") if isinstance(teacher, dict) else None)
     write_metrics(target.metrics_path.parent, result, name)
     print(f"same action as the reference: {result['agreement']:.1%} of {result['states']} states "
           f"(emotion-only: {result['emotion_only_agreement']:.1%}); the run's greedy return on them "

@@ -21,8 +21,17 @@ POLICIES = ("greedy", "random", "emotion-only")  # what socialdqn evaluate evalu
 DEFAULT_POLICIES = ("greedy", "random")  # the paper's pair; emotion-only (a floor) on request
 REPLAY_PATTERN = "replay-{episode:06d}.npz"  # one per checkpoint, so a kill between writes loses nothing
 PLOTS_DIR = "plots"
-AGREEMENT_NAME = "agreement-{style}.json"  # socialdqn agreement: decisions against a reference, per style
+AGREEMENT_NAME = "agreement-{style}.json"  # socialdqn agreement: decisions against the run's teacher, per style
+AGREEMENT_OTHER = "agreement-{style}-vs-{sha256:.12}.json"  # ... against another reference (its checkpoint's digest)
 GATE_NAME = "gate.json"  # socialdqn train/distill --min-return: each try's verdict and which try was kept
+
+
+def agreement_name(style: str, reference_sha256: str, teacher_sha256: str | None) -> str:
+    """Against the run's own teacher ``agreement-<style>.json``; against any other reference the name carries
+    the start of its checkpoint's sha256, so a comparison with a second reference keeps the first."""
+    if reference_sha256 == teacher_sha256:
+        return AGREEMENT_NAME.format(style=style)
+    return AGREEMENT_OTHER.format(style=style, sha256=reference_sha256)
 
 
 def metrics_name(style: str, trained_style: str) -> str:
