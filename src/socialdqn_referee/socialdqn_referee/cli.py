@@ -1,4 +1,4 @@
-"""``socialdqn referee export | serve | score``: from recorded bags to the paper's Table 2."""
+"""``socialdqn referee export | serve | score | add-policy``: from recorded bags to the paper's Table 2."""
 
 from __future__ import annotations
 
@@ -41,6 +41,16 @@ def _score(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_policy(args: argparse.Namespace) -> int:
+    from socialdqn_referee.policies import add_policy
+
+    name, counts = add_policy(Path(args.study), Path(args.run), args.name)
+    print(f"study {args.study}: policy {name} added, greedy on its scenarios' frames: "
+          + ", ".join(f"{action} {n}" for action, n in counts.items()))
+    print(f"next: socialdqn referee score {args.study}")
+    return 0
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     referee = sub.add_parser("referee", help="the referee study: export scenarios, serve the page, score")
     steps = referee.add_subparsers(dest="referee_command", required=True)
@@ -65,3 +75,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     score.add_argument("--answers", help="answers folder (default: <study>/answers)")
     score.add_argument("--out", help="results folder (default: <study>/results)")
     score.set_defaults(func=_score)
+
+    add = steps.add_parser("add-policy", help="judge another run on a study: its greedy action on every scenario")
+    add.add_argument("study")
+    add.add_argument("run", help="run folder or checkpoint")
+    add.add_argument("--name", help="the policy's name in the study (default: the run folder's name)")
+    add.set_defaults(func=_add_policy)

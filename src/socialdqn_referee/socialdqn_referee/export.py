@@ -58,18 +58,19 @@ def stratified(steps: list[Step], n: int, rng: random.Random) -> list[Step]:
     return picked
 
 
-def _policy_names(runs: list[Path]) -> list[str]:
-    names = []
+def policy_names(runs: list[Path], taken: list[str] | tuple[str, ...] = ()) -> list[str]:
+    """A name for each run: its folder's, numbered where another run or a name already ``taken`` has it."""
+    names: list[str] = []
     for run in runs:
         base = Path(run).resolve().name if Path(run).is_dir() else Path(run).resolve().parent.name
         name, k = base, 2
-        while name in names or name in (RECORDED, RANDOM):
+        while name in names or name in (RECORDED, RANDOM, *taken):
             name, k = f"{base}-{k}", k + 1
         names.append(name)
     return names
 
 
-def _greedy_actions(run: Path, inputs: list[tuple[np.ndarray, np.ndarray]]) -> list[str]:
+def greedy_actions(run: Path, inputs: list[tuple[np.ndarray, np.ndarray]]) -> list[str]:
     """The run's greedy action on each (network frames, emotion one-hot) input."""
     network, _ = load_network(resolve_checkpoint(run), expect_emotions=NUM_EMOTIONS)
     policy = Policy(network, EpsilonSchedule())
@@ -98,7 +99,7 @@ def export_study(bags: list[Path], out: Path, n: int = 100, seed: int = 0, runs:
     picked = stratified(steps, n, rng)
     rng.shuffle(picked)  # scenario ids carry no hint of action or emotion
     states = [([frames[s] for s in step.state], step.state_emotion) for step in picked]
-    names = _policy_names(runs)
+    names = policy_names(runs)
     choices: dict[str, list[str]] = {RECORDED: [ACTIONS[step.action] for step in picked]}
     random_rng = random.Random(f"{seed}-random")
     choices[RANDOM] = [random_rng.choice(ACTIONS) for _ in picked]
@@ -106,7 +107,7 @@ def export_study(bags: list[Path], out: Path, n: int = 100, seed: int = 0, runs:
         inputs = [(np.stack([to_network_frame(frame, FRAME_SIZE) for frame in gray_frames]),
                    one_hot(emotion, NUM_EMOTIONS)) for gray_frames, emotion in states]
         for name, run in zip(names, runs, strict=True):
-            choices[name] = _greedy_actions(run, inputs)
+            choices[name] = greedy_actions(run, inputs)
 
     classes = CLASS_NAMES[NUM_EMOTIONS]
     out.parent.mkdir(parents=True, exist_ok=True)
