@@ -12,21 +12,35 @@ from pathlib import Path
 
 import numpy as np
 from arch.bootstrap import IIDBootstrap
-from socialdqn_agent.checkpoint import CHECKPOINT_NAME, file_sha256
+from socialdqn_agent.agreement import recorded_teacher
+from socialdqn_agent.checkpoint import CheckpointError, file_sha256, resolve_checkpoint
+from socialdqn_agent.evaluate import load_target
 from socialdqn_agent.runs import AGREEMENT_NAME, agreement_name
 
 
 def read(run: Path, style: str, against_itself: bool) -> dict:
-    """The run's comparison with its teacher, or (``against_itself``) with its own checkpoint."""
+    """The run's comparison with its teacher, or (``against_itself``) with its own checkpoint, refused if the
+    file holds a comparison with another reference (files before 2026-12-17 shared one name)."""
     if against_itself:
-        path = run / agreement_name(style, file_sha256(run / CHECKPOINT_NAME), None)
+        try:
+            expected = file_sha256(resolve_checkpoint(run))
+        except CheckpointError as error:
+            raise SystemExit(f"{run}: {error}") from None
+        path = run / agreement_name(style, expected, None)
         command = f"socialdqn agreement {run} --style {style} --reference {run}"
     else:
-        path = run / AGREEMENT_NAME.format(style=style)
+        teacher = recorded_teacher(load_target(run, style))
+        if teacher is None:
+            raise SystemExit(f"{run}: records no teacher; for a comparison with itself use --itself")
+        expected, path = teacher["sha256"], run / AGREEMENT_NAME.format(style=style)
         command = f"socialdqn agreement {run} --style {style}"
     if not path.is_file():
         raise SystemExit(f"{path}: missing; run {command} first")
-    return json.loads(path.read_text())
+    result = json.loads(path.read_text())
+    if result["reference"]["sha256"] != expected:
+        raise SystemExit(f"{path}: a comparison with {result['reference']['checkpoint']}, not the expected "
+                         f"reference; run {command} again")
+    return result
 
 
 def interval(values: np.ndarray, reps: int, sign: str = "") -> str:

@@ -36,15 +36,17 @@ class Row(NamedTuple):
 
 
 ROWS = (
-    Row("flat renderer, DQN (`fast`)", (("augment", "camera_style=flat learner.augment=none"),)),
+    Row("flat renderer, DQN (`flat`)", (("augment", "camera_style=flat learner.augment=none"),)),
     Row("flat renderer, DQN + shifts", (("augment", "camera_style=flat learner.augment=shift"),)),
     Row("randomized, DQN", (("augment", "camera_style=randomized learner.augment=none"),)),
     Row("randomized, DQN + shifts (`make run` until 2026-12-17)",
         (("augment", "camera_style=randomized learner.augment=shift"),)),
     Row("randomized, DQN + shifts, face labels by the detector's recall", ((".", "face_labels=recall"),)),
-    Row("distilled, one update every 4 steps (nine teachers)",
+    Row("distilled, one update every 4 steps (nine teachers, four of them gated)",
         (("distill-ten", "update_every=4"), ("every2", "update_every=4"))),
-    Row("distilled, one update every 2 steps (`make run`'s recipe, all ungated draws)",
+    Row("distilled, one update every 2 steps, the same nine teachers",
+        (("distill", "update_every=2"), ("every2", "update_every=2"))),
+    Row("distilled, one update every 2 steps (`make run`'s recipe): every ungated draw",
         (("distill-ten", EVERY_2), ("fresh", "fast"))),
     Row("image only: flat renderer, DQN", (("distill-ten", "camera_style=flat social=False"),)),
     Row("image only: randomized, DQN + shifts", ((".", "social=False"),)),
@@ -61,17 +63,25 @@ class Summary(NamedTuple):
     kept: dict
 
 
-def record_floors(record: Path) -> tuple[float, float]:
-    """The random and emotion-only returns on record (one evaluation seed, so one value each). The emotion-only
-    floor is the one for the 12 m face labels, which every row but one uses; groups evaluated without a floor
-    policy were given the same."""
+class Floors(NamedTuple):
+    random: float
+    emotion_only: float  # with the 12 m face labels, which every row but one uses
+    emotion_only_recall: float | None  # with the face labels by the detector's recall (its one row)
+
+
+def record_floors(record: Path) -> Floors:
+    """The floors on record (one evaluation seed, so one value each); groups evaluated without a floor policy
+    were given the same."""
     groups = [g for path in sorted(record.glob("**/aggregate.json")) for g in json.loads(path.read_text())["groups"]]
     randoms = {g["random_mean"] for g in groups if g["random_mean"] is not None}
-    emotion_only = {g["emotion_only_mean"] for g in groups
-                    if g["emotion_only_mean"] is not None and "face_labels=recall" not in g["label"]}
-    if len(randoms) != 1 or len(emotion_only) != 1:
-        raise SystemExit(f"not one floor on record: random {sorted(randoms)}, emotion-only {sorted(emotion_only)}")
-    return randoms.pop(), emotion_only.pop()
+    by_labels: dict[bool, set[float]] = {False: set(), True: set()}
+    for g in groups:
+        if g["emotion_only_mean"] is not None:
+            by_labels["face_labels=recall" in g["label"]].add(g["emotion_only_mean"])
+    if len(randoms) != 1 or len(by_labels[False]) != 1 or len(by_labels[True]) > 1:
+        raise SystemExit(f"not one floor on record: random {sorted(randoms)}, emotion-only {sorted(by_labels[False])}"
+                         f" (recall labels {sorted(by_labels[True])})")
+    return Floors(randoms.pop(), by_labels[False].pop(), by_labels[True].pop() if by_labels[True] else None)
 
 
 def pooled_runs(row: Row, record: Path, random: float) -> list[Run]:
@@ -122,7 +132,8 @@ def plot(summaries: list[Summary], random: float, emotion_only: float, path: Pat
         ax.errorbar(points[:, 0], y + offset, xerr=[points[:, 0] - points[:, 1], points[:, 2] - points[:, 0]],
                     fmt="o", capsize=4, color=colour, label=label)
     ax.axvline(random, color="grey", linestyle=":", linewidth=1, label=f"random {random:+.2f}")
-    ax.axvline(emotion_only, color="grey", linestyle="--", linewidth=1, label=f"emotion-only {emotion_only:+.2f}")
+    ax.axvline(emotion_only, color="grey", linestyle="--", linewidth=1,
+               label=f"emotion-only {emotion_only:+.2f} (12 m face labels)")
     ax.set_yticks(y, [textwrap.fill(f"{s.row.name.replace('`', '')} (n={len(s.runs)})", 42) for s in summaries],
                   fontsize=7)
     ax.invert_yaxis()
@@ -139,12 +150,15 @@ def main() -> None:
     parser.add_argument("--plot", type=Path, help="write the plot here (PNG)")
     parser.add_argument("--reps", type=int, default=2000)
     args = parser.parse_args()
-    random, emotion_only = record_floors(args.record)
-    summaries = [summarize(row, args.record, random, args.reps) for row in ROWS]
+    floors = record_floors(args.record)
+    summaries = [summarize(row, args.record, floors.random, args.reps) for row in ROWS]
     print(table(summaries))
-    print(f"\nfloors in both styles: random {random:+.2f}, emotion-only {emotion_only:+.2f}")
+    print(f"\nfloors in both styles: random {floors.random:+.2f}, emotion-only {floors.emotion_only:+.2f}")
+    if floors.emotion_only_recall is not None:
+        print(f"(with the face labels by the detector's recall, the emotion-only policy: "
+              f"{floors.emotion_only_recall:+.2f})")
     if args.plot:
-        plot(summaries, random, emotion_only, args.plot)
+        plot(summaries, floors.random, floors.emotion_only, args.plot)
         print(f"plot: {args.plot}")
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -19,6 +20,9 @@ from socialdqn_agent.evaluate import EVAL_SEED_OFFSET, evaluate_policies, load_t
 from socialdqn_agent.network import build_network
 from socialdqn_agent.presets import ConfigError
 from socialdqn_common.actions import ACTIONS
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+import agreement_table  # noqa: E402
 
 WORLD = ["env.room_scale=0.7"]
 
@@ -154,3 +158,16 @@ def test_comparisons_with_other_references_are_each_kept_beside_the_teachers(tmp
         written = json.loads((student / name).read_text())
         assert written["reference"]["checkpoint"] == checkpoint
         assert written["agreement"] == (1.0 if checkpoint == str(path) else 0.0)
+    # bench/agreement_table.py reads the teacher's file, or under --itself a run's comparison with itself
+    assert agreement_table.read(student, "randomized", against_itself=False)["agreement"] == 1.0
+    with pytest.raises(SystemExit, match="records no teacher"):
+        agreement_table.read(others[0], "flat", against_itself=False)
+    with pytest.raises(SystemExit, match="missing"):
+        agreement_table.read(others[0], "flat", against_itself=True)
+    assert main(["agreement", str(others[0]), "--reference", str(others[0]), "--runs", "1", "--steps", "10",
+                 "--no-progress"]) == 0
+    assert agreement_table.read(others[0], "flat", against_itself=True)["agreement"] == 1.0
+    stale = student / "agreement-randomized.json"  # as files before 2026-12-17 could hold: another reference
+    stale.write_text((student / next(name for name in names if "-vs-" in name)).read_text())
+    with pytest.raises(SystemExit, match="not the expected reference"):
+        agreement_table.read(student, "randomized", against_itself=False)

@@ -79,7 +79,7 @@ def test_an_added_run_chooses_on_the_frames_the_referees_saw_what_the_export_rec
     assert [s["policies"]["again"] for s in after["scenarios"]] == exported
     for old, new in zip(before["scenarios"], after["scenarios"], strict=True):
         assert {k: v for k, v in new["policies"].items() if k != "again"} == old["policies"]
-    assert after["policy_runs"]["again"] == str(tmp_path / "bright")
+    assert after["policy_runs"]["again"] == str((tmp_path / "bright" / CHECKPOINT_NAME).resolve())
     assert {path.name: path.read_bytes() for path in (study / "answers").iterdir()} == answers
     # the default name is the run folder's, numbered because the export took it
     name, counts = add_policy(study, tmp_path / "bright")

@@ -26,8 +26,8 @@ def _write(folder: Path, own: list[dict], heldout: list[dict]) -> None:
 @pytest.fixture
 def record(tmp_path: Path) -> Path:
     """Two folders on record: one with two groups, one whose group was evaluated without the random policy."""
-    _write(tmp_path / "a", own=[_group("fast x=1", ["r1", "r2"], [10.0, 14.0], -20.0),
-                                _group("fast x=2", ["r3"], [0.0], -20.0)],
+    _write(tmp_path / "a", own=[_group("fast x=2", ["r3"], [0.0], -20.0),  # listed in another order than held-out
+                                _group("fast x=1", ["r1", "r2"], [10.0, 14.0], -20.0)],
            heldout=[_group("fast x=1", ["r1", "r2"], [4.0, 12.0], -20.0),
                     _group("fast x=2", ["r3"], [-5.0], -20.0)])
     _write(tmp_path / "b", own=[_group("fast", ["r4"], [20.0], None)], heldout=[_group("fast", ["r4"], [-20.0], None)])
@@ -55,15 +55,28 @@ def test_a_source_must_name_exactly_one_group(record: Path) -> None:
 def test_the_floors_on_record_must_agree(record: Path) -> None:
     with pytest.raises(SystemExit, match="not one floor"):  # no emotion-only floor on record yet
         record_floors(record)
-    own = json.loads((record / "a" / "own" / "aggregate.json").read_text())
+    path = record / "a" / "own" / "aggregate.json"
+    own = json.loads(path.read_text())
     own["groups"][0]["emotion_only_mean"] = 2.5
-    (record / "a" / "own" / "aggregate.json").write_text(json.dumps(own))
-    assert record_floors(record) == (-20.0, 2.5)
+    path.write_text(json.dumps(own))
+    assert record_floors(record) == (-20.0, 2.5, None)
+    own["groups"][1]["label"] += " face_labels=recall"  # the recall labels' floor is a floor of its own
+    own["groups"][1]["emotion_only_mean"] = -1.0
+    path.write_text(json.dumps(own))
+    assert record_floors(record) == (-20.0, 2.5, -1.0)
+    own["groups"][1]["label"] = "fast x=1"
+    path.write_text(json.dumps(own))
+    with pytest.raises(SystemExit, match="not one floor"):
+        record_floors(record)
 
 
-def test_every_row_of_the_record_in_the_repo_resolves() -> None:
-    random, emotion_only = record_floors(transfer_summary.RECORD)
-    assert random < emotion_only
-    for row in transfer_summary.ROWS:
-        summary = summarize(row, transfer_summary.RECORD, random, reps=50)
-        assert all(run.random == random for run in summary.runs)
+def test_the_rows_on_record_give_the_figures_docs_transfer_md_quotes() -> None:
+    floors = record_floors(transfer_summary.RECORD)
+    assert (floors.random, floors.emotion_only, floors.emotion_only_recall) == pytest.approx((-19.96, 2.24, -0.88))
+    summaries = {row.name: summarize(row, transfer_summary.RECORD, floors.random, reps=200)
+                 for row in transfer_summary.ROWS}
+    assert [len(s.runs) for s in summaries.values()] == [5, 5, 5, 5, 5, 9, 9, 16, 3, 5, 3]
+    every_4, every_2 = (next(s for name, s in summaries.items() if name.startswith(f"distilled, one update every {k}"))
+                        for k in (4, 2))
+    assert every_4.kept["of_means"] == pytest.approx(0.845, abs=5e-4)  # "84.5 %" of the nine paired teachers
+    assert every_2.kept["of_means"] == pytest.approx(0.938, abs=5e-4)  # "93.8 %" of the same nine

@@ -31,12 +31,18 @@ from socialdqn_agent.evaluate import EvaluationTarget, greedy_policy, named_poli
 from socialdqn_agent.presets import ConfigError
 
 
+def recorded_teacher(target: EvaluationTarget) -> dict[str, Any] | None:
+    """The teacher a distilled run records (its checkpoint and sha256), or None for a run that was not distilled."""
+    recorded = target.config.raw.get("teacher")
+    return recorded if isinstance(recorded, dict) and {"checkpoint", "sha256"} <= recorded.keys() else None
+
+
 def reference_of(target: EvaluationTarget, reference: str | Path | None = None) -> Teacher:
     """The reference policy: ``reference`` (a run folder or checkpoint) or the teacher the run records, refused if
     that file changed since; and refused unless its world is the run's, since the two must see one state."""
     if reference is None:
-        recorded = target.config.raw.get("teacher")
-        if not isinstance(recorded, dict) or not {"checkpoint", "sha256"} <= recorded.keys():
+        recorded = recorded_teacher(target)
+        if recorded is None:
             raise ConfigError("the run records no teacher (it was not distilled): name a reference with --reference")
         teacher = load_teacher(recorded["checkpoint"], target.device, option="its teacher")
         if teacher.record["sha256"] != recorded["sha256"]:

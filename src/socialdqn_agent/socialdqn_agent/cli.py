@@ -120,7 +120,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _agreement(args: argparse.Namespace) -> int:
-    from socialdqn_agent.agreement import decision_agreement, reference_of
+    from socialdqn_agent.agreement import decision_agreement, recorded_teacher, reference_of
     from socialdqn_agent.evaluate import load_target
     from socialdqn_agent.runs import agreement_name, write_metrics
 
@@ -130,9 +130,8 @@ def _agreement(args: argparse.Namespace) -> int:
           f"{reference.config.env.camera_style} style")
     result = decision_agreement(target, reference, args.runs, args.steps, args.seed, args.threads,
                                 progress=not args.no_progress)
-    teacher = target.config.raw.get("teacher")
-    name = agreement_name(target.env.camera_style, reference.record["sha256"],
-                          teacher.get("sha256") if isinstance(teacher, dict) else None)
+    teacher = recorded_teacher(target)
+    name = agreement_name(target.env.camera_style, reference.record["sha256"], teacher and teacher["sha256"])
     write_metrics(target.metrics_path.parent, result, name)
     print(f"same action as the reference: {result['agreement']:.1%} of {result['states']} states "
           f"(emotion-only: {result['emotion_only_agreement']:.1%}); the run's greedy return on them "

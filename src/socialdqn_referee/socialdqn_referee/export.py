@@ -70,6 +70,12 @@ def policy_names(runs: list[Path], taken: list[str] | tuple[str, ...] = ()) -> l
     return names
 
 
+def checkpoint_path(run: Path | str) -> str:
+    """The checkpoint a policy was read from, as recorded in the manifest: the file itself, so a
+    ``runs/latest`` given on the command line still names what was judged after it moves on."""
+    return str(resolve_checkpoint(run).resolve())
+
+
 def greedy_actions(run: Path, inputs: list[tuple[np.ndarray, np.ndarray]]) -> list[str]:
     """The run's greedy action on each (network frames, emotion one-hot) input."""
     network, _ = load_network(resolve_checkpoint(run), expect_emotions=NUM_EMOTIONS)
@@ -133,7 +139,7 @@ def export_study(bags: list[Path], out: Path, n: int = 100, seed: int = 0, runs:
             "format": STUDY_FORMAT, "name": out.name,
             "created": now_utc(), "seed": seed,
             "actions": list(ACTIONS), "emotion_classes": list(classes), "policies": list(choices),
-            "policy_runs": {name: str(run) for name, run in zip(names, runs, strict=True)},
+            "policy_runs": {name: checkpoint_path(run) for name, run in zip(names, runs, strict=True)},
             "bags": [str(b) for b in bags], "transitions_available": len(steps), "scenarios": scenarios,
         }
         (staging / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")

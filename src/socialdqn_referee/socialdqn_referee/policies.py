@@ -14,11 +14,12 @@ from typing import Any
 
 import cv2
 import numpy as np
+from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES, one_hot
 from socialdqn_common.state import FRAME_SIZE, to_network_frame
 
 from socialdqn_referee.errors import StudyError
-from socialdqn_referee.export import NUM_EMOTIONS, greedy_actions, policy_names
+from socialdqn_referee.export import NUM_EMOTIONS, checkpoint_path, greedy_actions, policy_names
 from socialdqn_referee.study import load_manifest, write_json_atomic
 
 TO_GREY = {3: cv2.COLOR_BGR2GRAY, 4: cv2.COLOR_BGRA2GRAY}  # OpenCV reads colour as BGR(A); channels -> conversion
@@ -58,7 +59,10 @@ def add_policy(folder: Path | str, run: Path | str, name: str | None = None) -> 
     actions = greedy_actions(Path(run), states)
     for scenario, action in zip(manifest["scenarios"], actions, strict=True):
         scenario["policies"][name] = action
+    runs = manifest.get("policy_runs", {})
+    if not isinstance(runs, dict):
+        raise StudyError(f"{root / 'manifest.json'}: policy_runs must be an object, not {type(runs).__name__}")
     manifest["policies"] = [*taken, name]
-    manifest["policy_runs"] = {**manifest.get("policy_runs", {}), name: str(run)}
+    manifest["policy_runs"] = {**runs, name: checkpoint_path(run)}
     write_json_atomic(root / "manifest.json", manifest)
-    return name, {action: actions.count(action) for action in dict.fromkeys(sorted(actions))}
+    return name, {action: actions.count(action) for action in ACTIONS if action in actions}
