@@ -150,6 +150,7 @@ def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: 
     printed = capsys.readouterr().out.splitlines()
     assert printed[0] == "style: heldout (trained in randomized); results in metrics-heldout.json"  # make run's
     assert printed[-1] == f"metrics: {run / 'metrics-heldout.json'}"
+    assert printed[-2].startswith("share kept: needs greedy and random results of one protocol in both styles")
     assert (run / "metrics.json").read_text() == trained
     heldout = json.loads((run / "metrics-heldout.json").read_text())
     own = json.loads(trained)
@@ -158,6 +159,18 @@ def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: 
     assert heldout["random"]["returns"] == own["random"]["returns"]
     assert set(heldout["emotion-only"]["emotion_actions"]) == {"no_face", "neutral", "positive", "negative"}
     assert main(["report", str(run)]) == 0  # the report still reads the training style's metrics.json
+    for style in ("randomized", "heldout"):  # greedy and random in both styles: the share kept is printed held-out
+        capsys.readouterr()  # (200 steps, where random falls clearly under a barely trained greedy policy)
+        assert main(["evaluate", str(run), "--style", style, "--policy", "greedy", "--policy", "random", "--runs",
+                     "1", "--steps", "200", "--no-progress"]) == 0
+    (own_greedy, own_random), (greedy, random) = (
+        (metrics["greedy"]["mean_return"], metrics["random"]["mean_return"])
+        for metrics in (json.loads((run / name).read_text()) for name in ("metrics.json", "metrics-heldout.json")))
+    assert own_greedy > own_random, "the check below needs an advantage to keep"
+    kept = (greedy - random) / (own_greedy - own_random)
+    assert capsys.readouterr().out.splitlines()[-2] == (
+        f"keeps {kept:.0%} of its randomized style's advantage over random ({own_greedy:+.2f} greedy, "
+        f"{own_random:+.2f})")
 
 
 def test_evaluate_acts_with_one_torch_thread_unless_told_and_gives_the_caller_its_own_back(

@@ -37,6 +37,7 @@ from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm  # noqa: E402
 
 from socialdqn_agent.config import TrainConfig
+from socialdqn_agent.metrics import share_kept
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
 from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, POLICIES, metrics_name  # noqa: E402
@@ -66,9 +67,9 @@ class Run:
     @property
     def kept(self) -> float | None:
         """The share of the in-style advantage over random kept in the aggregated style (None if none to keep)."""
-        if self.own is None or self.random is None or self.own[0] <= self.own[1]:
+        if self.own is None or self.random is None:
             return None
-        return (self.greedy - self.random) / (self.own[0] - self.own[1])
+        return share_kept(self.greedy, self.random, *self.own)
 
     @property
     def seed(self) -> Any:

@@ -101,6 +101,24 @@ def _print_result(policy: str, result: dict) -> None:
         print("  its action per emotion: " + ", ".join(f"{k} {v}" for k, v in result["emotion_actions"].items()))
 
 
+def _print_kept(target, metrics: dict) -> None:
+    """In another style than the run's own: the share of its own-style advantage over random it keeps here,
+    where both styles have greedy and random results of the same protocol (runs x steps)."""
+    from socialdqn_agent.metrics import share_kept
+    from socialdqn_agent.runs import METRICS_NAME, read_metrics
+
+    own = read_metrics(target.metrics_path.parent, METRICS_NAME)
+    entries = [results.get(policy) for results in (own, metrics) for policy in ("greedy", "random")]
+    if None in entries or len({(entry["runs"], entry["steps_per_run"]) for entry in entries}) != 1:
+        print("share kept: needs greedy and random results of one protocol in both styles "
+              f"(socialdqn evaluate {target.metrics_path.parent} [--style S])")
+        return
+    own_greedy, own_random, greedy, random = (entry["mean_return"] for entry in entries)
+    kept = share_kept(greedy, random, own_greedy, own_random)
+    where = f"its {target.trained_style} style's advantage over random ({own_greedy:+.2f} greedy, {own_random:+.2f})"
+    print(f"keeps {kept:.0%} of {where}" if kept is not None else f"nothing to keep: {where}")
+
+
 def _evaluate(args: argparse.Namespace) -> int:
     from socialdqn_agent.evaluate import evaluate_policies, load_target, record_results
 
@@ -115,6 +133,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         if "greedy" in metrics and floor in metrics:
             gap = metrics["greedy"]["mean_return"] - metrics[floor]["mean_return"]
             print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} {floor} by {gap:+.2f} per run")
+    if target.env.camera_style != target.trained_style:
+        _print_kept(target, metrics)
     print(f"metrics: {target.metrics_path}")
     return 0
 
