@@ -47,7 +47,7 @@ ROWS = (
     Row("distilled, one update every 2 steps, the same nine teachers",
         (("distill", "update_every=2"), ("every2", "update_every=2"))),
     Row("distilled, one update every 2 steps (`make run`'s recipe): every ungated draw",
-        (("distill-ten", EVERY_2), ("fresh", "fast"))),
+        (("distill-ten", EVERY_2), ("fresh", "fast"), ("fresh2", "fast"))),
     Row("image only: flat renderer, DQN", (("distill-ten", "camera_style=flat social=False"),)),
     Row("image only: randomized, DQN + shifts", ((".", "social=False"),)),
     Row("image only: distilled, every 2",
