@@ -134,7 +134,7 @@ def plot(summaries: list[Summary], random: float, emotion_only: float, path: Pat
     ax.axvline(random, color="grey", linestyle=":", linewidth=1, label=f"random {random:+.2f}")
     ax.axvline(emotion_only, color="grey", linestyle="--", linewidth=1,
                label=f"emotion-only {emotion_only:+.2f} (12 m face labels)")
-    ax.set_yticks(y, [textwrap.fill(f"{s.row.name.replace('`', '')} (n={len(s.runs)})", 42) for s in summaries],
+    ax.set_yticks(y, [textwrap.fill(f"{s.row.name.replace('`', '')} (n={len(s.runs)})", 38) for s in summaries],
                   fontsize=7)
     ax.invert_yaxis()
     ax.set(xlabel="greedy return per evaluation run (paper protocol): mean over seeds, 95 % CI",
