@@ -31,12 +31,12 @@ $(STAMP): requirements.txt requirements-nodeps.txt tools/build-interfaces.sh $(I
 
 # make run: the fast preset trained in the flat style (the teacher, runs/<time>/), then distilled into
 # a randomized-style student (runs/latest), the configuration that transfers best (docs/transfer.md).
-# A teacher or student under +8 greedy in its own style is trained again with the next seed, at most
-# three tries each (docs/transfer.md, "Keeping a failed draw out of make run")
+# The pair is one try of the gate: a teacher under +8 greedy in its own style, or its student under +8
+# in its, is followed by a new teacher with the next seed, at most three tries (docs/transfer.md,
+# "Keeping a failed draw out of make run")
 GATE := --min-return 8 --tries 3
 run: $(STAMP)
-	$(BIN)/socialdqn train --preset fast --set env.camera_style=flat $(GATE)
-	$(BIN)/socialdqn distill --teacher runs/latest $(GATE)
+	$(BIN)/socialdqn train --preset fast --set env.camera_style=flat --distill $(GATE)
 	$(BIN)/socialdqn evaluate runs/latest
 	$(BIN)/socialdqn report runs/latest
 

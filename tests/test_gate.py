@@ -1,4 +1,5 @@
-"""The --min-return gate: a failed draw trained again with the next seed, every try kept and recorded."""
+"""The --min-return gate: a failed draw trained again with the next seed, every try kept and recorded; and the
+pair gate of train --distill, where a failed student is followed by a new teacher."""
 
 from __future__ import annotations
 
@@ -7,11 +8,12 @@ from pathlib import Path
 
 import pytest
 import torch
-from socialdqn_agent.checkpoint import load_checkpoint
+import yaml
+from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint
 from socialdqn_agent.cli import main
-from socialdqn_agent.gate import GATE_EVAL_SEED, Gate, run_gated
+from socialdqn_agent.gate import GATE_EVAL_SEED, Gate, run_gated, run_pair_gated
 from socialdqn_agent.presets import ConfigError
-from socialdqn_agent.runs import GATE_NAME, METRICS_NAME
+from socialdqn_agent.runs import CONFIG_NAME, GATE_NAME, METRICS_NAME
 
 TINY_TRAIN = ["train", "--preset", "fast", "--episodes", "4", "--no-progress", "--device", "cpu",
               *(f"--set={item}" for item in ["env.max_steps=10", "replay.min_size=32", "replay.capacity=100",
@@ -123,3 +125,130 @@ def test_a_gate_killed_during_a_retry_keeps_the_verdicts_so_far(tmp_path: Path) 
         run_gated(killed_on_the_second, score, 0, Gate(8.0, 3), log=lambda line: None)
     record = json.loads((tmp_path / "seed0" / GATE_NAME).read_text())
     assert record["kept"] is None and [(a["seed"], a["greedy_return"]) for a in record["attempts"]] == [(0, 1.0)]
+
+
+def pairs_scoring(root: Path, scores: dict[str, float]):
+    """A ``teach(seed)`` and ``distil(teacher, seed)`` that make empty folders (teacher<seed>, student<seed>) and a
+    ``score`` that reads the folder's score: the pair gate's loop on its own, real training further below."""
+    made: list[str] = []
+
+    def teach(seed: int) -> Path:
+        return made_folder(f"teacher{seed}")
+
+    def distil(teacher: Path, seed: int) -> Path:
+        return made_folder(f"student{seed}-of-{teacher.name}")
+
+    def made_folder(name: str) -> Path:
+        made.append(name)
+        (root / name).mkdir(parents=True)
+        return root / name
+
+    return made, teach, distil, lambda folder: scores[folder.name]
+
+
+def test_a_student_that_falls_short_is_followed_by_a_new_teacher_not_by_another_student(tmp_path: Path) -> None:
+    made, teach, distil, score = pairs_scoring(tmp_path, {"teacher5": 12.0, "student5-of-teacher5": 3.0,
+                                                          "teacher6": 10.0, "student6-of-teacher6": 9.0})
+    lines: list[str] = []
+    kept = run_pair_gated(teach, distil, score, 5, Gate(8.0, 3), log=lines.append)
+    assert made == ["teacher5", "student5-of-teacher5", "teacher6", "student6-of-teacher6"]  # no seed 7
+    assert (kept.teacher.run_dir, kept.student.run_dir) == (tmp_path / "teacher6", tmp_path / "student6-of-teacher6")
+    assert (tmp_path / "latest").resolve() == tmp_path / "student6-of-teacher6"
+    assert lines == ["gate: teacher seed 5 scores +12.00 greedy in its own style, at or above +8.00",
+                     "gate: student seed 5 scores +3.00 greedy in its own style, under +8.00",
+                     "gate: teacher seed 6 scores +10.00 greedy in its own style, at or above +8.00",
+                     "gate: student seed 6 scores +9.00 greedy in its own style, at or above +8.00"]
+    for name in made:
+        record = json.loads((tmp_path / name / GATE_NAME).read_text())
+        assert record["this"] == str(tmp_path / name)
+        assert (record["kept"], record["kept_teacher"]) == (str(tmp_path / "student6-of-teacher6"),
+                                                            str(tmp_path / "teacher6"))
+        assert [(pair["teacher"]["seed"], pair["teacher"]["greedy_return"], pair["student"]["greedy_return"])
+                for pair in record["pairs"]] == [(5, 12.0, 3.0), (6, 10.0, 9.0)]
+
+
+def test_a_teacher_under_the_floor_ends_its_try_without_a_student(tmp_path: Path) -> None:
+    made, teach, distil, score = pairs_scoring(tmp_path, {"teacher0": 2.0, "teacher1": 9.0,
+                                                          "student1-of-teacher1": 8.0})
+    kept = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lambda line: None)
+    assert made == ["teacher0", "teacher1", "student1-of-teacher1"]  # 8.0 is at the floor: the student passes
+    assert kept.student.seed == 1
+    record = json.loads((tmp_path / "teacher0" / GATE_NAME).read_text())
+    assert record["pairs"][0] == {"teacher": {"run_dir": str(tmp_path / "teacher0"), "seed": 0, "greedy_return": 2.0},
+                                  "student": None}
+
+
+def test_without_a_passing_teacher_the_best_one_is_distilled_once(tmp_path: Path) -> None:
+    made, teach, distil, score = pairs_scoring(tmp_path, {"teacher0": 1.0, "teacher1": 5.0, "teacher2": 5.0,
+                                                          "student1-of-teacher1": 2.0})
+    lines: list[str] = []
+    kept = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lines.append)
+    assert made == ["teacher0", "teacher1", "teacher2", "student1-of-teacher1"]  # the earlier of two equal bests
+    assert (kept.teacher.seed, kept.student.run_dir) == (1, tmp_path / "student1-of-teacher1")
+    assert lines[3:] == ["gate: WARNING: no teacher of 3 reached +8.00; distilling the best, seed 1 (+5.00)",
+                         "gate: student seed 1 scores +2.00 greedy in its own style, under +8.00",
+                         "gate: WARNING: no student reached +8.00; keeping the best, seed 1 (+2.00)"]
+    record = json.loads((tmp_path / "teacher2" / GATE_NAME).read_text())
+    assert [pair["student"] is None for pair in record["pairs"]] == [True, False, True]
+
+
+def test_without_a_passing_student_the_best_student_and_its_teacher_are_kept(tmp_path: Path) -> None:
+    made, teach, distil, score = pairs_scoring(tmp_path, {
+        "teacher0": 9.0, "student0-of-teacher0": 1.0, "teacher1": 20.0, "student1-of-teacher1": 4.0,
+        "teacher2": 15.0, "student2-of-teacher2": 3.0})
+    kept = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lambda line: None)
+    assert len(made) == 6
+    assert (kept.teacher.run_dir, kept.student.greedy_return) == (tmp_path / "teacher1", 4.0)
+    assert (tmp_path / "latest").resolve() == tmp_path / "student1-of-teacher1"
+
+
+def test_a_pair_gate_killed_during_a_distillation_keeps_the_verdicts_so_far(tmp_path: Path) -> None:
+    made, teach, distil, score = pairs_scoring(tmp_path, {"teacher0": 9.0, "student0-of-teacher0": 1.0,
+                                                          "teacher1": 9.5})
+
+    def killed_on_the_second(teacher: Path, seed: int) -> Path:
+        if seed == 1:
+            raise KeyboardInterrupt
+        return distil(teacher, seed)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_pair_gated(teach, killed_on_the_second, score, 0, Gate(8.0, 3), log=lambda line: None)
+    record = json.loads((tmp_path / "teacher1" / GATE_NAME).read_text())
+    assert record["kept"] is None
+    assert [(pair["teacher"]["greedy_return"], pair["student"] and pair["student"]["greedy_return"])
+            for pair in record["pairs"]] == [(9.0, 1.0), (9.5, None)]
+
+
+TINY_PAIR = [*TINY_TRAIN, "--set=env.camera_style=flat", "--distill",
+             *(f"--set={item}" for item in ["distill.steps=12", "distill.capacity=12", "distill.min_size=4",
+                                            "distill.log_every=5", "learner.batch_size=4"])]
+
+
+def test_train_distill_gives_the_plain_distillation_of_the_teacher_and_points_latest_at_it(tmp_path: Path) -> None:
+    runs = tmp_path / "runs"
+    assert main([*TINY_PAIR, "--runs-dir", str(runs), "--seed", "2", "--min-return", "-1000"]) == 0
+    teacher, student = sorted(path for path in runs.iterdir() if not path.is_symlink())  # a first try that passes
+    assert (runs / "latest").resolve() == student
+    config = yaml.safe_load((student / CONFIG_NAME).read_text())
+    assert (config["seed"], config["env"]["camera_style"]) == (2, "randomized")
+    assert config["teacher"]["checkpoint"] == str((teacher / CHECKPOINT_NAME).resolve())
+    record = json.loads((teacher / GATE_NAME).read_text())
+    assert (record["kept"], record["kept_teacher"]) == (str(student), str(teacher))
+    plain = tmp_path / "plain"
+    assert main(["distill", "--teacher", str(teacher), "--runs-dir", str(plain), "--no-progress", "--seed", "2"]) == 0
+    alone = load_checkpoint(plain / "latest")["model"]
+    distilled = load_checkpoint(student)["model"]
+    assert all(torch.equal(distilled[key], alone[key]) for key in alone)
+    taught = load_checkpoint(teacher)["model"]  # the student starts as a copy of its teacher: it moved from it
+    assert any(not torch.equal(distilled[key], taught[key]) for key in taught)
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--set=env.camera_style=randomized"], "the student's style 'randomized' is the teacher's"),
+    (["--resume", "somewhere"], "--resume continues one run: no --distill"),
+])
+def test_train_distill_is_refused_before_the_teacher_trains(tmp_path: Path, capsys, extra: list[str],
+                                                           message: str) -> None:
+    assert main([*TINY_PAIR, "--runs-dir", str(tmp_path), *extra]) == 2
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())

@@ -23,6 +23,7 @@ from socialdqn_agent.runs import DEFAULT_POLICIES, POLICIES, STYLE_METRICS
 
 if TYPE_CHECKING:  # the training side, imported inside the commands
     from socialdqn_agent.config import TrainConfig
+    from socialdqn_agent.distill import Teacher
     from socialdqn_agent.gate import Gate
 
 COMMANDS = "socialdqn.commands"  # entry points of other packages' subcommands: add_parser(subparsers)
@@ -66,6 +67,8 @@ def _train(args: argparse.Namespace) -> int:
 
     gate = _gate(args)
     if args.resume:
+        if args.distill:
+            raise ConfigError("--resume continues one run: no --distill")
         run_dir = Path(args.resume).resolve()
         trainer = resume_run(run_dir)
         print(f"resuming {run_dir} at episode {trainer.episode}")
@@ -88,8 +91,46 @@ def _train(args: argparse.Namespace) -> int:
         return run_dir
 
     first = configured(args.seed)
-    _train_once_or_gated(train, first.seed, first.torch_device(), gate, not args.no_progress)
+    if not args.distill:
+        _train_once_or_gated(train, first.seed, first.torch_device(), gate, not args.no_progress)
+        return 0
+    _train_and_distil(train, first, gate, args.runs_dir, not args.no_progress)
     return 0
+
+
+def _train_and_distil(train: Callable[[int], Path], first: TrainConfig, gate: Gate | None, runs_dir: str,
+                      progress: bool) -> None:
+    """``socialdqn train --distill``: the teacher ``train(seed)`` gives, distilled into a student of the same
+    seed in the default student style; with a gate, the pair is one try (:func:`gate.run_pair_gated`)."""
+    from socialdqn_agent.distill import check_student, load_teacher
+    from socialdqn_agent.gate import gate_score, run_pair_gated
+
+    check_student(first)  # refused before the teacher trains
+
+    def student(teacher_dir: Path, seed: int) -> Path:
+        return _student_run(load_teacher(teacher_dir), None, [], seed, runs_dir, progress)
+
+    if gate is None:
+        student(train(first.seed), first.seed)
+        return
+    kept = run_pair_gated(train, student, lambda run_dir: gate_score(run_dir, first.torch_device(), progress),
+                          first.seed, gate)
+    print(f"kept: {kept.student.run_dir} (its teacher: {kept.teacher.run_dir})")
+
+
+def _student_run(teacher: Teacher, style: str | None, overrides: list[str], seed: int, runs_dir: str,
+                 progress: bool) -> Path:
+    """One distillation of ``teacher`` into a new run folder under ``runs_dir``."""
+    from socialdqn_agent.distill import distill, student_config
+    from socialdqn_agent.runs import new_run_dir
+
+    config = student_config(teacher, style, overrides, seed)
+    print(f"teacher: {teacher.record['checkpoint']} (sha256 {teacher.record['sha256']}), "
+          f"{teacher.record['camera_style']} style; student: {config.env.camera_style} style")
+    run_dir = new_run_dir(runs_dir)
+    print(f"run folder: {run_dir}")
+    print(f"checkpoint: {distill(teacher, config, run_dir, progress=progress)}")
+    return run_dir
 
 
 def _print_result(policy: str, result: dict) -> None:
@@ -185,7 +226,7 @@ def _train_offline(args: argparse.Namespace) -> int:
 
 def _distill(args: argparse.Namespace) -> int:
     from socialdqn_agent.distill import distill, load_teacher, resume_distillation, student_config
-    from socialdqn_agent.runs import link_latest, new_run_dir
+    from socialdqn_agent.runs import link_latest
 
     gate = _gate(args)
     if args.resume:
@@ -203,15 +244,9 @@ def _distill(args: argparse.Namespace) -> int:
     teacher = load_teacher(args.teacher)
     overrides = [*args.set, *([f"distill.steps={args.steps}"] if args.steps is not None else [])]
     first = student_config(teacher, args.style, overrides, args.seed)  # refused before a run folder exists
-    print(f"teacher: {teacher.record['checkpoint']} (sha256 {teacher.record['sha256']}), "
-          f"{teacher.record['camera_style']} style; student: {first.env.camera_style} style")
 
     def student(seed: int) -> Path:
-        run_dir = new_run_dir(args.runs_dir or "runs")
-        print(f"run folder: {run_dir}")
-        config = student_config(teacher, args.style, overrides, seed)
-        print(f"checkpoint: {distill(teacher, config, run_dir, progress=not args.no_progress)}")
-        return run_dir
+        return _student_run(teacher, args.style, overrides, seed, args.runs_dir or "runs", not args.no_progress)
 
     _train_once_or_gated(student, first.seed, first.torch_device(), gate, not args.no_progress)
     return 0
@@ -317,6 +352,10 @@ def parser() -> argparse.ArgumentParser:
                        help="override a preset value, e.g. --set learner.lr=1e-4 (repeatable)")
     train.add_argument("--runs-dir", default="runs")
     train.add_argument("--resume", metavar="RUN", help="continue a killed run from its last checkpoint")
+    train.add_argument("--distill", action="store_true",
+                       help="then distil the trained run into a student in the randomized style, with the same "
+                            "seed (socialdqn distill); with --min-return the teacher and its student are one try: "
+                            "a student under R is followed by a new teacher with the next seed (make run)")
     train.add_argument("--no-progress", action="store_true")
     _add_gate(train)
     train.set_defaults(func=_train)

@@ -105,8 +105,19 @@ def student_config(teacher: Teacher, style: str | None = None, overrides: list[s
     (default randomized), ``section.key=value`` overrides (e.g. ``distill.steps=20000``) and seed; refused if
     the style is the teacher's, where there is nothing to distil, or an override changes the network's input
     (the student is a copy of the teacher's network) or names the style (``--style`` does)."""
+    return _student_config(teacher.config, teacher.record, style, overrides, seed)
+
+
+def check_student(teacher_config: TrainConfig, style: str | None = None) -> None:
+    """Refuse, before a teacher trains for minutes (``socialdqn train --distill``), the student
+    :func:`student_config` would refuse once it has."""
+    _student_config(teacher_config, {"camera_style": teacher_config.env.camera_style}, style, None, None)
+
+
+def _student_config(teacher_config: TrainConfig, record: dict[str, str], style: str | None,
+                    overrides: list[str] | None, seed: int | None) -> TrainConfig:
     style = style or DEFAULT_STUDENT_STYLE
-    data = copy.deepcopy(teacher.config.raw)
+    data = copy.deepcopy(teacher_config.raw)
     for key in ("git_commit", "bags", "init", "teacher"):
         data.pop(key, None)
     for assignment in overrides or []:
@@ -116,13 +127,13 @@ def student_config(teacher: Teacher, style: str | None = None, overrides: list[s
     data["env"]["camera_style"] = style
     if seed is not None:
         data["seed"] = seed
-    data["teacher"] = teacher.record
+    data["teacher"] = record
     config = TrainConfig.from_dict(data)  # refuses the held-out style, as for any training
-    if style == teacher.record["camera_style"]:
+    if style == record["camera_style"]:
         raise ConfigError(f"the student's style {style!r} is the teacher's: distil into another style")
-    if _network_input(config) != _network_input(teacher.config):
+    if _network_input(config) != _network_input(teacher_config):
         raise ConfigError("the student is a copy of the teacher's network: social, env.num_emotion_classes, "
-                          f"env.frames_per_state and env.frame_size must stay {_network_input(teacher.config)}, "
+                          f"env.frames_per_state and env.frame_size must stay {_network_input(teacher_config)}, "
                           f"not {_network_input(config)}")
     return config
 

@@ -10,6 +10,11 @@ evaluation episodes of the gate's own, so the kept run's ``socialdqn evaluate`` 
 It selects, so it is for the policy a user deploys (``make run``), never for measuring a recipe: a sweep
 or ``socialdqn aggregate`` over gated runs would report the draws that passed. Every try keeps its folder
 and records the gate's verdict in ``gate.json``; ``<runs>/latest`` points at the kept one.
+
+A teacher and its student can also be gated as one try (:func:`run_pair_gated`, ``socialdqn train
+--distill``): a student that falls short is followed by a new teacher, not by another student of the same
+one, since a weak teacher that slipped through its own gate gave weak students on every seed tried
+(docs/transfer.md, "Four more fresh draws").
 """
 
 from __future__ import annotations
@@ -70,13 +75,9 @@ def run_gated(train: Callable[[int], Path], score: Callable[[Path], float], firs
     each try's seed is the previous one's plus one. Returns the kept try, which ``latest`` then points at."""
     attempts: list[Attempt] = []
     for seed in range(first_seed, first_seed + gate.tries):
-        run_dir = train(seed)
-        attempts.append(Attempt(run_dir, seed, score(run_dir)))
-        passed = attempts[-1].greedy_return >= gate.min_return
-        log(f"gate: seed {seed} scores {attempts[-1].greedy_return:+.2f} greedy in its own style, "
-            f"{'at or above' if passed else 'under'} {gate.min_return:+.2f}")
+        attempts.append(_scored(train(seed), seed, score, gate, log))
         _record(attempts, gate, None)  # a kill before the gate decides keeps the verdicts so far
-        if passed:
+        if attempts[-1].greedy_return >= gate.min_return:
             break
     kept = kept_attempt(attempts, gate)
     if kept.greedy_return < gate.min_return:
@@ -87,11 +88,83 @@ def run_gated(train: Callable[[int], Path], score: Callable[[Path], float], firs
     return kept
 
 
+@dataclass(frozen=True)
+class Pair:
+    """One try of the pair gate: a teacher and, if it passed its gate, its student (same seed)."""
+
+    teacher: Attempt
+    student: Attempt | None = None
+
+
+def run_pair_gated(teach: Callable[[int], Path], distil: Callable[[Path, int], Path], score: Callable[[Path], float],
+                   first_seed: int, gate: Gate, log: Callable[[str], None] = print) -> Pair:
+    """Each try trains a teacher (``teach(seed)``) and scores it; one that passes is distilled
+    (``distil(teacher_dir, seed)``) and its student scored. The first student that passes is kept;
+    a failed teacher or student ends its try, and the next try starts from a new teacher with the next
+    seed. After ``gate.tries`` tries the best student is kept, and if no teacher passed, the best
+    teacher is distilled once. So at most ``tries`` teachers and ``tries`` students are trained, as with
+    the two steps gated apart, and a first try that passes is exactly the ungated pair of its seed."""
+    pairs: list[Pair] = []
+    for seed in range(first_seed, first_seed + gate.tries):
+        teacher = _scored(teach(seed), seed, score, gate, log, "teacher ")
+        pairs.append(Pair(teacher))
+        _record_pairs(pairs, gate, None)  # a kill before the gate decides keeps the verdicts so far
+        if teacher.greedy_return < gate.min_return:
+            continue
+        pairs[-1] = Pair(teacher, _scored(distil(teacher.run_dir, seed), seed, score, gate, log, "student "))
+        _record_pairs(pairs, gate, None)
+        if pairs[-1].student.greedy_return >= gate.min_return:
+            break
+    if not any(pair.student for pair in pairs):
+        best = kept_attempt([pair.teacher for pair in pairs], gate)
+        log(f"gate: WARNING: no teacher of {gate.tries} reached {gate.min_return:+.2f}; distilling the best, "
+            f"seed {best.seed} ({best.greedy_return:+.2f})")
+        index = next(i for i, pair in enumerate(pairs) if pair.teacher is best)
+        pairs[index] = Pair(best, _scored(distil(best.run_dir, best.seed), best.seed, score, gate, log, "student "))
+    tried = [pair for pair in pairs if pair.student is not None]
+    kept_student = kept_attempt([pair.student for pair in tried], gate)
+    kept = next(pair for pair in tried if pair.student is kept_student)
+    if kept_student.greedy_return < gate.min_return:
+        log(f"gate: WARNING: no student reached {gate.min_return:+.2f}; keeping the best, seed {kept_student.seed} "
+            f"({kept_student.greedy_return:+.2f})")
+    _record_pairs(pairs, gate, kept)
+    link_latest(kept_student.run_dir)
+    return kept
+
+
+def _scored(run_dir: Path, seed: int, score: Callable[[Path], float], gate: Gate, log: Callable[[str], None],
+            role: str = "") -> Attempt:
+    attempt = Attempt(run_dir, seed, score(run_dir))
+    passed = attempt.greedy_return >= gate.min_return
+    log(f"gate: {role}seed {seed} scores {attempt.greedy_return:+.2f} greedy in its own style, "
+        f"{'at or above' if passed else 'under'} {gate.min_return:+.2f}")
+    return attempt
+
+
+def _record_pairs(pairs: list[Pair], gate: Gate, kept: Pair | None) -> None:
+    """Every folder's ``gate.json`` for the pair gate: the rule, every try's teacher and student (null where
+    its teacher failed), and the kept pair (null while undecided)."""
+    record = {"min_return": gate.min_return, "tries": gate.tries, "evaluation_seed": GATE_EVAL_SEED,
+              "kept": None if kept is None else str(kept.student.run_dir.resolve()),
+              "kept_teacher": None if kept is None else str(kept.teacher.run_dir.resolve()),
+              "pairs": [{"teacher": _entry(pair.teacher), "student": pair.student and _entry(pair.student)}
+                        for pair in pairs]}
+    _write(record, [attempt.run_dir for pair in pairs for attempt in (pair.teacher, pair.student) if attempt])
+
+
 def _record(attempts: list[Attempt], gate: Gate, kept: Attempt | None) -> None:
     """Every try's ``gate.json``: the rule, all tries so far, and the kept one (null while undecided)."""
     record = {"min_return": gate.min_return, "tries": gate.tries, "evaluation_seed": GATE_EVAL_SEED,
               "kept": None if kept is None else str(kept.run_dir.resolve()),
-              "attempts": [{**asdict(a), "run_dir": str(a.run_dir.resolve())} for a in attempts]}
-    for attempt in attempts:
-        atomic_write_text(attempt.run_dir / GATE_NAME,
-                          json.dumps({**record, "this": str(attempt.run_dir.resolve())}, indent=2) + "\n")
+              "attempts": [_entry(attempt) for attempt in attempts]}
+    _write(record, [attempt.run_dir for attempt in attempts])
+
+
+def _entry(attempt: Attempt) -> dict:
+    return {**asdict(attempt), "run_dir": str(attempt.run_dir.resolve())}
+
+
+def _write(record: dict, folders: list[Path]) -> None:
+    """``record`` as each folder's ``gate.json``, with that folder as ``this``."""
+    for folder in folders:
+        atomic_write_text(folder / GATE_NAME, json.dumps({**record, "this": str(folder.resolve())}, indent=2) + "\n")
