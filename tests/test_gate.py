@@ -4,6 +4,10 @@ pair gate of train --distill, where a failed student is followed by a new teache
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -127,7 +131,8 @@ def test_a_gate_killed_during_a_retry_keeps_the_verdicts_so_far(tmp_path: Path) 
     assert record["kept"] is None and [(a["seed"], a["greedy_return"]) for a in record["attempts"]] == [(0, 1.0)]
 
 
-def pairs_scoring(root: Path, scores: dict[str, float]):
+def pairs_scoring(root: Path, scores: dict[str, float]) -> tuple[list[str], Callable[[int], Path],
+                                                                 Callable[[Path, int], Path], Callable[[Path], float]]:
     """A ``teach(seed)`` and ``distil(teacher, seed)`` that make empty folders (teacher<seed>, student<seed>) and a
     ``score`` that reads the folder's score: the pair gate's loop on its own, real training further below."""
     made: list[str] = []
@@ -150,9 +155,9 @@ def test_a_student_that_falls_short_is_followed_by_a_new_teacher_not_by_another_
     made, teach, distil, score = pairs_scoring(tmp_path, {"teacher5": 12.0, "student5-of-teacher5": 3.0,
                                                           "teacher6": 10.0, "student6-of-teacher6": 9.0})
     lines: list[str] = []
-    kept = run_pair_gated(teach, distil, score, 5, Gate(8.0, 3), log=lines.append)
+    teacher, student = run_pair_gated(teach, distil, score, 5, Gate(8.0, 3), log=lines.append)
     assert made == ["teacher5", "student5-of-teacher5", "teacher6", "student6-of-teacher6"]  # no seed 7
-    assert (kept.teacher.run_dir, kept.student.run_dir) == (tmp_path / "teacher6", tmp_path / "student6-of-teacher6")
+    assert (teacher.run_dir, student.run_dir) == (tmp_path / "teacher6", tmp_path / "student6-of-teacher6")
     assert (tmp_path / "latest").resolve() == tmp_path / "student6-of-teacher6"
     assert lines == ["gate: teacher seed 5 scores +12.00 greedy in its own style, at or above +8.00",
                      "gate: student seed 5 scores +3.00 greedy in its own style, under +8.00",
@@ -170,9 +175,9 @@ def test_a_student_that_falls_short_is_followed_by_a_new_teacher_not_by_another_
 def test_a_teacher_under_the_floor_ends_its_try_without_a_student(tmp_path: Path) -> None:
     made, teach, distil, score = pairs_scoring(tmp_path, {"teacher0": 2.0, "teacher1": 9.0,
                                                           "student1-of-teacher1": 8.0})
-    kept = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lambda line: None)
+    _, student = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lambda line: None)
     assert made == ["teacher0", "teacher1", "student1-of-teacher1"]  # 8.0 is at the floor: the student passes
-    assert kept.student.seed == 1
+    assert student.seed == 1
     record = json.loads((tmp_path / "teacher0" / GATE_NAME).read_text())
     assert record["pairs"][0] == {"teacher": {"run_dir": str(tmp_path / "teacher0"), "seed": 0, "greedy_return": 2.0},
                                   "student": None}
@@ -182,9 +187,9 @@ def test_without_a_passing_teacher_the_best_one_is_distilled_once(tmp_path: Path
     made, teach, distil, score = pairs_scoring(tmp_path, {"teacher0": 1.0, "teacher1": 5.0, "teacher2": 5.0,
                                                           "student1-of-teacher1": 2.0})
     lines: list[str] = []
-    kept = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lines.append)
+    teacher, student = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lines.append)
     assert made == ["teacher0", "teacher1", "teacher2", "student1-of-teacher1"]  # the earlier of two equal bests
-    assert (kept.teacher.seed, kept.student.run_dir) == (1, tmp_path / "student1-of-teacher1")
+    assert (teacher.seed, student.run_dir) == (1, tmp_path / "student1-of-teacher1")
     assert lines[3:] == ["gate: WARNING: no teacher of 3 reached +8.00; distilling the best, seed 1 (+5.00)",
                          "gate: student seed 1 scores +2.00 greedy in its own style, under +8.00",
                          "gate: WARNING: no student reached +8.00; keeping the best, seed 1 (+2.00)"]
@@ -196,10 +201,29 @@ def test_without_a_passing_student_the_best_student_and_its_teacher_are_kept(tmp
     made, teach, distil, score = pairs_scoring(tmp_path, {
         "teacher0": 9.0, "student0-of-teacher0": 1.0, "teacher1": 20.0, "student1-of-teacher1": 4.0,
         "teacher2": 15.0, "student2-of-teacher2": 3.0})
-    kept = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lambda line: None)
+    lines: list[str] = []
+    teacher, student = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lines.append)
     assert len(made) == 6
-    assert (kept.teacher.run_dir, kept.student.greedy_return) == (tmp_path / "teacher1", 4.0)
+    assert (teacher.run_dir, student.greedy_return) == (tmp_path / "teacher1", 4.0)
     assert (tmp_path / "latest").resolve() == tmp_path / "student1-of-teacher1"
+    assert lines[-1] == "gate: WARNING: no student reached +8.00; keeping the best, seed 1 (+4.00)"
+    record = json.loads((tmp_path / "teacher2" / GATE_NAME).read_text())
+    assert (record["kept"], record["kept_teacher"]) == (str(tmp_path / "student1-of-teacher1"),
+                                                        str(tmp_path / "teacher1"))
+
+
+def test_a_failed_student_then_failed_teachers_keep_that_student_without_distilling_again(tmp_path: Path) -> None:
+    made, teach, distil, score = pairs_scoring(tmp_path, {"teacher0": 9.0, "student0-of-teacher0": 1.0,
+                                                          "teacher1": 3.0, "teacher2": -10.0})
+    teacher, student = run_pair_gated(teach, distil, score, 0, Gate(8.0, 3), log=lambda line: None)
+    assert made == ["teacher0", "student0-of-teacher0", "teacher1", "teacher2"]
+    assert (teacher.seed, student.run_dir) == (0, tmp_path / "student0-of-teacher0")
+
+
+def test_one_try_is_one_teacher_and_its_student(tmp_path: Path) -> None:
+    made, teach, distil, score = pairs_scoring(tmp_path, {"teacher4": 9.0, "student4-of-teacher4": 1.0})
+    _, student = run_pair_gated(teach, distil, score, 4, Gate(8.0, 1), log=lambda line: None)
+    assert made == ["teacher4", "student4-of-teacher4"] and student.greedy_return == 1.0
 
 
 def test_a_pair_gate_killed_during_a_distillation_keeps_the_verdicts_so_far(tmp_path: Path) -> None:
@@ -219,12 +243,14 @@ def test_a_pair_gate_killed_during_a_distillation_keeps_the_verdicts_so_far(tmp_
             for pair in record["pairs"]] == [(9.0, 1.0), (9.5, None)]
 
 
-TINY_PAIR = [*TINY_TRAIN, "--set=env.camera_style=flat", "--distill",
-             *(f"--set={item}" for item in ["distill.steps=12", "distill.capacity=12", "distill.min_size=4",
-                                            "distill.log_every=5", "learner.batch_size=4"])]
+TINY_TEACHER = [*TINY_TRAIN, "--set=env.camera_style=flat",
+                *(f"--set={item}" for item in ["distill.steps=12", "distill.capacity=12", "distill.min_size=4",
+                                               "distill.log_every=5", "learner.batch_size=4"])]
+TINY_PAIR = [*TINY_TEACHER, "--distill"]
 
 
 def test_train_distill_gives_the_plain_distillation_of_the_teacher_and_points_latest_at_it(tmp_path: Path) -> None:
+    threads = torch.get_num_threads()
     runs = tmp_path / "runs"
     assert main([*TINY_PAIR, "--runs-dir", str(runs), "--seed", "2", "--min-return", "-1000"]) == 0
     teacher, student = sorted(path for path in runs.iterdir() if not path.is_symlink())  # a first try that passes
@@ -234,13 +260,42 @@ def test_train_distill_gives_the_plain_distillation_of_the_teacher_and_points_la
     assert config["teacher"]["checkpoint"] == str((teacher / CHECKPOINT_NAME).resolve())
     record = json.loads((teacher / GATE_NAME).read_text())
     assert (record["kept"], record["kept_teacher"]) == (str(student), str(teacher))
-    plain = tmp_path / "plain"
-    assert main(["distill", "--teacher", str(teacher), "--runs-dir", str(plain), "--no-progress", "--seed", "2"]) == 0
+    assert torch.get_num_threads() == threads
+    plain = tmp_path / "plain"  # the old two-step flow's second step: a process of its own, as make run ran it
+    subprocess.run([sys.executable, "-m", "socialdqn_agent.cli", "distill", "--teacher", str(teacher), "--runs-dir",
+                    str(plain), "--no-progress", "--seed", "2"], check=True, capture_output=True,
+                   env={**os.environ, "OMP_NUM_THREADS": str(threads)})
     alone = load_checkpoint(plain / "latest")["model"]
     distilled = load_checkpoint(student)["model"]
     assert all(torch.equal(distilled[key], alone[key]) for key in alone)
     taught = load_checkpoint(teacher)["model"]  # the student starts as a copy of its teacher: it moved from it
     assert any(not torch.equal(distilled[key], taught[key]) for key in taught)
+
+
+def test_after_a_failed_student_train_distill_trains_the_next_seeds_plain_teacher(tmp_path: Path,
+                                                                                   monkeypatch) -> None:
+    scores = iter([10.0, 1.0, 10.0, 10.0])  # teacher 3 passes, its student fails, teacher 4 and its student pass
+    monkeypatch.setattr("socialdqn_agent.gate.gate_score", lambda run_dir, device, progress: next(scores))
+    runs = tmp_path / "runs"
+    assert main([*TINY_PAIR, "--runs-dir", str(runs), "--seed", "3", "--min-return", "8"]) == 0
+    folders = sorted(path for path in runs.iterdir() if not path.is_symlink())
+    seeds = [(yaml.safe_load((path / CONFIG_NAME).read_text())["seed"], "teacher" in yaml.safe_load(
+        (path / CONFIG_NAME).read_text())) for path in folders]
+    assert seeds == [(3, False), (3, True), (4, False), (4, True)]  # teacher, student, a new teacher, its student
+    assert (runs / "latest").resolve() == folders[3]
+    plain = tmp_path / "plain"
+    assert main([*TINY_TEACHER, "--runs-dir", str(plain), "--seed", "4"]) == 0
+    retried, alone = (load_checkpoint(path)["model"] for path in (folders[2], plain / "latest"))
+    assert all(torch.equal(retried[key], alone[key]) for key in alone)  # trained after a distillation, unchanged
+
+
+def test_train_distill_without_a_gate_distils_once(tmp_path: Path) -> None:
+    assert main([*TINY_PAIR, "--runs-dir", str(tmp_path)]) == 0
+    teacher, student = sorted(path for path in tmp_path.iterdir() if not path.is_symlink())
+    assert (tmp_path / "latest").resolve() == student
+    assert yaml.safe_load((student / CONFIG_NAME).read_text())["teacher"]["checkpoint"] == str(
+        (teacher / CHECKPOINT_NAME).resolve())
+    assert not (teacher / GATE_NAME).exists() and not (student / GATE_NAME).exists()
 
 
 @pytest.mark.parametrize(("extra", "message"), [

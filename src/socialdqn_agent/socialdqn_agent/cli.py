@@ -105,7 +105,11 @@ def _train_and_distil(train: Callable[[int], Path], first: TrainConfig, gate: Ga
     from socialdqn_agent.distill import check_student, load_teacher
     from socialdqn_agent.gate import gate_score, run_pair_gated
 
-    check_student(first)  # refused before the teacher trains
+    try:
+        check_student(first)  # refused before the teacher trains
+    except ConfigError as error:
+        raise ConfigError(f"--distill: {error}; train the teacher in another style, e.g. --set "
+                          "env.camera_style=flat (make run's)") from error
 
     def student(teacher_dir: Path, seed: int) -> Path:
         return _student_run(load_teacher(teacher_dir), None, [], seed, runs_dir, progress)
@@ -113,9 +117,9 @@ def _train_and_distil(train: Callable[[int], Path], first: TrainConfig, gate: Ga
     if gate is None:
         student(train(first.seed), first.seed)
         return
-    kept = run_pair_gated(train, student, lambda run_dir: gate_score(run_dir, first.torch_device(), progress),
-                          first.seed, gate)
-    print(f"kept: {kept.student.run_dir} (its teacher: {kept.teacher.run_dir})")
+    teacher, kept = run_pair_gated(train, student, lambda run_dir: gate_score(run_dir, first.torch_device(), progress),
+                                   first.seed, gate)
+    print(f"kept: {kept.run_dir} (its teacher: {teacher.run_dir})")
 
 
 def _student_run(teacher: Teacher, style: str | None, overrides: list[str], seed: int, runs_dir: str,
@@ -353,9 +357,10 @@ def parser() -> argparse.ArgumentParser:
     train.add_argument("--runs-dir", default="runs")
     train.add_argument("--resume", metavar="RUN", help="continue a killed run from its last checkpoint")
     train.add_argument("--distill", action="store_true",
-                       help="then distil the trained run into a student in the randomized style, with the same "
-                            "seed (socialdqn distill); with --min-return the teacher and its student are one try: "
-                            "a student under R is followed by a new teacher with the next seed (make run)")
+                       help="then distil the trained run (in another style, e.g. --set env.camera_style=flat) into "
+                            "a student in the randomized style with the same seed (socialdqn distill); with "
+                            "--min-return the teacher and its student are one try: a student under R is followed "
+                            "by a new teacher with the next seed (make run)")
     train.add_argument("--no-progress", action="store_true")
     _add_gate(train)
     train.set_defaults(func=_train)

@@ -108,10 +108,10 @@ def student_config(teacher: Teacher, style: str | None = None, overrides: list[s
     return _student_config(teacher.config, teacher.record, style, overrides, seed)
 
 
-def check_student(teacher_config: TrainConfig, style: str | None = None) -> None:
-    """Refuse, before a teacher trains for minutes (``socialdqn train --distill``), the student
+def check_student(teacher_config: TrainConfig) -> None:
+    """Refuse, before a teacher trains for minutes (``socialdqn train --distill``), the default student
     :func:`student_config` would refuse once it has."""
-    _student_config(teacher_config, {"camera_style": teacher_config.env.camera_style}, style, None, None)
+    _student_config(teacher_config, {"camera_style": teacher_config.env.camera_style}, None, None, None)
 
 
 def _student_config(teacher_config: TrainConfig, record: dict[str, str], style: str | None,

@@ -23,6 +23,7 @@ import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 from socialdqn_common.files import atomic_write_text
 
@@ -97,59 +98,66 @@ class Pair:
 
 
 def run_pair_gated(teach: Callable[[int], Path], distil: Callable[[Path, int], Path], score: Callable[[Path], float],
-                   first_seed: int, gate: Gate, log: Callable[[str], None] = print) -> Pair:
+                   first_seed: int, gate: Gate, log: Callable[[str], None] = print) -> tuple[Attempt, Attempt]:
     """Each try trains a teacher (``teach(seed)``) and scores it; one that passes is distilled
     (``distil(teacher_dir, seed)``) and its student scored. The first student that passes is kept;
     a failed teacher or student ends its try, and the next try starts from a new teacher with the next
     seed. After ``gate.tries`` tries the best student is kept, and if no teacher passed, the best
     teacher is distilled once. So at most ``tries`` teachers and ``tries`` students are trained, as with
-    the two steps gated apart, and a first try that passes is exactly the ungated pair of its seed."""
+    the two steps gated apart, and a first try that passes is exactly the ungated pair of its seed.
+    Returns the kept teacher and student; ``latest`` then points at the student."""
+    def student_of(teacher: Attempt) -> Attempt:
+        return _scored(distil(teacher.run_dir, teacher.seed), teacher.seed, score, gate, log, "student")
+
     pairs: list[Pair] = []
     for seed in range(first_seed, first_seed + gate.tries):
-        teacher = _scored(teach(seed), seed, score, gate, log, "teacher ")
+        teacher = _scored(teach(seed), seed, score, gate, log, "teacher")
         pairs.append(Pair(teacher))
         _record_pairs(pairs, gate, None)  # a kill before the gate decides keeps the verdicts so far
         if teacher.greedy_return < gate.min_return:
             continue
-        pairs[-1] = Pair(teacher, _scored(distil(teacher.run_dir, seed), seed, score, gate, log, "student "))
+        student = student_of(teacher)
+        pairs[-1] = Pair(teacher, student)
         _record_pairs(pairs, gate, None)
-        if pairs[-1].student.greedy_return >= gate.min_return:
+        if student.greedy_return >= gate.min_return:
             break
-    if not any(pair.student for pair in pairs):
+    if all(pair.student is None for pair in pairs):
         best = kept_attempt([pair.teacher for pair in pairs], gate)
         log(f"gate: WARNING: no teacher of {gate.tries} reached {gate.min_return:+.2f}; distilling the best, "
             f"seed {best.seed} ({best.greedy_return:+.2f})")
         index = next(i for i, pair in enumerate(pairs) if pair.teacher is best)
-        pairs[index] = Pair(best, _scored(distil(best.run_dir, best.seed), best.seed, score, gate, log, "student "))
-    tried = [pair for pair in pairs if pair.student is not None]
-    kept_student = kept_attempt([pair.student for pair in tried], gate)
-    kept = next(pair for pair in tried if pair.student is kept_student)
+        pairs[index] = Pair(best, student_of(best))
+    students = [pair.student for pair in pairs if pair.student is not None]
+    kept_student = kept_attempt(students, gate)
+    kept_teacher = next(pair.teacher for pair in pairs if pair.student is kept_student)
     if kept_student.greedy_return < gate.min_return:
         log(f"gate: WARNING: no student reached {gate.min_return:+.2f}; keeping the best, seed {kept_student.seed} "
             f"({kept_student.greedy_return:+.2f})")
-    _record_pairs(pairs, gate, kept)
+    _record_pairs(pairs, gate, (kept_teacher, kept_student))
     link_latest(kept_student.run_dir)
-    return kept
+    return kept_teacher, kept_student
 
 
 def _scored(run_dir: Path, seed: int, score: Callable[[Path], float], gate: Gate, log: Callable[[str], None],
             role: str = "") -> Attempt:
+    """``run_dir`` scored, with one log line of its verdict (``role``, teacher or student, names it in a pair)."""
     attempt = Attempt(run_dir, seed, score(run_dir))
     passed = attempt.greedy_return >= gate.min_return
-    log(f"gate: {role}seed {seed} scores {attempt.greedy_return:+.2f} greedy in its own style, "
-        f"{'at or above' if passed else 'under'} {gate.min_return:+.2f}")
+    log(f"gate: {role + ' ' if role else ''}seed {seed} scores {attempt.greedy_return:+.2f} greedy in its own "
+        f"style, {'at or above' if passed else 'under'} {gate.min_return:+.2f}")
     return attempt
 
 
-def _record_pairs(pairs: list[Pair], gate: Gate, kept: Pair | None) -> None:
+def _record_pairs(pairs: list[Pair], gate: Gate, kept: tuple[Attempt, Attempt] | None) -> None:
     """Every folder's ``gate.json`` for the pair gate: the rule, every try's teacher and student (null where
     its teacher failed), and the kept pair (null while undecided)."""
     record = {"min_return": gate.min_return, "tries": gate.tries, "evaluation_seed": GATE_EVAL_SEED,
-              "kept": None if kept is None else str(kept.student.run_dir.resolve()),
-              "kept_teacher": None if kept is None else str(kept.teacher.run_dir.resolve()),
-              "pairs": [{"teacher": _entry(pair.teacher), "student": pair.student and _entry(pair.student)}
-                        for pair in pairs]}
-    _write(record, [attempt.run_dir for pair in pairs for attempt in (pair.teacher, pair.student) if attempt])
+              "kept": None if kept is None else str(kept[1].run_dir.resolve()),
+              "kept_teacher": None if kept is None else str(kept[0].run_dir.resolve()),
+              "pairs": [{"teacher": _entry(pair.teacher),
+                         "student": None if pair.student is None else _entry(pair.student)} for pair in pairs]}
+    _write(record, [attempt.run_dir for pair in pairs for attempt in (pair.teacher, pair.student)
+                    if attempt is not None])
 
 
 def _record(attempts: list[Attempt], gate: Gate, kept: Attempt | None) -> None:
@@ -160,11 +168,12 @@ def _record(attempts: list[Attempt], gate: Gate, kept: Attempt | None) -> None:
     _write(record, [attempt.run_dir for attempt in attempts])
 
 
-def _entry(attempt: Attempt) -> dict:
+def _entry(attempt: Attempt) -> dict[str, Any]:
+    """One try as gate.json lists it: its seed, score and folder (absolute)."""
     return {**asdict(attempt), "run_dir": str(attempt.run_dir.resolve())}
 
 
-def _write(record: dict, folders: list[Path]) -> None:
+def _write(record: dict[str, Any], folders: list[Path]) -> None:
     """``record`` as each folder's ``gate.json``, with that folder as ``this``."""
     for folder in folders:
         atomic_write_text(folder / GATE_NAME, json.dumps({**record, "this": str(folder.resolve())}, indent=2) + "\n")
