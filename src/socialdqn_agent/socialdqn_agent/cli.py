@@ -24,6 +24,7 @@ from socialdqn_agent.runs import DEFAULT_POLICIES, POLICIES, STYLE_METRICS
 if TYPE_CHECKING:  # the training side, imported inside the commands
     from socialdqn_agent.config import TrainConfig
     from socialdqn_agent.distill import Teacher
+    from socialdqn_agent.evaluate import EvaluationTarget
     from socialdqn_agent.gate import Gate
 
 COMMANDS = "socialdqn.commands"  # entry points of other packages' subcommands: add_parser(subparsers)
@@ -91,10 +92,10 @@ def _train(args: argparse.Namespace) -> int:
         return run_dir
 
     first = configured(args.seed)
-    if not args.distill:
+    if args.distill:
+        _train_and_distil(train, first, gate, args.runs_dir, not args.no_progress)
+    else:
         _train_once_or_gated(train, first.seed, first.torch_device(), gate, not args.no_progress)
-        return 0
-    _train_and_distil(train, first, gate, args.runs_dir, not args.no_progress)
     return 0
 
 
@@ -146,7 +147,7 @@ def _print_result(policy: str, result: dict) -> None:
         print("  its action per emotion: " + ", ".join(f"{k} {v}" for k, v in result["emotion_actions"].items()))
 
 
-def _print_kept(target, metrics: dict) -> None:
+def _print_kept(target: EvaluationTarget, metrics: dict) -> None:
     """In another style than the run's own: the share of its own-style advantage over random it keeps here,
     where both styles have greedy and random results of the same protocol (runs x steps)."""
     from socialdqn_agent.metrics import share_kept

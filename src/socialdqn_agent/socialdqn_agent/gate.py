@@ -151,8 +151,7 @@ def _scored(run_dir: Path, seed: int, score: Callable[[Path], float], gate: Gate
 def _record_pairs(pairs: list[Pair], gate: Gate, kept: tuple[Attempt, Attempt] | None) -> None:
     """Every folder's ``gate.json`` for the pair gate: the rule, every try's teacher and student (null where
     its teacher failed), and the kept pair (null while undecided)."""
-    record = {"min_return": gate.min_return, "tries": gate.tries, "evaluation_seed": GATE_EVAL_SEED,
-              "kept": None if kept is None else str(kept[1].run_dir.resolve()),
+    record = {**_rule(gate), "kept": None if kept is None else str(kept[1].run_dir.resolve()),
               "kept_teacher": None if kept is None else str(kept[0].run_dir.resolve()),
               "pairs": [{"teacher": _entry(pair.teacher),
                          "student": None if pair.student is None else _entry(pair.student)} for pair in pairs]}
@@ -162,10 +161,14 @@ def _record_pairs(pairs: list[Pair], gate: Gate, kept: tuple[Attempt, Attempt] |
 
 def _record(attempts: list[Attempt], gate: Gate, kept: Attempt | None) -> None:
     """Every try's ``gate.json``: the rule, all tries so far, and the kept one (null while undecided)."""
-    record = {"min_return": gate.min_return, "tries": gate.tries, "evaluation_seed": GATE_EVAL_SEED,
-              "kept": None if kept is None else str(kept.run_dir.resolve()),
+    record = {**_rule(gate), "kept": None if kept is None else str(kept.run_dir.resolve()),
               "attempts": [_entry(attempt) for attempt in attempts]}
     _write(record, [attempt.run_dir for attempt in attempts])
+
+
+def _rule(gate: Gate) -> dict[str, Any]:
+    """The gate's rule as every gate.json states it."""
+    return {"min_return": gate.min_return, "tries": gate.tries, "evaluation_seed": GATE_EVAL_SEED}
 
 
 def _entry(attempt: Attempt) -> dict[str, Any]:

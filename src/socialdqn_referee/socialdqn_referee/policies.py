@@ -54,14 +54,14 @@ def add_policy(folder: Path | str, run: Path | str, name: str | None = None) -> 
     if name is not None and (not name.strip() or name in taken):
         raise StudyError(f"policy name {name!r} is {'empty' if not name.strip() else 'already in the study'}; "
                          "choose another --name")
+    runs = manifest.get("policy_runs", {})
+    if not isinstance(runs, dict):  # refused before the network is asked
+        raise StudyError(f"{root / 'manifest.json'}: policy_runs must be an object, not {type(runs).__name__}")
     name = name or policy_names([Path(run)], taken=taken)[0]
     states = [scenario_state(root, scenario) for scenario in manifest["scenarios"]]
     actions = greedy_actions(Path(run), states)
     for scenario, action in zip(manifest["scenarios"], actions, strict=True):
         scenario["policies"][name] = action
-    runs = manifest.get("policy_runs", {})
-    if not isinstance(runs, dict):
-        raise StudyError(f"{root / 'manifest.json'}: policy_runs must be an object, not {type(runs).__name__}")
     manifest["policies"] = [*taken, name]
     manifest["policy_runs"] = {**runs, name: checkpoint_path(run)}
     write_json_atomic(root / "manifest.json", manifest)
