@@ -47,14 +47,17 @@ def _record(writer: BagWriter, topic: str, stamp: int, record, json_records: boo
 
 def write_bag(path: Path, records: list[StepRecord], skip_frames: set[int] = frozenset(),
               statuses: dict[str, bool] | None = None, expressions: dict[int, str] | None = None,
-              json_records: bool = False) -> Path:
+              json_records: bool = False, skip_signals: set[int] = frozenset()) -> Path:
     """``expressions``: what perception saw per frame stamp (default "happy"; "" = no face);
-    ``json_records``: the bag of a recorder from before the typed topics."""
+    ``json_records``: the bag of a recorder from before the typed topics; ``skip_frames`` and
+    ``skip_signals``: stamps whose image or frame signals the recorder missed."""
     writer = BagWriter(path)
     stamps = sorted({s for r in records for s in (*r.state.stamps_ns, *r.next_state.stamps_ns)})
     for stamp in stamps:
         if stamp not in skip_frames:
             writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", stamp, image(stamp, stamp // S % 250))
+        if stamp in skip_signals:
+            continue
         expression = (expressions or {}).get(stamp, "happy")
         signals = FrameSignals(stamp_ns=stamp, face_id="f1" if expression else "", expression=expression)
         _record(writer, topics.FRAME_SIGNALS, stamp, signals, json_records)

@@ -83,6 +83,16 @@ def test_inconsistent_records_are_dropped_with_the_reason(tmp_path: Path, record
     assert report.dropped == {reason: 1} and [s.episode for s in steps] == [2]
 
 
+def test_signals_the_recorder_missed_are_told_apart_from_contradicting_ones(tmp_path: Path) -> None:
+    """A labelled frame without recorded signals cannot be confirmed; a frame the agent left
+    unlabelled needs none."""
+    half_seen = StateRecord([(100 + k) * S for k in range(8)], ["happiness"] * 7 + [""], 2)
+    records = [step_record(1, 1, 0), step_record(2, 1, 100, state=half_seen, action_id="g-1")]
+    bag = write_bag(tmp_path / "bag", records, skip_signals={3 * S, 107 * S})
+    steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
+    assert report.dropped == {"frame signals missing": 1} and [s.episode for s in steps] == [2]
+
+
 def test_reward_is_recomputed_with_the_training_table(tmp_path: Path) -> None:
     bag = write_bag(tmp_path / "bag", chain(steps=2))
     steps, _, report = load_steps([bag], 4, RewardTable(hs_fail=-0.5), progress=False)

@@ -30,6 +30,11 @@ from socialdqn_data.bag import find_mcap, typestore
 
 BIN = Path(sys.executable).parent
 RATE = 20.0
+# a frame every 0.5 simulated s, not every tick: the agent takes one a second either way, and a fifth
+# of the images keeps a 2-core CI machine below saturation, where the recorders' reliable queues
+# overflow and the offline data below loses transitions (measured at 10 Hz on a slow VM: 785 frames
+# never received, 35 of 84 transitions usable)
+CAMERA_RATE_HZ = 2.0
 EXPLORATION = {"epsilon": 1.0, "epsilon_end": 0.05, "epsilon_decay_steps": 90}
 TIMEOUTS = {"action_timeout_s": 6.0, "stale_timeout_s": 2.0, "reset_timeout_s": 2.0}
 # The offline check trains on the ~90 transitions recorded here and evaluates as recorded: flat frames
@@ -59,7 +64,8 @@ class Graph:
             # flat frames: zstd packs them at a fraction of the CPU the randomized style's noise costs, so
             # the two recorders keep up on a loaded CI machine (the offline data below needs the frames);
             # the old world (OLD_WORLD) for the offline check's sake, see there
-            "sim_human": {"rate": RATE, "camera_style": "flat", "room_scale": 1.0, "idle_action_rule": "robot_last"},
+            "sim_human": {"rate": RATE, "camera_rate_hz": CAMERA_RATE_HZ, "camera_style": "flat", "room_scale": 1.0,
+                          "idle_action_rule": "robot_last"},
             "socialdqn_agent": {"checkpoint": self.checkpoint, **EXPLORATION, **TIMEOUTS},
             "socialdqn_recorder": {"output_dir": self.bags, "bag_name": "e2e"},
         }.get(name, {})
@@ -200,7 +206,9 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
         counts = {c.topic: c.msgcount for c in reader.connections}
         transitions = [reader.deserialize(raw, c.msgtype) for c, _, raw in
                        reader.messages([c for c in reader.connections if c.topic == topics.TRANSITIONS])]
-    assert counts[topics.ACTION] >= 90 and counts[topics.CAMERA] > 2000 and len(transitions) >= 80
+    # each step's state is 8 new frames a second apart, so the camera carries at least 8 per transition
+    # (16 at 2 Hz; the slack is for frames the recorder misses under load)
+    assert counts[topics.ACTION] >= 90 and len(transitions) >= 80 and counts[topics.CAMERA] >= 8 * len(transitions)
     assert {t.action for t in transitions} == {"wait", "look", "wave", "handshake"}  # exploring agent
     decoded = Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(bag))))
     assert decoded[topics.TRANSITIONS] == len(transitions) and decoded[topics.CAMERA] == counts[topics.CAMERA]
@@ -230,7 +238,7 @@ def test_sigkilled_recording_is_recovered(graph: Graph) -> None:
     recovered = graph.bags / "killed-recovered"
     with AnyReader([recovered], default_typestore=typestore()) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts.get(topics.TRANSITIONS, 0) >= 20 and counts[topics.CAMERA] > 500
+    assert counts.get(topics.TRANSITIONS, 0) >= 20 and counts[topics.CAMERA] >= 8 * counts[topics.TRANSITIONS]
     assert Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(recovered))))[topics.TRANSITIONS] \
         == counts[topics.TRANSITIONS]
 
@@ -243,15 +251,17 @@ def test_offline_training_on_the_bag_trains_evaluates_and_reports(graph: Graph) 
         capture_output=True, text=True, timeout=600)
     assert train.returncode == 0, train.stdout + train.stderr
     # every recorded transition is consistent; under CPU load the recorder may still miss a camera
-    # frame the agent got, and the cross-check then drops that transition (it cannot be rebuilt)
+    # frame or the frame signals the agent got, and the cross-check then drops that transition (it
+    # cannot be rebuilt or confirmed); nothing else may drop one
     dropped = re.search(r"dropped: (.*?); reward", train.stdout).group(1)
-    assert dropped == "none" or re.fullmatch(r"\d+ camera frame missing", dropped), train.stdout
+    missed = r"\d+ (camera frame|frame signals) missing"
+    assert dropped == "none" or re.fullmatch(rf"{missed}(, {missed})?", dropped), train.stdout
     evaluate = subprocess.run([BIN / "socialdqn", "evaluate", runs / "latest", "--runs", "2", "--steps", "100",
                                "--no-progress"], capture_output=True, text=True, timeout=600)
     assert evaluate.returncode == 0, evaluate.stderr
     metrics = json.loads((runs / "latest" / "metrics.json").read_text())
-    # only missing camera frames may drop a transition (checked above); how many the recorder misses
-    # depends on the machine's load (2 to 13 of 90 seen beside training runs)
+    # only what the recorder missed may drop a transition (checked above); how much depends on the
+    # machine's load (2 to 13 of 90 seen beside training runs with a 10 Hz camera)
     offline = metrics["offline"]
     assert offline["used"] >= 0.75 * offline["records"] and offline["used"] >= 65
     assert offline["updates"] == 300 and sum(offline["actions"].values()) == offline["used"], offline

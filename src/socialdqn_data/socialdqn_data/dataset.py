@@ -111,8 +111,9 @@ class _BagScan:
             except RecordError:  # skipped, as the agent skipped it (the frame got the empty label)
                 continue
         wanted = {time_ns(s) for m in self.transitions for ref in (m.state, m.next_state) for s in ref.stamps}
+        self.signalled = wanted & signals.keys()  # referenced frames whose signals the recorder got
         self.labels: dict[int, str] = {}
-        for stamp in wanted & signals.keys():
+        for stamp in self.signalled:
             with contextlib.suppress(UnknownExpression):
                 self.labels[stamp] = label_for(signals[stamp].expression)
 
@@ -131,10 +132,15 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
         if len(stamps) != 8 or len(labels) != 8:
             return None, "state is not 8 frames"
         # the empty label is a frame the agent had no signals for (perception published none, or the
-        # agent never received them); any other label must be what perception published for that frame
-        if scan.has_signals and any(label and scan.labels.get(s, "") != label
-                                    for s, label in zip(stamps, labels, strict=True)):
-            return None, "labels disagree with frame signals"
+        # agent never received them); any other label must be what perception published for that frame.
+        # Signals the recorder never got (it fell behind under load) cannot confirm a label: that is
+        # told apart from a label the recorded signals contradict
+        if scan.has_signals:
+            labelled = [(s, label) for s, label in zip(stamps, labels, strict=True) if label]
+            if any(s in scan.signalled and scan.labels.get(s, "") != label for s, label in labelled):
+                return None, "labels disagree with frame signals"
+            if any(s not in scan.signalled for s, _ in labelled):
+                return None, "frame signals missing"
         if majority_class(labels, len(classes)) != ref.emotion:
             return None, "emotion is not the labels' majority"
         states.append((stamps, labels, int(ref.emotion)))
