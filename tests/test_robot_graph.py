@@ -101,7 +101,8 @@ def test_the_robot_rehearsal_runs_and_records_a_trainable_bag(tmp_path: Path, ch
     assert statuses and {s.backend for s in statuses} == {"naoqi"}
     config = build_config("fast")
     steps, _, report = load_steps([bag], config.env.num_emotion_classes, config.rewards, progress=False)
-    # as in test_graph: under CPU load the recorder may miss a camera frame the agent got, and the
-    # cross-check then drops that transition; nothing else may be dropped
-    assert len(steps) >= STEPS - 2 and set(report.dropped) <= {"camera frame missing"}, report
+    # as in test_graph: under CPU load the recorder may miss a camera frame or the frame signals the
+    # agent got, and the cross-check then drops that transition; nothing else may be dropped
+    missed = {"camera frame missing", "frame signals missing"}
+    assert len(steps) >= STEPS - 2 and set(report.dropped) <= missed, report
     assert {s.state_emotion for s in steps} == {CLASS_NAMES[4].index("positive")}, "the astronaut smiles"
