@@ -83,14 +83,22 @@ def test_inconsistent_records_are_dropped_with_the_reason(tmp_path: Path, record
     assert report.dropped == {reason: 1} and [s.episode for s in steps] == [2]
 
 
-def test_signals_the_recorder_missed_are_told_apart_from_contradicting_ones(tmp_path: Path) -> None:
+@pytest.mark.parametrize("json_records", [False, True], ids=["typed", "json-records"])
+def test_signals_the_recorder_missed_are_told_apart_from_contradicting_ones(tmp_path: Path,
+                                                                          json_records: bool) -> None:
     """A labelled frame without recorded signals cannot be confirmed; a frame the agent left
-    unlabelled needs none."""
+    unlabelled needs none; a contradiction, or any other inconsistency, is reported before a gap."""
     half_seen = StateRecord([(100 + k) * S for k in range(8)], ["happiness"] * 7 + [""], 2)
-    records = [step_record(1, 1, 0), step_record(2, 1, 100, state=half_seen, action_id="g-1")]
-    bag = write_bag(tmp_path / "bag", records, skip_signals={3 * S, 107 * S})
+    contradicted = StateRecord([(200 + k) * S for k in range(8)], ["sadness"] * 8, 3)
+    records = [step_record(1, 1, 0), step_record(2, 1, 100, state=half_seen, action_id="g-1"),
+               step_record(3, 1, 200, state=contradicted, action_id="c-1"),
+               step_record(4, 1, 300, action_id="e-1")]
+    bag = write_bag(tmp_path / "bag", records, statuses={"e-1": True}, json_records=json_records,
+                    skip_signals={3 * S, 107 * S, 201 * S, 303 * S})
     steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
-    assert report.dropped == {"frame signals missing": 1} and [s.episode for s in steps] == [2]
+    assert report.dropped == {"frame signals missing": 1, "labels disagree with frame signals": 1,
+                              "events disagree with the action status": 1}
+    assert [s.episode for s in steps] == [2]
 
 
 def test_reward_is_recomputed_with_the_training_table(tmp_path: Path) -> None:

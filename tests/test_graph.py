@@ -206,9 +206,9 @@ def test_ctrl_c_closes_the_bag_readable_by_rosbags_and_mcap(graph: Graph) -> Non
         counts = {c.topic: c.msgcount for c in reader.connections}
         transitions = [reader.deserialize(raw, c.msgtype) for c, _, raw in
                        reader.messages([c for c in reader.connections if c.topic == topics.TRANSITIONS])]
-    # each step's state is 8 new frames a second apart, so the camera carries at least 8 per transition
-    # (16 at 2 Hz; the slack is for frames the recorder misses under load)
-    assert counts[topics.ACTION] >= 90 and len(transitions) >= 80 and counts[topics.CAMERA] >= 8 * len(transitions)
+    # each step's state is 8 new frames a second apart, so at 2 Hz the camera publishes at least 16 per
+    # transition; 12 leaves room for frames the recorder misses under load
+    assert counts[topics.ACTION] >= 90 and len(transitions) >= 80 and counts[topics.CAMERA] >= 12 * len(transitions)
     assert {t.action for t in transitions} == {"wait", "look", "wave", "handshake"}  # exploring agent
     decoded = Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(bag))))
     assert decoded[topics.TRANSITIONS] == len(transitions) and decoded[topics.CAMERA] == counts[topics.CAMERA]
@@ -238,7 +238,7 @@ def test_sigkilled_recording_is_recovered(graph: Graph) -> None:
     recovered = graph.bags / "killed-recovered"
     with AnyReader([recovered], default_typestore=typestore()) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts.get(topics.TRANSITIONS, 0) >= 20 and counts[topics.CAMERA] >= 8 * counts[topics.TRANSITIONS]
+    assert counts.get(topics.TRANSITIONS, 0) >= 20 and counts[topics.CAMERA] >= 12 * counts[topics.TRANSITIONS]
     assert Counter(m.channel.topic for m in read_ros2_messages(str(find_mcap(recovered))))[topics.TRANSITIONS] \
         == counts[topics.TRANSITIONS]
 

@@ -68,7 +68,7 @@ class SimHumanNode(Node):
             self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
         except (TypeError, ValueError) as error:
             raise StartupError(f"sim_human: {error}") from error
-        # deeper than naoqi_driver2's 10: at rate 20 a depth of 100 is 0.5 s of frames that a briefly
+        # deeper than naoqi_driver2's 10: at rate 20 and 10 Hz a depth of 100 is 0.5 s of frames that a briefly
         # busy reliable subscriber (the recorder) can still catch up on
         image_qos = QoSProfile(depth=100) if camera_qos == "reliable" else qos_profile_sensor_data
         if camera_qos == "reliable":

@@ -126,6 +126,7 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
     if message.action not in ACTIONS or ACTIONS.index(message.action) != message.action_index:
         return None, "unknown action"
     states = []
+    unconfirmed = False  # a label whose frame signals the recorder never got: reported last (see below)
     for ref in (message.state, message.next_state):
         stamps = tuple(time_ns(s) for s in ref.stamps)
         labels = list(ref.labels)
@@ -139,8 +140,7 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
             labelled = [(s, label) for s, label in zip(stamps, labels, strict=True) if label]
             if any(s in scan.signalled and scan.labels.get(s, "") != label for s, label in labelled):
                 return None, "labels disagree with frame signals"
-            if any(s not in scan.signalled for s, _ in labelled):
-                return None, "frame signals missing"
+            unconfirmed |= any(s not in scan.signalled for s, _ in labelled)
         if majority_class(labels, len(classes)) != ref.emotion:
             return None, "emotion is not the labels' majority"
         states.append((stamps, labels, int(ref.emotion)))
@@ -152,6 +152,8 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
         return None, "events disagree with the action status"
     if message.terminated != is_terminal(message.action, hand_touch) or (message.terminated and message.truncated):
         return None, "done flags disagree with the events"
+    if unconfirmed:  # after every other check, so a missed message never hides an inconsistency
+        return None, "frame signals missing"
     reward = action_reward(rewards, message.action, hand_touch, eye_gaze) + timeout_penalty(
         rewards, bool(message.truncated), bool(message.terminated))
     run = getattr(message, "run", "")  # absent in bags recorded before it existed
