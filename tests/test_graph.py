@@ -27,13 +27,14 @@ from socialdqn_common import topics
 from socialdqn_common.messages import parse_message
 from socialdqn_common.records import ActionCommand, EpisodeRequest
 from socialdqn_data.bag import find_mcap, typestore
+from socialdqn_data.dataset import RECORDER_MISSES
 
 BIN = Path(sys.executable).parent
 RATE = 20.0
 # a frame every 0.5 simulated s, not every tick: the agent takes one a second either way, and a fifth
-# of the images keeps a 2-core CI machine below saturation, where the recorders' reliable queues
-# overflow and the offline data below loses transitions (measured at 10 Hz on a slow VM: 785 frames
-# never received, 35 of 84 transitions usable)
+# of the images keeps a 2-core CI machine below saturation, where the publishers' queues a lagging
+# recorder catches up from overflow and the offline data below loses transitions (measured at 10 Hz
+# on a slow VM: 785 frames never received, 35 of 84 transitions usable)
 CAMERA_RATE_HZ = 2.0
 EXPLORATION = {"epsilon": 1.0, "epsilon_end": 0.05, "epsilon_decay_steps": 90}
 TIMEOUTS = {"action_timeout_s": 6.0, "stale_timeout_s": 2.0, "reset_timeout_s": 2.0}
@@ -254,8 +255,7 @@ def test_offline_training_on_the_bag_trains_evaluates_and_reports(graph: Graph) 
     # frame or the frame signals the agent got, and the cross-check then drops that transition (it
     # cannot be rebuilt or confirmed); nothing else may drop one
     dropped = re.search(r"dropped: (.*?); reward", train.stdout).group(1)
-    missed = r"\d+ (camera frame|frame signals) missing"
-    assert dropped == "none" or re.fullmatch(rf"{missed}(, {missed})?", dropped), train.stdout
+    assert dropped == "none" or set(re.findall(r"\d+ ([^,]+)", dropped)) <= RECORDER_MISSES, train.stdout
     evaluate = subprocess.run([BIN / "socialdqn", "evaluate", runs / "latest", "--runs", "2", "--steps", "100",
                                "--no-progress"], capture_output=True, text=True, timeout=600)
     assert evaluate.returncode == 0, evaluate.stderr

@@ -25,7 +25,7 @@ from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.messages import from_message
 from socialdqn_common.records import ActionStatus
 from socialdqn_data.bag import bag_summary, find_mcap
-from socialdqn_data.dataset import load_steps
+from socialdqn_data.dataset import RECORDER_MISSES, load_steps
 
 BIN = Path(sys.executable).parent
 STEPS = 4
@@ -103,6 +103,5 @@ def test_the_robot_rehearsal_runs_and_records_a_trainable_bag(tmp_path: Path, ch
     steps, _, report = load_steps([bag], config.env.num_emotion_classes, config.rewards, progress=False)
     # as in test_graph: under CPU load the recorder may miss a camera frame or the frame signals the
     # agent got, and the cross-check then drops that transition; nothing else may be dropped
-    missed = {"camera frame missing", "frame signals missing"}
-    assert len(steps) >= STEPS - 2 and set(report.dropped) <= missed, report
+    assert len(steps) >= STEPS - 2 and set(report.dropped) <= RECORDER_MISSES, report
     assert {s.state_emotion for s in steps} == {CLASS_NAMES[4].index("positive")}, "the astronaut smiles"

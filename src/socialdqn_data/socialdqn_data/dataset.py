@@ -31,6 +31,12 @@ from tqdm import tqdm
 
 from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, typestore
 
+# drop reasons that mean the recorder fell behind (a message the agent got never reached the bag),
+# not that the recorded data contradict each other
+CAMERA_FRAME_MISSING = "camera frame missing"
+FRAME_SIGNALS_MISSING = "frame signals missing"
+RECORDER_MISSES = frozenset({CAMERA_FRAME_MISSING, FRAME_SIGNALS_MISSING})
+
 
 @dataclass
 class Step:
@@ -153,7 +159,7 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
     if message.terminated != is_terminal(message.action, hand_touch) or (message.terminated and message.truncated):
         return None, "done flags disagree with the events"
     if unconfirmed:  # after every other check, so a missed message never hides an inconsistency
-        return None, "frame signals missing"
+        return None, FRAME_SIGNALS_MISSING
     reward = action_reward(rewards, message.action, hand_touch, eye_gaze) + timeout_penalty(
         rewards, bool(message.truncated), bool(message.terminated))
     run = getattr(message, "run", "")  # absent in bags recorded before it existed
@@ -220,7 +226,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
             if all(s in bag_frames for s in (*step.state, *step.next_state)):
                 steps.append(step)
             else:
-                report.dropped["camera frame missing"] += 1
+                report.dropped[CAMERA_FRAME_MISSING] += 1
         frames.update(bag_frames)
     steps.sort(key=lambda s: (s.bag, s.run, s.episode, s.step))
     report.used = len(steps)
