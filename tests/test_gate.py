@@ -17,7 +17,7 @@ from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint
 from socialdqn_agent.cli import main
 from socialdqn_agent.gate import GATE_EVAL_SEED, Gate, run_gated, run_pair_gated
 from socialdqn_agent.presets import ConfigError
-from socialdqn_agent.runs import CONFIG_NAME, GATE_NAME, METRICS_NAME
+from socialdqn_agent.runs import CONFIG_NAME, GATE_NAME, METRICS_NAME, new_run_dir
 
 TINY_TRAIN = ["train", "--preset", "fast", "--episodes", "4", "--no-progress", "--device", "cpu",
               *(f"--set={item}" for item in ["env.max_steps=10", "replay.min_size=32", "replay.capacity=100",
@@ -67,6 +67,13 @@ def test_without_a_passing_try_the_best_is_kept_with_a_warning(tmp_path: Path) -
 def test_a_gate_needs_at_least_one_try() -> None:
     with pytest.raises(ConfigError, match="--tries must be >= 1"):
         Gate(8.0, 0)
+
+
+@pytest.mark.parametrize("floor", ["nan", "inf", "-inf"])
+def test_a_gate_needs_a_finite_floor(tmp_path: Path, capsys, floor: str) -> None:
+    assert main(["train", "--runs-dir", str(tmp_path), f"--min-return={floor}"]) == 2
+    assert f"--min-return must be a finite number, not {float(floor)}" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
 
 
 def test_train_tries_the_next_seed_and_its_second_try_is_that_seeds_plain_run(tmp_path: Path, capsys) -> None:
@@ -287,6 +294,42 @@ def test_after_a_failed_student_train_distill_trains_the_next_seeds_plain_teache
     assert main([*TINY_TEACHER, "--runs-dir", str(plain), "--seed", "4"]) == 0
     retried, alone = (load_checkpoint(path)["model"] for path in (folders[2], plain / "latest"))
     assert all(torch.equal(retried[key], alone[key]) for key in alone)  # trained after a distillation, unchanged
+
+
+@pytest.mark.parametrize(("command", "scores"), [
+    (TINY_TRAIN, [1.0]),  # the first teacher fails; the second's score is where the gate is killed
+    (TINY_PAIR, [10.0]),  # the teacher passes; its student's score is where the gate is killed
+], ids=["train", "train --distill"])
+def test_a_killed_gate_leaves_latest_at_the_run_before_it(tmp_path: Path, monkeypatch, command: list[str],
+                                                          scores: list[float]) -> None:
+    runs = tmp_path / "runs"
+    before = new_run_dir(runs)  # a finished run from earlier: latest points at it
+    verdicts = iter(scores)
+
+    def score(run_dir: Path, device: str, progress: bool) -> float:
+        verdict = next(verdicts, None)
+        if verdict is None:
+            raise KeyboardInterrupt
+        return verdict
+
+    monkeypatch.setattr("socialdqn_agent.gate.gate_score", score)
+    with pytest.raises(KeyboardInterrupt):
+        main([*command, "--runs-dir", str(runs), "--min-return", "8"])
+    tries = sorted(path for path in runs.iterdir() if not path.is_symlink() and path != before)
+    assert len(tries) == 2 and all((path / CHECKPOINT_NAME).exists() for path in tries)  # both trained
+    assert (runs / "latest").resolve() == before  # not the try the gate never scored
+
+
+def test_new_run_folders_of_one_second_get_a_suffix_and_link_latest_only_when_asked(tmp_path: Path,
+                                                                                    monkeypatch) -> None:
+    monkeypatch.setattr("socialdqn_agent.runs.time.strftime", lambda pattern: "20261218-030000")
+    first = new_run_dir(tmp_path)
+    second = new_run_dir(tmp_path, link=False)
+    third = new_run_dir(tmp_path, link=False)
+    assert [path.name for path in (first, second, third)] == ["20261218-030000", "20261218-030000-2",
+                                                              "20261218-030000-3"]
+    assert all(path.is_dir() for path in (first, second, third))
+    assert (tmp_path / "latest").resolve() == first
 
 
 def test_train_distill_without_a_gate_distils_once(tmp_path: Path) -> None:

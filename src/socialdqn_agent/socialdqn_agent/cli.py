@@ -82,7 +82,7 @@ def _train(args: argparse.Namespace) -> int:
 
     def train(seed: int) -> Path:
         config = configured(seed)
-        run_dir = new_run_dir(args.runs_dir)
+        run_dir = new_run_dir(args.runs_dir, link=gate is None)  # a gate links its kept try
         trainer = start_run(config, run_dir)
         network = trainer.learner.online
         print(f"run folder: {run_dir}")
@@ -113,7 +113,7 @@ def _train_and_distil(train: Callable[[int], Path], first: TrainConfig, gate: Ga
                           "env.camera_style=flat (make run's)") from error
 
     def student(teacher_dir: Path, seed: int) -> Path:
-        return _student_run(load_teacher(teacher_dir), None, [], seed, runs_dir, progress)
+        return _student_run(load_teacher(teacher_dir), None, [], seed, runs_dir, progress, link=gate is None)
 
     if gate is None:
         student(train(first.seed), first.seed)
@@ -124,15 +124,15 @@ def _train_and_distil(train: Callable[[int], Path], first: TrainConfig, gate: Ga
 
 
 def _student_run(teacher: Teacher, style: str | None, overrides: list[str], seed: int, runs_dir: str,
-                 progress: bool) -> Path:
-    """One distillation of ``teacher`` into a new run folder under ``runs_dir``."""
+                 progress: bool, link: bool) -> Path:
+    """One distillation of ``teacher`` into a new run folder under ``runs_dir`` (``latest`` moved if ``link``)."""
     from socialdqn_agent.distill import distill, student_config
     from socialdqn_agent.runs import new_run_dir
 
     config = student_config(teacher, style, overrides, seed)
     print(f"teacher: {teacher.record['checkpoint']} (sha256 {teacher.record['sha256']}), "
           f"{teacher.record['camera_style']} style; student: {config.env.camera_style} style")
-    run_dir = new_run_dir(runs_dir)
+    run_dir = new_run_dir(runs_dir, link=link)
     print(f"run folder: {run_dir}")
     print(f"checkpoint: {distill(teacher, config, run_dir, progress=progress)}")
     return run_dir
@@ -251,7 +251,8 @@ def _distill(args: argparse.Namespace) -> int:
     first = student_config(teacher, args.style, overrides, args.seed)  # refused before a run folder exists
 
     def student(seed: int) -> Path:
-        return _student_run(teacher, args.style, overrides, seed, args.runs_dir or "runs", not args.no_progress)
+        return _student_run(teacher, args.style, overrides, seed, args.runs_dir or "runs", not args.no_progress,
+                            link=gate is None)
 
     _train_once_or_gated(student, first.seed, first.torch_device(), gate, not args.no_progress)
     return 0
@@ -339,7 +340,9 @@ def _add_gate(command: argparse.ArgumentParser) -> None:
                               "(make run: 8); each try's verdict in its gate.json. It selects: never for "
                               "measuring a recipe")
     command.add_argument("--tries", type=_positive,
-                         help="with --min-return: at most this many tries, then the best is kept (default 3)")
+                         help="with --min-return: at most this many tries, then the best is kept (default 3; with "
+                              "train --distill the best student, and if no teacher passed, the best teacher "
+                              "is distilled once)")
 
 
 def parser() -> argparse.ArgumentParser:

@@ -9,7 +9,8 @@ evaluation episodes of the gate's own, so the kept run's ``socialdqn evaluate`` 
 
 It selects, so it is for the policy a user deploys (``make run``), never for measuring a recipe: a sweep
 or ``socialdqn aggregate`` over gated runs would report the draws that passed. Every try keeps its folder
-and records the gate's verdict in ``gate.json``; ``<runs>/latest`` points at the kept one.
+and records the gate's verdict in ``gate.json``; ``<runs>/latest`` points at the kept one once the gate has
+decided (the tries' folders do not move it, so a killed gate leaves it where it was).
 
 A teacher and its student can also be gated as one try (:func:`run_pair_gated`, ``socialdqn train
 --distill``): a student that falls short is followed by a new teacher, not by another student of the same
@@ -20,6 +21,7 @@ one, since a weak teacher that slipped through its own gate gave weak students o
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -46,6 +48,8 @@ class Gate:
     def __post_init__(self) -> None:
         if self.tries < 1:
             raise ConfigError(f"--tries must be >= 1, not {self.tries}")
+        if not math.isfinite(self.min_return):  # nan or inf: no try could pass, all would run
+            raise ConfigError(f"--min-return must be a finite number, not {self.min_return}")
 
 
 @dataclass(frozen=True)

@@ -48,16 +48,22 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
-def new_run_dir(root: str | Path = "runs") -> Path:
+def new_run_dir(root: str | Path = "runs", link: bool = True) -> Path:
+    """A new ``<root>/<timestamp>[-N]`` folder, made by ``mkdir`` itself so that two processes starting in the
+    same second get one each; ``latest`` points at it unless ``link`` is false (a gate links its kept try)."""
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path, suffix = root / stamp, 1
-    while path.exists():
-        suffix += 1
-        path = root / f"{stamp}-{suffix}"
-    path.mkdir()
-    link_latest(path)
+    while True:
+        try:
+            path.mkdir()
+            break
+        except FileExistsError:
+            suffix += 1
+            path = root / f"{stamp}-{suffix}"
+    if link:
+        link_latest(path)
     return path
 
 
