@@ -77,7 +77,9 @@ def kept_attempt(attempts: list[Attempt], gate: Gate) -> Attempt:
 def run_gated(train: Callable[[int], Path], score: Callable[[Path], float], first_seed: int, gate: Gate,
               log: Callable[[str], None] = print) -> Attempt:
     """Train (``train(seed)`` returns the run folder) and score until a try passes or the tries run out;
-    each try's seed is the previous one's plus one. Returns the kept try, which ``latest`` then points at."""
+    each try's seed is the previous one's plus one. Returns the kept try, which ``latest`` then points at;
+    ``train`` makes its folder without moving ``latest`` (``new_run_dir(..., link=False)``), so a killed gate
+    leaves it where it was."""
     attempts: list[Attempt] = []
     for seed in range(first_seed, first_seed + gate.tries):
         attempts.append(_scored(train(seed), seed, score, gate, log))
@@ -109,7 +111,8 @@ def run_pair_gated(teach: Callable[[int], Path], distil: Callable[[Path, int], P
     seed. After ``gate.tries`` tries the best student is kept, and if no teacher passed, the best
     teacher is distilled once. So at most ``tries`` teachers and ``tries`` students are trained, as with
     the two steps gated apart, and a first try that passes is exactly the ungated pair of its seed.
-    Returns the kept teacher and student; ``latest`` then points at the student."""
+    Returns the kept teacher and student; ``latest`` then points at the student (``teach`` and ``distil``
+    make their folders without moving it, as in :func:`run_gated`)."""
     def student_of(teacher: Attempt) -> Attempt:
         return _scored(distil(teacher.run_dir, teacher.seed), teacher.seed, score, gate, log, "student")
 
