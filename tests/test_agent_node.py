@@ -16,7 +16,7 @@ import torch
 from graph import NodeProcess, readme_commands, ros_env, with_params
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
-from socialdqn_agent.agent_node import ActingConfig, acting_interval
+from socialdqn_agent.agent_node import ActingConfig, acting_interval, face_label_note
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
 from socialdqn_agent.presets import ConfigError
 from socialdqn_common import qos, topics
@@ -118,6 +118,8 @@ def test_agent_survives_a_warning_then_an_error_and_keeps_acting(tmp_path: Path,
     assert "Logger severity cannot be changed" not in log and "Traceback" not in log, log
     # the checkpoint learned from frames 1 s apart, and the faster spacing asked for is said at startup
     assert f"frame_interval_s {FRAME_S:g} s, but the network learned from frames 1 s apart" in log, log
+    # and that its faces were labelled by the distance cut (the fast preset's), which a robot's detector does not follow
+    assert "faces labelled by SimDRLSR's distance cut" in log, log
     assert code == 0, log
 
 
@@ -139,3 +141,26 @@ def test_the_acting_config_reads_the_runs_frame_spacing_and_refuses_a_bad_one() 
         run["env"]["frame_interval_s"] = bad
         with pytest.raises(ConfigError, match="frame_interval_s"):
             ActingConfig.from_mapping(run)
+
+
+def test_the_acting_config_reads_how_the_run_labelled_faces_and_refuses_an_unknown_way() -> None:
+    run = {"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25}}
+    acting = ActingConfig.from_mapping(run)  # a run that names neither: SimDRLSR's distance cut
+    assert (acting.face_labels, acting.face_recall_camera) == ("distance", "vga")
+    run["env"].update(face_labels="recall", face_recall_camera="qvga")
+    acting = ActingConfig.from_mapping(run)
+    assert (acting.face_labels, acting.face_recall_camera) == ("recall", "qvga")
+    for bad in ({"face_labels": "cut"}, {"face_recall_camera": "hd"}):
+        with pytest.raises(ConfigError, match=next(iter(bad))):
+            ActingConfig.from_mapping({**run, "env": {**run["env"], **bad}})
+
+
+def test_the_agent_says_when_the_emotion_input_may_not_mean_what_it_meant_in_training() -> None:
+    assert "distance cut" in face_label_note("distance", "vga", (640, 480))  # whatever the camera
+    assert face_label_note("recall", "vga", (640, 480)) == ""  # the detector's recall at this camera's size
+    assert face_label_note("recall", "qvga", (320, 240)) == ""
+    note = face_label_note("recall", "vga", (320, 240))
+    assert "640x480 images" in note and "expects 320x240" in note and "-p image_width:=640 -p image_height:=480" in note
+    note = face_label_note("recall", "qvga", (640, 480))
+    assert "320x240 images" in note and "-p image_width:=320 -p image_height:=240" in note
+    assert "leave unchecked" in face_label_note("recall", "vga", None)

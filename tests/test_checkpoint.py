@@ -14,11 +14,16 @@ from socialdqn_agent.checkpoint import (
     VERSION,
     CheckpointError,
     load_checkpoint,
+    load_network,
+    network_meta,
     numpy_rng_state,
+    recorded_config,
+    save_checkpoint,
     set_numpy_rng_state,
 )
 from socialdqn_agent.cli import main
 from socialdqn_agent.config import build_config
+from socialdqn_agent.network import build_network
 from socialdqn_agent.train import start_run
 
 
@@ -76,3 +81,36 @@ def test_an_older_checkpoint_with_numpys_rng_array_still_loads_but_other_numpy_o
     torch.save({"format": FORMAT, "version": VERSION, "x": np.random.default_rng(0)}, tmp_path / "other.pt")
     with pytest.raises(CheckpointError, match="refused: it holds numpy"):
         load_checkpoint(tmp_path / "other.pt")
+
+
+def _saved_network(path: Path, **header_changes) -> Path:
+    """A social network's checkpoint whose header has ``header_changes`` (None drops the key)."""
+    meta = {**network_meta(True, 4), **header_changes}
+    meta = {key: value for key, value in meta.items() if value is not None}
+    save_checkpoint(path, model_state=build_network(True, 4).state_dict(), meta=meta, config={"social": True})
+    return path
+
+
+def test_checkpoints_name_their_preprocessing_and_one_naming_another_is_refused(tmp_path: Path) -> None:
+    assert network_meta(True, 4)["preprocessing"] == "grey-area-320x240-bilinear-198"
+    _, meta = load_network(_saved_network(tmp_path / "now.pt"))
+    assert meta["preprocessing"] == "grey-area-320x240-bilinear-198"
+    # written before checkpoints named it: they all used the only preprocessing there was
+    load_network(_saved_network(tmp_path / "old.pt", preprocessing=None))
+    with pytest.raises(CheckpointError, match=r"preprocessed as 'person-silhouette'; this build computes "
+                                              r"'grey-area-320x240-bilinear-198'"):
+        load_network(_saved_network(tmp_path / "other.pt", preprocessing="person-silhouette"))
+
+
+def test_a_checkpoint_without_a_network_header_weights_or_config_is_refused_with_the_reason(tmp_path: Path) -> None:
+    torch.save({"format": FORMAT, "version": VERSION, "model": {}}, tmp_path / "headless.pt")
+    with pytest.raises(CheckpointError, match="no network header or no weights"):
+        load_network(tmp_path / "headless.pt")
+    torch.save({"format": FORMAT, "version": VERSION, "network": network_meta(True, 4)}, tmp_path / "empty.pt")
+    with pytest.raises(CheckpointError, match="no network header or no weights"):
+        load_network(tmp_path / "empty.pt")
+    data = load_checkpoint(_saved_network(tmp_path / "ok.pt"))
+    assert recorded_config(data, "ok.pt") == {"social": True}
+    del data["config"]
+    with pytest.raises(CheckpointError, match="ok.pt records no training config"):
+        recorded_config(data, "ok.pt")

@@ -283,9 +283,20 @@ def _mismatched_checkpoint(path: Path) -> None:
                     config={"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25}})
 
 
+def _other_preprocessing_checkpoint(path: Path) -> None:
+    """Fitting weights whose header says they learned from frames this build does not compute."""
+    from socialdqn_agent.checkpoint import network_meta, save_checkpoint
+    from socialdqn_agent.network import build_network
+
+    save_checkpoint(path, model_state=build_network(social=True).state_dict(),
+                    meta={**network_meta(True, 4), "preprocessing": "person-silhouette"},
+                    config={"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25}})
+
+
 @pytest.mark.parametrize(("make", "reason"), [
     (lambda path: path.write_bytes(b"not a checkpoint"), "not a readable checkpoint"),
     (_mismatched_checkpoint, "weights do not match the network"),
+    (_other_preprocessing_checkpoint, "preprocessed as 'person-silhouette'"),
 ])
 def test_agent_refuses_a_checkpoint_that_does_not_fit(tmp_path: Path, make, reason: str) -> None:
     bad = tmp_path / "bad.pt"

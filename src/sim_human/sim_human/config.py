@@ -8,11 +8,11 @@ from dataclasses import asdict, dataclass, field
 from functools import cache
 from typing import Any
 
-from socialdqn_common.emotions import override_group
+from socialdqn_common.emotions import DEFAULT_FACE_LABELS, DEFAULT_FACE_RECALL_CAMERA, FACE_LABELS, override_group
 from socialdqn_common.settings import dataclass_from_dict
 from socialdqn_common.state import FRAME_SIZE, MAX_STEPS
 
-from sim_human.face_recall import FACE_LABELS, RESOLUTIONS
+from sim_human.face_recall import RESOLUTIONS
 from sim_human.styles import STYLES
 from sim_human.tables import data_dir
 
@@ -68,8 +68,9 @@ class SimConfig:
     face_max_distance_m: float = field(default_factory=lambda: _p(_FACE, "faceMaxDistance_m"))
     # (choice) "distance": SimDRLSR's cut at face_max_distance_m; "recall": labelled with the robot
     # detector's measured recall at the head's size in pixels and its yaw (sim_human.face_recall)
-    face_labels: str = "distance"
-    face_recall_camera: str = "vga"  # (choice) the camera mode whose measured recall "recall" follows: qvga, vga
+    face_labels: str = DEFAULT_FACE_LABELS
+    # (choice) the camera mode whose measured recall "recall" follows: qvga, vga
+    face_recall_camera: str = DEFAULT_FACE_RECALL_CAMERA
     facing_dot_threshold: float = field(default_factory=lambda: _p(_FACE, "facing_dot_threshold"))
     head_ik_max_angle_deg: float = 90.0  # AgentHeadMovement: target within 90 deg of body forward
     head_ik_max_distance_m: float = 10.0  # ... and closer than 10 m

@@ -21,7 +21,6 @@ from socialdqn_common.camera import NAOQI_RESOLUTIONS
 
 from sim_human.tables import data_dir
 
-FACE_LABELS = ("distance", "recall")
 RESOLUTIONS = {name: (width, height) for name, (_, width, height) in NAOQI_RESOLUTIONS.items()}
 QVGA_WIDTH = RESOLUTIONS["qvga"][0]
 CSV_COLUMNS = ("face_height_qvga_px", "yaw_deg", "resolution", "trials", "detections", "recall")

@@ -19,8 +19,8 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from socialdqn_common import qos, topics
-from socialdqn_common.camera import DroppedFrames
-from socialdqn_common.emotions import CLASS_NAMES
+from socialdqn_common.camera import NAOQI_RESOLUTIONS, DroppedFrames
+from socialdqn_common.emotions import CLASS_NAMES, DEFAULT_FACE_LABELS, DEFAULT_FACE_RECALL_CAMERA, FACE_LABELS
 from socialdqn_common.messages import parse_message, to_message
 from socialdqn_common.records import (
     SOCIAL_ACTIONS,
@@ -46,7 +46,7 @@ from socialdqn_msgs import msg as wire
 from std_msgs.msg import Float32MultiArray
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
-from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint
+from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, recorded_config
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
@@ -63,6 +63,8 @@ class ActingConfig:
     max_steps: int
     rewards: RewardTable
     frame_interval_s: float  # the spacing of the frames the network learned from
+    face_labels: str = DEFAULT_FACE_LABELS  # how training labelled faces (socialdqn_common.emotions.FACE_LABELS)
+    face_recall_camera: str = DEFAULT_FACE_RECALL_CAMERA  # the camera mode of the recall curve "recall" followed
 
     @classmethod
     def from_mapping(cls, config: dict) -> ActingConfig:
@@ -71,15 +73,19 @@ class ActingConfig:
             acting = cls(social=config["social"], num_emotion_classes=env["num_emotion_classes"],
                          max_steps=env["max_steps"], rewards=RewardTable.from_dict(config.get("rewards")),
                          # configs that do not name it come from runs that all captured SimDRLSR's spacing
-                         frame_interval_s=float(env.get("frame_interval_s", FRAME_INTERVAL_S)))
+                         frame_interval_s=float(env.get("frame_interval_s", FRAME_INTERVAL_S)),
+                         face_labels=env.get("face_labels", DEFAULT_FACE_LABELS),
+                         face_recall_camera=env.get("face_recall_camera", DEFAULT_FACE_RECALL_CAMERA))
         except (KeyError, TypeError, ValueError) as error:
             raise ConfigError(f"the run's config cannot drive the agent: {error!r}") from error
         if not isinstance(acting.social, bool) or acting.num_emotion_classes not in CLASS_NAMES \
                 or not isinstance(acting.max_steps, int) or acting.max_steps < 1 \
-                or not math.isfinite(acting.frame_interval_s) or acting.frame_interval_s <= 0:
+                or not math.isfinite(acting.frame_interval_s) or acting.frame_interval_s <= 0 \
+                or acting.face_labels not in FACE_LABELS or acting.face_recall_camera not in NAOQI_RESOLUTIONS:
             raise ConfigError(f"the run's config cannot drive the agent: social {acting.social!r}, "
                               f"{acting.num_emotion_classes!r} emotion classes, max_steps {acting.max_steps!r}, "
-                              f"frame_interval_s {acting.frame_interval_s!r}")
+                              f"frame_interval_s {acting.frame_interval_s!r}, face_labels {acting.face_labels!r}, "
+                              f"face_recall_camera {acting.face_recall_camera!r}")
         return acting
 
 
@@ -95,12 +101,36 @@ def acting_interval(requested_s: float, trained_s: float) -> tuple[float, str]:
                          f"{trained_s:g} s apart: its states will not look like its training states")
 
 
+def face_label_note(face_labels: str, recall_camera: str, expect_size: tuple[int, int] | None) -> str:
+    """A warning when the emotion input may not mean on a robot what it meant in training ('' when it does).
+
+    On a robot a face exists only where perception's detector finds it, and it finds fewer with distance
+    and in smaller images; a run's labels either ignored that (``distance``) or followed the detector's recall
+    measured in images of one camera mode (``recall``). In the simulator graph the labels are the simulator's
+    own, so this is said, not refused."""
+    if face_labels == "distance":
+        return ("the network learned from faces labelled by SimDRLSR's distance cut (env.face_labels distance); on a "
+                "robot perception's detector misses far faces, which then read as no face where training saw an "
+                "emotion (docs/robot.md, 'Why 640x480')")
+    _, width, height = NAOQI_RESOLUTIONS[recall_camera]
+    if expect_size is None:
+        return (f"the network learned face labels as the detector finds faces in {width}x{height} images "
+                f"(env.face_recall_camera {recall_camera}); image_width/image_height 0 leave unchecked that the "
+                "camera gives such images")
+    if tuple(expect_size) != (width, height):
+        return (f"the network learned face labels as the detector finds faces in {width}x{height} images "
+                f"(env.face_recall_camera {recall_camera}), but this agent expects {expect_size[0]}x{expect_size[1]} "
+                f"ones: on a robot run the camera (and so perception) at {width}x{height} and start the agent with "
+                f"-p image_width:={width} -p image_height:={height}")
+    return ""
+
+
 def load_policy_and_config(checkpoint: str, preset: str, schedule: EpsilonSchedule, seed: int, device: str
                            ) -> tuple[Policy, ActingConfig, str]:
     """The acting network and the config it was trained with; without a checkpoint an untrained net."""
     if checkpoint:
         data = load_checkpoint(checkpoint, device)
-        config = ActingConfig.from_mapping(data["config"])
+        config = ActingConfig.from_mapping(recorded_config(data, f"checkpoint {checkpoint}"))
         network, _ = network_from_checkpoint(data, device, expect_emotions=config.num_emotion_classes)
         source = f"checkpoint {checkpoint}"
     else:
@@ -145,6 +175,9 @@ class AgentNode(Node):
         except (CheckpointError, ConfigError, ValueError) as error:
             raise StartupError(f"socialdqn_agent cannot start: {error}") from error
         self.expect_size = (width, height) if width and height else None
+        face_note = ""
+        if checkpoint:  # an untrained network learned from no labels
+            face_note = face_label_note(config.face_labels, config.face_recall_camera, self.expect_size)
         # all transient local: a recorder that starts with the agent, or joins later, still gets the first ones
         self.action_pub = self.create_publisher(wire.ActionCommand, topics.ACTION, qos.agent_output())
         self.q_pub = self.create_publisher(Float32MultiArray, topics.Q_VALUES, qos.agent_output())
@@ -170,8 +203,9 @@ class AgentNode(Node):
             f"{config.num_emotion_classes} emotion classes, max {loop_config.max_steps} steps, "
             f"epsilon {schedule.start:g}->{schedule.end:g} over {schedule.decay_steps} decisions, "
             f"frames every {interval:g} s")
-        if interval_warning:
-            self.get_logger().warning(interval_warning)
+        for warning in (interval_warning, face_note):
+            if warning:
+                self.get_logger().warning(warning)
 
     # --- outputs ---
     def publish_action(self, command: ActionCommand, decision: Decision) -> None:

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from socialdqn_common.state import FRAME_SIZE, FRAMES
+from socialdqn_common.state import FRAME_SIZE, FRAMES, PREPROCESSING
 
 from socialdqn_agent.network import build_network
 
@@ -46,8 +46,15 @@ def atomic_torch_save(obj: Any, path: Path) -> None:
     os.replace(tmp, path)
 
 
+# what the checkpoints written before 2026-12-18, which record no preprocessing, all used: to_network_frame's
+# first one (keep this name if PREPROCESSING ever changes)
+UNRECORDED_PREPROCESSING = "grey-area-320x240-bilinear-198"
+
+
 def network_meta(social: bool, num_emotions: int) -> dict[str, Any]:
-    return {"social": social, "num_emotions": num_emotions, "frames": FRAMES, "frame_size": FRAME_SIZE}
+    """The network's header: its kind and the input it expects, down to how camera frames become that input."""
+    return {"social": social, "num_emotions": num_emotions, "frames": FRAMES, "frame_size": FRAME_SIZE,
+            "preprocessing": PREPROCESSING}
 
 
 def numpy_rng_state() -> list[Any]:
@@ -95,6 +102,15 @@ def load_checkpoint(path: str | Path, device: str = "cpu") -> dict[str, Any]:
     return data
 
 
+def recorded_config(data: dict[str, Any], source: str) -> dict[str, Any]:
+    """The training config a loaded checkpoint records (``source`` names it in the error): what the world
+    and the observations were, which its network's inputs mean."""
+    config = data.get("config")
+    if not isinstance(config, dict):
+        raise CheckpointError(f"{source} records no training config, so what its network's inputs mean is unknown")
+    return config
+
+
 def file_sha256(path: Path) -> str:
     with open(path, "rb") as handle:
         return hashlib.file_digest(handle, "sha256").hexdigest()
@@ -117,12 +133,24 @@ def load_network(path: str | Path, device: str = "cpu", expect_emotions: int | N
     return network_from_checkpoint(load_checkpoint(path, device), device, expect_emotions)
 
 
+def network_header(data: dict[str, Any]) -> dict[str, Any]:
+    """A loaded checkpoint's network header (:func:`network_meta`), refused if it has none or no weights."""
+    meta = data.get("network")
+    if not isinstance(meta, dict) or not isinstance(data.get("model"), dict):
+        raise CheckpointError("the checkpoint has no network header or no weights")
+    return meta
+
+
 def network_from_checkpoint(data: dict[str, Any], device: str = "cpu", expect_emotions: int | None = None):
     """The online network of already loaded checkpoint data (see :func:`load_network`)."""
-    meta = data["network"]
+    meta = network_header(data)
     if (meta.get("frames"), meta.get("frame_size")) != (FRAMES, FRAME_SIZE):
         raise CheckpointError(f"checkpoint expects {meta.get('frames')}x{meta.get('frame_size')} input, "
                               f"this build uses {FRAMES}x{FRAME_SIZE}")
+    preprocessing = meta.get("preprocessing", UNRECORDED_PREPROCESSING)
+    if preprocessing != PREPROCESSING:
+        raise CheckpointError(f"checkpoint's network learned from frames preprocessed as {preprocessing!r}; "
+                              f"this build computes {PREPROCESSING!r} from camera frames")
     if expect_emotions is not None and meta["num_emotions"] != expect_emotions:
         raise CheckpointError(f"checkpoint has {meta['num_emotions']} emotion classes, expected {expect_emotions}")
     network = build_network(bool(meta["social"]), int(meta["num_emotions"]))

@@ -58,6 +58,7 @@ from socialdqn_agent.checkpoint import (
     load_recorded,
     network_from_checkpoint,
     network_meta,
+    recorded_config,
     save_checkpoint,
 )
 from socialdqn_agent.config import TrainConfig, dump_yaml
@@ -86,10 +87,7 @@ class Teacher:
 def load_teacher(run_or_checkpoint: str | Path, device: str = "cpu", option: str = "--teacher") -> Teacher:
     """A trained run's network and config (``option`` names the flag in errors)."""
     data, record = load_recorded(run_or_checkpoint, option, device)
-    if not isinstance(data.get("config"), dict):
-        raise CheckpointError(f"{option} {record['checkpoint']} records no config: the world it was trained in "
-                              "is needed")
-    config = TrainConfig.from_dict(data["config"])
+    config = TrainConfig.from_dict(recorded_config(data, f"{option} {record['checkpoint']}"))
     network, _ = network_from_checkpoint(data, device, expect_emotions=config.env.num_emotion_classes)
     return Teacher(network, config, {**record, "camera_style": config.env.camera_style})
 

@@ -26,7 +26,7 @@ from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.reward import RewardTable
 from tqdm import tqdm
 
-from socialdqn_agent.checkpoint import load_checkpoint, network_from_checkpoint, resolve_checkpoint
+from socialdqn_agent.checkpoint import load_checkpoint, network_from_checkpoint, recorded_config, resolve_checkpoint
 from socialdqn_agent.config import TrainConfig
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.metrics import new_event_counts, record_events
@@ -193,7 +193,7 @@ def load_target(run: str | Path, style: str | None = None, device: str | None = 
     checkpoint = resolve_checkpoint(run)
     device = device or str(default_device())
     data = load_checkpoint(checkpoint, device)
-    config = TrainConfig.from_dict(data["config"])
+    config = TrainConfig.from_dict(recorded_config(data, str(checkpoint)))
     env = replace(config.env, camera_style=style or config.env.camera_style)
     return EvaluationTarget(checkpoint.parent / metrics_name(env.camera_style, config.env.camera_style), data,
                             config, env, device)

@@ -30,6 +30,7 @@ from socialdqn_agent.checkpoint import (
     CheckpointError,
     load_recorded,
     network_from_checkpoint,
+    network_header,
     network_meta,
     save_checkpoint,
 )
@@ -83,7 +84,7 @@ def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights
     """The online weights of a run folder or checkpoint file, refused unless they fit ``config``'s network."""
     data, record = load_recorded(run_or_checkpoint, "--init")
     path = record["checkpoint"]
-    meta = data["network"]
+    meta = network_header(data)
     kinds = {True: "a social", False: "an image-only (--no-social)"}
     if bool(meta["social"]) != config.social:
         raise CheckpointError(f"--init {path} is {kinds[bool(meta['social'])]} network, but this run trains "

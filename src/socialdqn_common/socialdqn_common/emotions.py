@@ -13,6 +13,13 @@ import numpy as np
 
 NO_FACE = "no_face"
 
+# How training labelled a face turned to the robot (a run's ``env.face_labels``): "distance", SimDRLSR's cut at a
+# distance; "recall", as often as the robot's detector finds such a face on images of the camera mode
+# ``env.face_recall_camera``. A run that names neither used the defaults.
+FACE_LABELS = ("distance", "recall")
+DEFAULT_FACE_LABELS = "distance"
+DEFAULT_FACE_RECALL_CAMERA = "vga"
+
 CLASS_NAMES: dict[int, tuple[str, ...]] = {
     2: (NO_FACE, "face"),
     4: (NO_FACE, "neutral", "positive", "negative"),

@@ -12,6 +12,10 @@ FRAME_SIZE = 198
 FRAME_INTERVAL_S = 1.0  # SimDRLSR's timeBetweenCaptures: simulated (ROS) seconds between the frames
 MAX_STEPS = 25  # SocialDQN's t_steps: an episode is truncated (not terminated) after this many steps
 TRAINING_FRAME = (240, 320)  # (height, width): what the simulator renders and the network learned from
+# What :func:`to_network_frame` computes from a grey camera frame, by name: checkpoints record it, and one
+# recorded with another name is refused rather than fed frames it never saw. Another preprocessing (a
+# silhouette, keypoints) would get another name.
+PREPROCESSING = "grey-area-320x240-bilinear-198"
 
 
 def to_network_frame(frame: np.ndarray, size: int = FRAME_SIZE, out: np.ndarray | None = None) -> np.ndarray:
