@@ -14,7 +14,16 @@ import pytest
 import yaml
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint
 from socialdqn_agent.config import build_config
-from socialdqn_agent.sweep import SweepError, grid, load_or_write_manifest, parse_seeds, parse_vary, state
+from socialdqn_agent.sweep import (
+    RunSpec,
+    SweepError,
+    grid,
+    load_or_write_manifest,
+    parse_seeds,
+    parse_vary,
+    run_one,
+    state,
+)
 from socialdqn_agent.train import start_run
 
 BIN = Path(sys.executable).parent
@@ -106,3 +115,18 @@ def test_the_local_cluster_listens_on_the_loopback_address_only() -> None:
     assert done.returncode == 0, done.stderr
     addresses = eval(done.stdout.strip().splitlines()[-1])  # noqa: S307 - our own script's printed list
     assert addresses and set(addresses) <= {"127.0.0.1", "::ffff:127.0.0.1"}, addresses
+
+
+def test_a_run_that_cannot_resume_comes_back_as_an_error_row_not_a_crashed_task(tmp_path: Path) -> None:
+    """A killed run whose config was then edited to the held-out style, which no training may use."""
+    spec = RunSpec(group="fast", seed=0, preset="fast", overrides=tuple(TINY), episodes=2)
+    run_dir = tmp_path / spec.name
+    run_dir.mkdir(parents=True)
+    config = build_config("fast", TINY, episodes=1, seed=0, device="cpu")
+    start_run(config, run_dir).train(progress=False)  # one episode of two: "resume"
+    assert state(run_dir) == "resume"
+    edited = yaml.safe_load((run_dir / "config.yaml").read_text())
+    edited["env"]["camera_style"] = "heldout"
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(edited))
+    row = run_one(str(tmp_path), spec, threads=1)
+    assert row["run"] == spec.name and "heldout" in row["error"], row

@@ -147,7 +147,7 @@ def run_one(out: str, run: RunSpec, threads: int) -> dict[str, Any]:
     if how == "resume":
         try:
             trainer = resume_run(run_dir)
-        except CheckpointError as error:
+        except (CheckpointError, ConfigError, OSError, yaml.YAMLError) as error:  # e.g. a config edited on disk
             return {"run": run.name, "error": str(error)}
     else:
         if run_dir.exists():  # killed before its first checkpoint: nothing in it can be resumed
