@@ -18,11 +18,11 @@ from dataclasses import replace
 from pathlib import Path
 
 from _common import machine
-from sim_human.face_recall import FACE_LABELS
-from socialdqn_agent.checkpoint import load_checkpoint, resolve_checkpoint
+from socialdqn_agent.checkpoint import load_checkpoint, recorded_config, resolve_checkpoint
 from socialdqn_agent.config import TrainConfig
 from socialdqn_agent.evaluate import named_policy, run_protocol
 from socialdqn_agent.runs import POLICIES
+from socialdqn_common.emotions import FACE_LABELS
 
 
 def evaluate(data: dict, config: TrainConfig, labels: str, seed: int, floors: bool) -> dict[str, dict]:
@@ -52,7 +52,7 @@ def main() -> int:
     print("|---|---|---|---|" + ("---|---|" if args.floors else ""))
     for run in args.runs:
         data = load_checkpoint(resolve_checkpoint(run), "cpu")
-        config = TrainConfig.from_dict(data["config"])
+        config = TrainConfig.from_dict(recorded_config(data, run))
         for labels in args.labels or FACE_LABELS:
             result = evaluate(data, config, labels, args.seed, args.floors)
             results[f"{run}:{labels}"] = {name: {"mean_return": r["mean_return"], "std_return": r["std_return"]}

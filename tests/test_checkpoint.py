@@ -109,6 +109,8 @@ def test_a_checkpoint_without_a_network_header_weights_or_config_is_refused_with
     torch.save({"format": FORMAT, "version": VERSION, "network": network_meta(True, 4)}, tmp_path / "empty.pt")
     with pytest.raises(CheckpointError, match="no network header or no weights"):
         load_network(tmp_path / "empty.pt")
+    with pytest.raises(CheckpointError, match="no network header or no weights"):  # a header that names no kind
+        load_network(_saved_network(tmp_path / "kindless.pt", social=None))
     data = load_checkpoint(_saved_network(tmp_path / "ok.pt"))
     assert recorded_config(data, "ok.pt") == {"social": True}
     del data["config"]

@@ -340,6 +340,11 @@ def test_a_resume_whose_replay_reaches_another_world_is_refused(tmp_path: Path, 
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
     assert "records no actions" in capsys.readouterr().err
     student["train_state"]["actions"] = recorded
+    student["network"]["preprocessing"] = "person-silhouette"  # a student that learned from other frames
+    torch.save(student, run / CHECKPOINT_NAME)
+    assert main(["distill", "--resume", str(run), "--no-progress"]) == 2
+    assert "preprocessed as 'person-silhouette'" in capsys.readouterr().err
+    del student["network"]["preprocessing"]  # as every checkpoint before the header named it
     torch.save(student, run / CHECKPOINT_NAME)
     assert main(["distill", "--resume", str(run), "--no-progress"]) == 0  # the file as written resumes
 

@@ -63,6 +63,8 @@ def test_robot_side_nodes_start_without_the_training_side(tmp_path: Path, module
         assert ready in process.text(), process.text()
     finally:
         assert process.stop() == 0, process.text()
+    # an untrained network learned from no face labels, so nothing is said about how they were made
+    assert "distance cut" not in process.text(), process.text()
 
 
 def test_training_commands_say_what_to_install_and_bag_commands_work(tmp_path: Path) -> None:

@@ -110,3 +110,13 @@ def test_resume_refuses_a_replay_file_that_would_run_code(tmp_path: Path) -> Non
     with pytest.raises(CheckpointError, match=f"cannot resume.*{replay_file} is not a readable replay file"):
         resume_run(tmp_path)
     assert not marker.exists()
+
+
+def test_resume_refuses_a_run_whose_network_learned_from_other_frames(tmp_path: Path) -> None:
+    """Its next checkpoint would otherwise relabel the network as learning from this build's frames."""
+    start_run(tiny_config(4), tmp_path).train(progress=False)
+    data = load_checkpoint(tmp_path / CHECKPOINT_NAME)
+    data["network"]["preprocessing"] = "person-silhouette"
+    torch.save(data, tmp_path / CHECKPOINT_NAME)
+    with pytest.raises(CheckpointError, match="preprocessed as 'person-silhouette'"):
+        resume_run(tmp_path)

@@ -111,7 +111,7 @@ def face_label_note(face_labels: str, recall_camera: str, expect_size: tuple[int
     if face_labels == "distance":
         return ("the network learned from faces labelled by SimDRLSR's distance cut (env.face_labels distance); on a "
                 "robot perception's detector misses far faces, which then read as no face where training saw an "
-                "emotion (docs/robot.md, 'Why 640x480')")
+                "emotion (docs/robot.md#why-640480-how-far-away-a-face-is-found)")
     _, width, height = NAOQI_RESOLUTIONS[recall_camera]
     if expect_size is None:
         return (f"the network learned face labels as the detector finds faces in {width}x{height} images "

@@ -46,8 +46,8 @@ def atomic_torch_save(obj: Any, path: Path) -> None:
     os.replace(tmp, path)
 
 
-# what the checkpoints written before 2026-12-18, which record no preprocessing, all used: to_network_frame's
-# first one (keep this name if PREPROCESSING ever changes)
+# what the checkpoints that record no preprocessing (all written before the header named it) used:
+# to_network_frame's first one (keep this name if PREPROCESSING ever changes)
 UNRECORDED_PREPROCESSING = "grey-area-320x240-bilinear-198"
 
 
@@ -134,16 +134,13 @@ def load_network(path: str | Path, device: str = "cpu", expect_emotions: int | N
 
 
 def network_header(data: dict[str, Any]) -> dict[str, Any]:
-    """A loaded checkpoint's network header (:func:`network_meta`), refused if it has none or no weights."""
+    """A loaded checkpoint's network header (:func:`network_meta`), refused if it has none or no weights, or
+    if its network expects another input than this build gives: another frame shape or preprocessing. Every
+    loader and every resume reads it, so a network is never fed, or trained on, frames it did not learn from."""
     meta = data.get("network")
-    if not isinstance(meta, dict) or not isinstance(data.get("model"), dict):
+    if not isinstance(meta, dict) or not {"social", "num_emotions"} <= meta.keys() \
+            or not isinstance(data.get("model"), dict):
         raise CheckpointError("the checkpoint has no network header or no weights")
-    return meta
-
-
-def network_from_checkpoint(data: dict[str, Any], device: str = "cpu", expect_emotions: int | None = None):
-    """The online network of already loaded checkpoint data (see :func:`load_network`)."""
-    meta = network_header(data)
     if (meta.get("frames"), meta.get("frame_size")) != (FRAMES, FRAME_SIZE):
         raise CheckpointError(f"checkpoint expects {meta.get('frames')}x{meta.get('frame_size')} input, "
                               f"this build uses {FRAMES}x{FRAME_SIZE}")
@@ -151,6 +148,12 @@ def network_from_checkpoint(data: dict[str, Any], device: str = "cpu", expect_em
     if preprocessing != PREPROCESSING:
         raise CheckpointError(f"checkpoint's network learned from frames preprocessed as {preprocessing!r}; "
                               f"this build computes {PREPROCESSING!r} from camera frames")
+    return meta
+
+
+def network_from_checkpoint(data: dict[str, Any], device: str = "cpu", expect_emotions: int | None = None):
+    """The online network of already loaded checkpoint data (see :func:`load_network`)."""
+    meta = network_header(data)
     if expect_emotions is not None and meta["num_emotions"] != expect_emotions:
         raise CheckpointError(f"checkpoint has {meta['num_emotions']} emotion classes, expected {expect_emotions}")
     network = build_network(bool(meta["social"]), int(meta["num_emotions"]))

@@ -57,6 +57,7 @@ from socialdqn_agent.checkpoint import (
     load_checkpoint,
     load_recorded,
     network_from_checkpoint,
+    network_header,
     network_meta,
     recorded_config,
     save_checkpoint,
@@ -238,6 +239,7 @@ def resume_distillation(run_dir: Path) -> tuple[Teacher, TrainConfig, dict[str, 
         raise CheckpointError(f"cannot resume {run_dir}: it was killed before its first checkpoint "
                               "(distill.log_every steps); distil again")
     data = load_checkpoint(run_dir / CHECKPOINT_NAME)
+    network_header(data)  # the student goes on learning from the frames it learned from
     state = data.get("train_state", {})
     if not state.get("distilled"):
         raise CheckpointError(f"cannot resume {run_dir} as a distillation: socialdqn distill did not write it")

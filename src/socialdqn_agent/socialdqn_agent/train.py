@@ -24,6 +24,7 @@ from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
     CheckpointError,
     load_checkpoint,
+    network_header,
     network_meta,
     numpy_rng_state,
     save_checkpoint,
@@ -106,6 +107,7 @@ class Trainer:
         if "episode" not in data.get("train_state", {}):  # train-offline and distill write no episodes
             raise CheckpointError(f"cannot resume {self.run_dir}: its checkpoint was not written by socialdqn train "
                                   "(an offline or distilled run starts again instead)")
+        network_header(data)  # the network goes on learning from the frames it learned from
         self.learner.load_state_dict(data["learner"])
         state = data["train_state"]
         self.episode, self.global_step = int(state["episode"]), int(state["global_step"])
