@@ -130,3 +130,7 @@ def test_a_run_that_cannot_resume_comes_back_as_an_error_row_not_a_crashed_task(
     (run_dir / "config.yaml").write_text(yaml.safe_dump(edited))
     row = run_one(str(tmp_path), spec, threads=1)
     assert row["run"] == spec.name and "heldout" in row["error"], row
+    (run_dir / CHECKPOINT_NAME).write_bytes(b"not a checkpoint")  # evaluated, then its checkpoint damaged
+    (run_dir / "metrics.json").write_text(json.dumps({"greedy": {"mean_return": 1.0}}))
+    row = run_one(str(tmp_path), spec, threads=1)
+    assert row["run"] == spec.name and "not a readable checkpoint" in row["error"], row

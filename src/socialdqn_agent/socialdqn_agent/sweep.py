@@ -26,7 +26,7 @@ import yaml
 from socialdqn_common.files import atomic_write_text
 from tqdm import tqdm
 
-from socialdqn_agent.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
+from socialdqn_agent.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint, recorded_config
 from socialdqn_agent.config import build_config
 from socialdqn_agent.presets import ConfigError, preset_names
 from socialdqn_agent.runs import METRICS_NAME, read_metrics
@@ -125,7 +125,7 @@ def state(run_dir: Path) -> str:
         return "new"
     if "greedy" in read_metrics(run_dir):
         data = load_checkpoint(run_dir / CHECKPOINT_NAME)
-        if int(data["train_state"]["episode"]) >= int(data["config"]["episodes"]):
+        if int(data["train_state"]["episode"]) >= int(recorded_config(data, str(run_dir))["episodes"]):
             return "done"
     return "resume"
 
@@ -140,7 +140,10 @@ def run_one(out: str, run: RunSpec, threads: int) -> dict[str, Any]:
     torch.set_num_threads(threads)
     run_dir = Path(out) / run.name
     start = time.perf_counter()
-    how = state(run_dir)
+    try:
+        how = state(run_dir)
+    except CheckpointError as error:  # an unreadable checkpoint, or one that records no config
+        return {"run": run.name, "error": str(error)}
     if how == "done":  # e.g. a task Ray retried after its worker died past the evaluation
         return {"run": run.name, "how": how, "greedy": read_metrics(run_dir)["greedy"]["mean_return"],
                 "wall_s": 0.0}
