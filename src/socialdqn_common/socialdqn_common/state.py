@@ -15,7 +15,7 @@ TRAINING_FRAME = (240, 320)  # (height, width): what the simulator renders and t
 # What :func:`to_network_frame` computes from a grey camera frame, by name: checkpoints record it, and one
 # recorded with another name is refused rather than fed frames it never saw. Another preprocessing (a
 # silhouette, keypoints) would get another name.
-PREPROCESSING = "grey-area-320x240-bilinear-198"
+PREPROCESSING = f"grey-area-{TRAINING_FRAME[1]}x{TRAINING_FRAME[0]}-bilinear-{FRAME_SIZE}"
 
 
 def to_network_frame(frame: np.ndarray, size: int = FRAME_SIZE, out: np.ndarray | None = None) -> np.ndarray:
