@@ -50,10 +50,12 @@ ROWS = (
         (("distill-ten", EVERY_2), ("fresh", "fast"), ("fresh2", "fast"), ("fresh3", "fast"))),
     Row("the same recipe, the students `make run`'s pair gate kept (four starts; selected, not a recipe's draws)",
         (("pair", "fast"),)),
-    Row("image only: flat renderer, DQN", (("distill-ten", "camera_style=flat social=False"),)),
+    Row("image only: flat renderer, DQN",
+        (("distill-ten", "camera_style=flat social=False"), ("image-only", "env.camera_style=flat"))),
     Row("image only: randomized, DQN + shifts", ((".", "social=False"),)),
     Row("image only: distilled, every 2",
-        (("distill-ten", "update_every=2 env.camera_style=randomized social=False"),)),
+        (("distill-ten", "update_every=2 env.camera_style=randomized social=False"),
+         ("image-only", "env.camera_style=randomized"))),
 )
 
 

@@ -75,7 +75,7 @@ def test_the_rows_on_record_give_the_figures_docs_transfer_md_quotes() -> None:
     assert (floors.random, floors.emotion_only, floors.emotion_only_recall) == pytest.approx((-19.96, 2.24, -0.88))
     summaries = {row.name: summarize(row, transfer_summary.RECORD, floors.random, reps=200)
                  for row in transfer_summary.ROWS}
-    assert [len(s.runs) for s in summaries.values()] == [5, 5, 5, 5, 5, 9, 9, 26, 4, 3, 5, 3]
+    assert [len(s.runs) for s in summaries.values()] == [5, 5, 5, 5, 5, 9, 9, 26, 4, 5, 5, 5]
     every_4, every_2 = (next(s for name, s in summaries.items() if name.startswith(f"distilled, one update every {k}"))
                         for k in (4, 2))
     assert every_4.kept["of_means"] == pytest.approx(0.845, abs=5e-4)  # "84.5 %" of the nine paired teachers
@@ -85,3 +85,6 @@ def test_the_rows_on_record_give_the_figures_docs_transfer_md_quotes() -> None:
     kept_by_gate = next(s for name, s in summaries.items() if "pair gate kept" in name)
     assert kept_by_gate.heldout[0] == pytest.approx((8.72 + 15.46 + 11.58 + 12.98) / 4)  # students 60, 62, 64, 66
     assert kept_by_gate.kept["of_means"] == pytest.approx(0.896, abs=5e-4)  # "89.6 %"
+    image_only = summaries["image only: distilled, every 2"]  # seeds 0-2, then 3 and 4 on 2026-12-18
+    assert image_only.heldout[0] == pytest.approx((-4.88 - 0.52 - 7.98 + 5.30 - 3.32) / 5)
+    assert image_only.heldout[0] < floors.emotion_only  # "under the emotion-only floor"
