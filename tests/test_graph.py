@@ -274,23 +274,24 @@ def test_offline_training_on_the_bag_trains_evaluates_and_reports(graph: Graph) 
     assert {"offline_training.png", "fig9_greedy_vs_random.png"} <= plots
 
 
-def _mismatched_checkpoint(path: Path) -> None:
-    """Image-only weights under a header that claims the social network."""
+def _social_checkpoint(path: Path, weights_social: bool, **header_changes) -> None:
+    """A checkpoint whose header claims the social network, over weights of either kind."""
     from socialdqn_agent.checkpoint import network_meta, save_checkpoint
     from socialdqn_agent.network import build_network
 
-    save_checkpoint(path, model_state=build_network(social=False).state_dict(), meta=network_meta(True, 4),
+    save_checkpoint(path, model_state=build_network(social=weights_social).state_dict(),
+                    meta={**network_meta(True, 4), **header_changes},
                     config={"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25}})
+
+
+def _mismatched_checkpoint(path: Path) -> None:
+    """Image-only weights under a header that claims the social network."""
+    _social_checkpoint(path, weights_social=False)
 
 
 def _other_preprocessing_checkpoint(path: Path) -> None:
     """Fitting weights whose header says they learned from frames this build does not compute."""
-    from socialdqn_agent.checkpoint import network_meta, save_checkpoint
-    from socialdqn_agent.network import build_network
-
-    save_checkpoint(path, model_state=build_network(social=True).state_dict(),
-                    meta={**network_meta(True, 4), "preprocessing": "person-silhouette"},
-                    config={"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25}})
+    _social_checkpoint(path, weights_social=True, preprocessing="person-silhouette")
 
 
 @pytest.mark.parametrize(("make", "reason"), [

@@ -113,14 +113,13 @@ def face_label_note(face_labels: str, recall_camera: str, expect_size: tuple[int
                 "robot perception's detector misses far faces, which then read as no face where training saw an "
                 "emotion (docs/robot.md#why-640480-how-far-away-a-face-is-found)")
     _, width, height = NAOQI_RESOLUTIONS[recall_camera]
+    learned = (f"the network learned face labels as the detector finds faces in {width}x{height} images "
+               f"(env.face_recall_camera {recall_camera})")
     if expect_size is None:
-        return (f"the network learned face labels as the detector finds faces in {width}x{height} images "
-                f"(env.face_recall_camera {recall_camera}); image_width/image_height 0 leave unchecked that the "
-                "camera gives such images")
+        return f"{learned}; image_width/image_height 0 leave unchecked that the camera gives such images"
     if tuple(expect_size) != (width, height):
-        return (f"the network learned face labels as the detector finds faces in {width}x{height} images "
-                f"(env.face_recall_camera {recall_camera}), but this agent expects {expect_size[0]}x{expect_size[1]} "
-                f"ones: on a robot run the camera (and so perception) at {width}x{height} and start the agent with "
+        return (f"{learned}, but this agent expects {expect_size[0]}x{expect_size[1]} ones: on a robot run the "
+                f"camera (and so perception) at {width}x{height} and start the agent with "
                 f"-p image_width:={width} -p image_height:={height}")
     return ""
 
