@@ -9,7 +9,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from socialdqn_common import topics
 from socialdqn_common.messages import to_message
-from socialdqn_common.records import ActionStatus, FrameSignals, StateRecord, StepRecord
+from socialdqn_common.records import ActionStatus, FrameSignals, GroundTruth, StateRecord, StepRecord
 from socialdqn_data.bag import BagWriter, transition_message
 from std_msgs.msg import String
 
@@ -47,15 +47,22 @@ def _record(writer: BagWriter, topic: str, stamp: int, record, json_records: boo
 
 def write_bag(path: Path, records: list[StepRecord], skip_frames: set[int] = frozenset(),
               statuses: dict[str, bool] | None = None, expressions: dict[int, str] | None = None,
-              json_records: bool = False, skip_signals: set[int] = frozenset()) -> Path:
+              json_records: bool = False, skip_signals: set[int] = frozenset(), truth_style: str | None = None
+              ) -> Path:
     """``expressions``: what perception saw per frame stamp (default "happy"; "" = no face);
     ``json_records``: the bag of a recorder from before the typed topics; ``skip_frames`` and
-    ``skip_signals``: stamps whose image or frame signals the recorder missed."""
+    ``skip_signals``: stamps whose image or frame signals the recorder missed; ``truth_style``: a
+    simulated session's, whose ground truth names this image style and the distance labels (None: a
+    camera's, without ground truth)."""
     writer = BagWriter(path)
     stamps = sorted({s for r in records for s in (*r.state.stamps_ns, *r.next_state.stamps_ns)})
     for stamp in stamps:
         if stamp not in skip_frames:
             writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", stamp, image(stamp, stamp // S % 250))
+        if truth_style is not None:
+            truth = GroundTruth(stamp_ns=stamp, face="happiness", mutual_gaze=False, engaged=True, human_id="f1",
+                                group="positive", camera_style=truth_style, face_labels="distance")
+            _record(writer, topics.SIM_GROUND_TRUTH, stamp, truth, json_records)
         if stamp in skip_signals:
             continue
         expression = (expressions or {}).get(stamp, "happy")

@@ -30,7 +30,7 @@ from socialdqn_data.bag import (
     recover_bag,
     typestore,
 )
-from socialdqn_data.dataset import load_steps
+from socialdqn_data.dataset import BagSource, load_steps
 from std_msgs.msg import String
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -148,6 +148,19 @@ def test_frames_in_the_dataset_are_the_network_frames(tmp_path: Path) -> None:
     steps, frames, _ = load_steps([write_bag(tmp_path / "bag", chain(steps=1))], 4, RewardTable(), progress=False)
     frame = frames[steps[0].state[3]]
     assert frame.shape == (198, 198) and frame.dtype == np.uint8 and int(frame[0, 0]) == 3
+
+
+def test_each_bag_says_whether_the_simulator_drew_its_frames_and_in_which_style(tmp_path: Path) -> None:
+    simulated = write_bag(tmp_path / "sim", chain(), truth_style="heldout")
+    camera = write_bag(tmp_path / "robot", chain())
+    _, _, report = load_steps([simulated, camera], 4, RewardTable(), progress=False)
+    # chain(): three steps whose 8-frame states start 12 s apart, so 4 x 8 distinct frames
+    assert report.sources == [BagSource(str(simulated), "simulator", {"heldout": 32}, {"distance": 32}),
+                              BagSource(str(camera), "camera", {}, {})]
+    assert report.summary().endswith("frames from sim: the simulator (heldout style), robot: a camera "
+                                     "(no simulator ground truth)")
+    assert report.to_dict()["sources"][1] == {"bag": str(camera), "world": "camera", "camera_styles": {},
+                                              "face_labels": {}}
 
 
 def test_a_frame_the_agent_had_no_signals_for_is_accepted(tmp_path: Path) -> None:

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+import yaml
 from foxglove import read_with_foxglove
 from graph import ROOT, STEP_LINE, NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params
 from mcap_ros2.reader import read_ros2_messages
@@ -256,6 +257,12 @@ def test_offline_training_on_the_bag_trains_evaluates_and_reports(graph: Graph) 
     # cannot be rebuilt or confirmed); nothing else may drop one
     dropped = re.search(r"dropped: (.*?); reward", train.stdout).group(1)
     assert dropped == "none" or set(re.findall(r"\d+ ([^,]+)", dropped)) <= RECORDER_MISSES, train.stdout
+    # the run's env is the fast preset's (randomized), its bag the simulator node's flat frames: the
+    # config says both, each for what it is
+    config = yaml.safe_load((runs / "latest" / "config.yaml").read_text())
+    (source,) = config["bag_sources"]
+    assert config["env"]["camera_style"] == "randomized" and source["world"] == "simulator", source
+    assert list(source["camera_styles"]) == ["flat"] and list(source["face_labels"]) == ["distance"], source
     evaluate = subprocess.run([BIN / "socialdqn", "evaluate", runs / "latest", "--runs", "2", "--steps", "100",
                                "--no-progress"], capture_output=True, text=True, timeout=600)
     assert evaluate.returncode == 0, evaluate.stderr

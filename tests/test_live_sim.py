@@ -55,6 +55,14 @@ def test_every_tick_is_a_frame_at_10_hz() -> None:
         assert GroundTruth.from_json(out.truth.to_json()) == out.truth  # publishable as is
 
 
+@pytest.mark.parametrize(("style", "labels"), [("heldout", "recall"), ("flat", "distance")])
+def test_every_ground_truth_names_the_style_that_drew_it_and_the_rule_that_labelled_it(style, labels) -> None:
+    """So a bag of the session tells which domain its frames are from (socialdqn_data.dataset)."""
+    sim = live(10.0, camera_style=style, face_labels=labels)
+    truths = [sim.tick().truth for _ in range(3)]
+    assert [(t.camera_style, t.face_labels) for t in truths] == [(style, labels)] * 3
+
+
 def test_every_tenth_tick_is_a_frame_at_1_hz() -> None:
     """At 1 Hz only ticks 10, 20, 30 (1 s of simulated time apart) carry a frame."""
     sim = live(1.0)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import fields
+from types import SimpleNamespace
 
 import pytest
 from bagfactory import step_record
@@ -29,7 +30,7 @@ from socialdqn_msgs import msg as wire
 # values float32 holds exactly, so a round trip compares equal
 RECORDS = [
     GroundTruth(stamp_ns=12_000_000_005, face="happiness", mutual_gaze=True, engaged=True, human_id="h3",
-                group="positive", distance_m=2.5),
+                group="positive", distance_m=2.5, camera_style="heldout", face_labels="recall"),
     FrameSignals(stamp_ns=3, face_id="fab12", expression="happy", gazing=True, engagement=3, roi=[10, 20, 30, 40],
                  confidence=0.75, image_width=320, image_height=240),
     FrameSignals(stamp_ns=4),
@@ -55,6 +56,20 @@ def test_times_map_to_header_stamp_and_time_fields() -> None:
     assert (status.started.sec, status.started.nanosec) == (8, 1)
     truth = to_message(RECORDS[0])
     assert (truth.header.stamp.sec, truth.header.stamp.nanosec) == (12, 5)
+
+
+def test_a_message_of_an_older_definition_gets_the_defaults_of_the_fields_it_lacks() -> None:
+    """A bag's messages are decoded with the definition they were recorded with: a ground truth from
+    before camera_style and face_labels reads as not sent, but a missing field without a default is
+    still refused."""
+    header = SimpleNamespace(stamp=SimpleNamespace(sec=3, nanosec=7))
+    old = SimpleNamespace(header=header, face="no_face", mutual_gaze=False, engaged=False, human_id="",
+                          group="neutral", distance_m=4.0)
+    truth = from_message(GroundTruth, old)
+    assert (truth.stamp_ns, truth.distance_m, truth.camera_style, truth.face_labels) == (3_000_000_007, 4.0, "", "")
+    del old.group
+    with pytest.raises(RecordError, match="no field group"):
+        from_message(GroundTruth, old)
 
 
 def test_a_step_travels_as_the_bags_transition() -> None:

@@ -104,3 +104,34 @@ def test_a_missing_checkpoint_is_refused(tmp_path: Path, capsys) -> None:
     code = main(["train-offline", "--init", str(tmp_path), "--bags", str(tmp_path), "--runs-dir",
                  str(tmp_path / "runs")])
     assert code == 2 and f"no checkpoint at {tmp_path / CHECKPOINT_NAME}" in capsys.readouterr().err
+
+
+def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_domain(tmp_path: Path, capsys) -> None:
+    """Its env is the fast preset's (randomized); its bags are the simulator's held-out frames, so its
+    held-out return is no measure of transfer and no share kept is claimed for it."""
+    folder, _ = source_run(tmp_path / "source")
+    bag = write_bag(tmp_path / "bag", chain(steps=3), truth_style="heldout")
+    runs = tmp_path / "runs"
+    code = main(["train-offline", "--init", str(folder), "--bags", str(bag), "--updates", "1",
+                 "--set", "learner.batch_size=2", "--runs-dir", str(runs), "--no-progress"])
+    assert code == 0, capsys.readouterr().err
+    run = runs / "latest"
+    config = yaml.safe_load((run / CONFIG_NAME).read_text())
+    assert config["env"]["camera_style"] == "randomized"
+    assert config["bag_sources"] == [{"bag": str(bag.resolve()), "world": "simulator", "camera_styles": {"heldout": 32},
+                                      "face_labels": {"distance": 32}}]
+    capsys.readouterr()
+
+    def evaluate(style: str) -> str:
+        code = main(["evaluate", str(run), "--style", style, "--runs", "1", "--steps", "3", "--policy", "greedy",
+                     "--no-progress"])
+        output = capsys.readouterr()
+        assert code == 0, output.err
+        return output.out
+
+    held_out = evaluate("heldout")
+    assert f"note: trained on 1 bag(s) recorded in the heldout style ({bag.resolve()}): this return is in-domain" \
+        in held_out
+    assert "share kept" not in held_out and "keeps" not in held_out
+    flat = evaluate("flat")  # not its bags' style: a transfer measurement, whose share kept needs both styles
+    assert "note: trained on" not in flat and "share kept: needs greedy and random results" in flat

@@ -13,7 +13,7 @@ from pathlib import Path
 import yaml
 from socialdqn_agent.cli import main as socialdqn
 from socialdqn_common.reward import RewardTable
-from socialdqn_data.dataset import load_steps
+from socialdqn_data.dataset import BagSource, load_steps
 
 BAG = Path(__file__).resolve().parent / "data" / "bags" / "json_records"
 
@@ -32,12 +32,24 @@ def test_every_transition_is_used_with_its_json_signals_and_statuses() -> None:
     assert all(frames[stamp].shape == (198, 198) for step in steps for stamp in (*step.state, *step.next_state))
 
 
+def test_its_frames_are_the_simulators_of_a_style_it_did_not_record() -> None:
+    """Its ground truth predates camera_style and face_labels: a simulated session, style unknown."""
+    _, _, report = load_steps([BAG], 4, RewardTable(), progress=False)
+    counts = yaml.safe_load((BAG / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    truths = next(t["message_count"] for t in counts["topics_with_message_count"]
+                  if t["topic_metadata"]["name"] == "/sim/ground_truth")
+    assert report.sources == [BagSource(str(BAG), "simulator", {"unrecorded": truths}, {"unrecorded": truths})]
+
+
 def test_train_offline_and_referee_export_read_it(tmp_path: Path, capsys) -> None:
     runs = tmp_path / "runs"
     code = socialdqn(["train-offline", "--bags", str(BAG), "--updates", "2", "--set", "learner.batch_size=4",
                       "--runs-dir", str(runs), "--no-progress"])
     assert code == 0, capsys.readouterr().err
     assert (runs / "latest" / "checkpoint.pt").is_file()
+    sources = yaml.safe_load((runs / "latest" / "config.yaml").read_text())["bag_sources"]
+    assert [(s["bag"], s["world"], list(s["camera_styles"])) for s in sources] == [
+        (str(BAG), "simulator", ["unrecorded"])]
     study = tmp_path / "study"
     code = socialdqn(["referee", "export", "--bags", str(BAG), "--n", "4", "--out", str(study), "--no-progress"])
     assert code == 0, capsys.readouterr().err

@@ -227,6 +227,18 @@ def test_action_status_rejects_bad_command_and_state() -> None:
         ActionStatus.from_json(dumps({**base, "state": "done"}))
 
 
+@pytest.mark.parametrize(("labels", "accepted"), [("recall", True), ("distance", True), ("", True),
+                                                  ("haar", False), ("Recall", False)])
+def test_ground_truth_names_a_face_labelling_rule_or_none(labels: str, accepted: bool) -> None:
+    data = {"stamp_ns": 1, "face": "neutral", "mutual_gaze": False, "engaged": False, "human_id": "f",
+            "group": "neutral", "face_labels": labels}
+    if accepted:
+        assert GroundTruth.from_json(dumps(data)).face_labels == labels
+    else:
+        with pytest.raises(RecordError, match="ground_truth.face_labels must be one of"):
+            GroundTruth.from_json(dumps(data))
+
+
 @pytest.mark.parametrize("engagement", [-1, 5])
 def test_frame_signals_engagement_range(engagement: int) -> None:
     """REP-155 EngagementLevel is 0..4."""

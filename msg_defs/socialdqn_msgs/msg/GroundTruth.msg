@@ -6,3 +6,5 @@ bool engaged
 string human_id
 string group                     # the human's emotion group: for analysis only, perception must not use it
 float32 distance_m               # human to robot, metres (0 = unknown)
+string camera_style              # the simulator's image style that drew the image ("" = not sent)
+string face_labels               # the simulator's rule for `face`: distance or recall ("" = not sent)

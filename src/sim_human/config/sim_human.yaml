@@ -13,3 +13,4 @@ sim_human:
     room_scale: 0.5            # the calibrated 10 x 6 m hall; 1.0 with idle_action_rule robot_last: the old world
     idle_action_rule: reacted
     robot_placement: fixed     # or random: the robot stands elsewhere each episode
+    face_labels: distance      # or recall: faces labelled as the robot's detector finds them (docs/robot.md)

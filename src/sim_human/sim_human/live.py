@@ -89,7 +89,8 @@ class LiveSim:
             out.truth = GroundTruth(
                 stamp_ns=self.now_ns, face=env.face_label(), mutual_gaze=env.mutual_gaze(),
                 engaged=bool(env.human.engaged), human_id=self.human_id, group=env.human.group,
-                distance_m=round(float(env.human_distance()), 3))
+                distance_m=round(float(env.human_distance()), 3), camera_style=env.config.camera_style,
+                face_labels=env.config.face_labels)
         return out
 
     def _status(self, command: RobotCommand, state: str, **extra) -> ActionStatus:

@@ -15,6 +15,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from socialdqn_common import topics
 from socialdqn_common.camera import FRAME_ID, NAOQI_RESOLUTIONS
+from socialdqn_common.emotions import FACE_LABELS
 from socialdqn_common.messages import parse_message, to_message
 from socialdqn_common.records import ActionStatus, RobotCommand, split_ns
 from socialdqn_common.runtime import StartupError, declare, run_node
@@ -50,6 +51,9 @@ class SimHumanNode(Node):
                             f"what the human perceives between robot actions: one of {IDLE_ACTION_RULES}")
         placement = declare(self, "robot_placement", world.robot_placement,
                             f"where the robot stands each episode: one of {ROBOT_PLACEMENT_MODES}")
+        face_labels = declare(self, "face_labels", world.face_labels,
+                              f"which faces the ground truth labels: one of {FACE_LABELS} (recall: as the "
+                              f"robot's detector finds them in this node's camera mode)")
         if self.rate <= 0:
             raise StartupError(f"sim_human: rate must be > 0, not {self.rate}")
         if self.encoding not in ENCODINGS:
@@ -64,7 +68,8 @@ class SimHumanNode(Node):
                                           "alternate_neutral_hsclose": alternate, "camera_style": style,
                                           "room_scale": room_scale, "idle_action_rule": idle_rule,
                                           "robot_placement": placement, "camera_width": width,
-                                          "camera_height": height})
+                                          "camera_height": height, "face_labels": face_labels,
+                                          "face_recall_camera": resolution})
             self.sim = LiveSim(config, camera_rate, seed=seed, start_ns=time.time_ns())
         except (TypeError, ValueError) as error:
             raise StartupError(f"sim_human: {error}") from error
@@ -87,7 +92,9 @@ class SimHumanNode(Node):
         self.get_logger().info(f"simulating at {self.rate:g}x real time, camera {camera_rate:g} Hz {width}x{height} "
                                f"{self.encoding}, "
                                f"{style} style, room_scale {config.room_scale:g}, idle_action_rule "
-                               f"{config.idle_action_rule}, robot_placement {config.robot_placement}")
+                               f"{config.idle_action_rule}, robot_placement {config.robot_placement}, "
+                               f"face_labels {config.face_labels}"
+                               + (f" ({config.face_recall_camera})" if config.face_labels == "recall" else ""))
 
     def on_command(self, msg: wire.RobotCommand) -> None:
         command = parse_message(RobotCommand, msg,

@@ -172,6 +172,10 @@ def _evaluate(args: argparse.Namespace) -> int:
     if target.env.camera_style != target.trained_style:
         print(f"style: {target.env.camera_style} (trained in {target.trained_style}); results in "
               f"{target.metrics_path.name}")
+    in_domain = target.bags_in_style()
+    if in_domain:
+        print(f"note: trained on {len(in_domain)} bag(s) recorded in the {target.env.camera_style} style "
+              f"({', '.join(in_domain)}): this return is in-domain, not a measure of transfer")
     results = evaluate_policies(target, args.policy or DEFAULT_POLICIES, args.runs, args.steps, args.seed,
                                 args.threads, progress=not args.no_progress, on_result=_print_result)
     metrics = record_results(target, results)
@@ -179,7 +183,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         if "greedy" in metrics and floor in metrics:
             gap = metrics["greedy"]["mean_return"] - metrics[floor]["mean_return"]
             print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} {floor} by {gap:+.2f} per run")
-    if target.env.camera_style != target.trained_style:
+    if target.env.camera_style != target.trained_style and not in_domain:
         _print_kept(target, metrics)
     print(f"metrics: {target.metrics_path}")
     return 0

@@ -10,13 +10,17 @@ which is the policy it acts with (its target network lags by its own schedule); 
 fresh, since Adam's moment estimates belong to the old data and its saved state would also bring
 back the old learning rate over ``learner.lr``. The source's path and sha256 are recorded as
 ``init`` in config.yaml and in the checkpoint's train_state.
+
+config.yaml's ``env`` is the world ``socialdqn evaluate`` runs the policy in, not where its data came
+from: that is ``bag_sources``, each bag's world as it recorded it (the simulator, with the image styles
+and face-labelling rules its ground truth names, or a camera, with none).
 """
 
 from __future__ import annotations
 
 import csv
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -112,12 +116,16 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     from tqdm import tqdm
 
     seed_everything(config.seed)
+    bags = [Path(b).resolve() for b in bags]
     config.raw["git_commit"] = git_commit()
-    config.raw["bags"] = [str(Path(b).resolve()) for b in bags]
+    config.raw["bags"] = [str(b) for b in bags]
     config.raw["init"] = init.record if init is not None else None
     atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
     num_emotions = config.env.num_emotion_classes
     steps, frames, report = load_steps(bags, num_emotions, config.rewards, config.env.frame_size, progress)
+    # env says which world the run is evaluated in; what it learned from is what its bags recorded
+    config.raw["bag_sources"] = [asdict(source) for source in report.sources]
+    atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
     if len(steps) < config.learner.batch_size:
         raise ConfigError(f"only {len(steps)} usable transitions; need at least a batch "
                           f"({config.learner.batch_size})")

@@ -16,7 +16,7 @@ reads any object with the message's attributes: rclpy's classes or rosbags' (off
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import fields
+from dataclasses import MISSING, fields
 from typing import Any, TypeVar
 
 from builtin_interfaces.msg import Time
@@ -109,12 +109,16 @@ def _plain(value: Any) -> Any:
 
 
 def _as_dict(cls: type[Record], message: Any) -> dict[str, Any]:
+    """The record's fields of ``message``. One with a default may be absent: a message read from a bag
+    with the definition it was recorded with, from before that field existed, gets the default."""
     data: dict[str, Any] = {}
     for item in fields(cls):
         path = message_field(cls, item.name)
         try:
             value = _resolve(message, path)
         except AttributeError as error:
+            if item.default is not MISSING or item.default_factory is not MISSING:
+                continue
             raise RecordError(f"{cls.KIND}: the message has no field {path}") from error
         nested = _nested_record(cls, item.name)
         data[item.name] = _as_dict(nested, value) if nested else _plain(value)

@@ -15,6 +15,7 @@ from functools import cache
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
 from socialdqn_common.actions import ACTIONS
+from socialdqn_common.emotions import FACE_LABELS
 
 ROBOT_COMMANDS = (*ACTIONS, "reset")
 SOCIAL_ACTIONS = ACTIONS
@@ -125,6 +126,15 @@ class GroundTruth(Record):
     human_id: str
     group: str  # the simulated human's emotion group (for analysis only; perception must not use it)
     distance_m: float = 0.0
+    # what drew and labelled the frame, so a bag of a simulated session says which domain its data is
+    # from ("" = a sender from before these fields); a robot session has no ground truth at all
+    camera_style: str = ""
+    face_labels: str = ""
+
+    def validate(self) -> None:
+        if self.face_labels not in ("", *FACE_LABELS):
+            raise RecordError(f"ground_truth.face_labels must be one of {FACE_LABELS} or empty, "
+                              f"not {capped(self.face_labels)!r}")
 
 
 @dataclass

@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 from collections import Counter
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +24,7 @@ from socialdqn_common import topics
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES, majority_class
 from socialdqn_common.messages import bag_record
-from socialdqn_common.records import ActionStatus, FrameSignals, RecordError, time_ns
+from socialdqn_common.records import ActionStatus, FrameSignals, GroundTruth, RecordError, time_ns
 from socialdqn_common.reward import RewardTable, action_reward, is_terminal, timeout_penalty
 from socialdqn_common.state import FRAME_SIZE, to_network_frame
 from tqdm import tqdm
@@ -60,9 +60,31 @@ class Step:
     next_emotion: int
 
 
+SIMULATOR, CAMERA = "simulator", "camera"
+UNRECORDED = "unrecorded"  # a simulator's frame whose ground truth predates camera_style and face_labels
+
+
+@dataclass
+class BagSource:
+    """Which domain a bag's frames came from. A simulated session records the simulator's ground truth,
+    which names the image style that drew each frame and the rule that labelled its face; a robot's has
+    none, nor has one whose images came from anywhere but our simulator."""
+
+    bag: str
+    world: str  # SIMULATOR or CAMERA
+    camera_styles: dict[str, int] = field(default_factory=dict)  # simulator: frames per image style
+    face_labels: dict[str, int] = field(default_factory=dict)  # simulator: frames per face-labelling rule
+
+    def describe(self) -> str:
+        if self.world == CAMERA:
+            return "a camera (no simulator ground truth)"
+        return f"the simulator ({', '.join(sorted(self.camera_styles))} style)"
+
+
 @dataclass
 class DatasetReport:
     bags: list[str]
+    sources: list[BagSource] = field(default_factory=list)  # one per bag, in the order given
     records: int = 0
     used: int = 0
     episodes: int = 0
@@ -76,17 +98,19 @@ class DatasetReport:
         return {"bags": self.bags, "records": self.records, "used": self.used, "episodes": self.episodes,
                 "dropped": dict(self.dropped), "reward_differs_from_recorded": self.reward_differs,
                 "actions": dict(self.actions), "without_action_status": self.without_status,
-                "bad_images": self.bad_images}
+                "bad_images": self.bad_images, "sources": [asdict(source) for source in self.sources]}
 
     def summary(self) -> str:
         dropped = ", ".join(f"{n} {why}" for why, n in self.dropped.items()) or "none"
         return (f"{self.used} of {self.records} transitions from {len(self.bags)} bag(s) in {self.episodes} "
                 f"episode chains; dropped: {dropped}; reward recomputed differently for {self.reward_differs}"
-                + (f"; {self.bad_images} undecodable camera messages" if self.bad_images else ""))
+                + (f"; {self.bad_images} undecodable camera messages" if self.bad_images else "")
+                + "; frames from " + ", ".join(f"{Path(s.bag).name}: {s.describe()}" for s in self.sources))
 
 
 class _BagScan:
-    """One pass over a bag's small topics: transition records, action statuses and frame signals.
+    """One pass over a bag's small topics: transition records, action statuses, frame signals and the
+    simulator's ground truth (only which style drew and which rule labelled the frames is kept).
 
     The camera is read in a second pass (:func:`_camera_frames`); every pass iterates the whole
     bag, so everything else is gathered in this one.
@@ -96,9 +120,11 @@ class _BagScan:
         self.transitions: list[Any] = []
         self.statuses: dict[str, ActionStatus] = {}
         self.camera_topic = topics.CAMERA
-        small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS}
+        small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS, topics.SIM_GROUND_TRUTH}
         connections = [c for c in reader.connections if c.topic in small_topics]
         self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
+        self.styles: Counter = Counter()
+        self.face_labels: Counter = Counter()
         signals: dict[int, FrameSignals] = {}
         for connection, _, raw in reader.messages(connections=connections):
             message = decode_cdr(reader.typestore, raw, connection.msgtype)
@@ -107,7 +133,11 @@ class _BagScan:
                 self.camera_topic = message.camera_topic
                 continue
             try:  # typed, or JSON in bags recorded before the typed topics
-                if connection.topic == topics.FRAME_SIGNALS:
+                if connection.topic == topics.SIM_GROUND_TRUTH:
+                    truth = bag_record(GroundTruth, message, connection.msgtype)
+                    self.styles[truth.camera_style or UNRECORDED] += 1
+                    self.face_labels[truth.face_labels or UNRECORDED] += 1
+                elif connection.topic == topics.FRAME_SIGNALS:
                     record = bag_record(FrameSignals, message, connection.msgtype)
                     signals[record.stamp_ns] = record
                 else:
@@ -220,6 +250,8 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
                 else:
                     candidates.append(step)
                     report.without_status += step.action_id not in scan.statuses
+            report.sources.append(BagSource(str(bag), SIMULATOR if scan.styles else CAMERA, dict(scan.styles),
+                                            dict(scan.face_labels)))
             wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
             bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report)
         for step in candidates:
