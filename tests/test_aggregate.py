@@ -406,3 +406,18 @@ def test_style_without_random_takes_the_in_style_random(tmp_path: Path) -> None:
     (run / "metrics-heldout.json").write_text(json.dumps({"greedy": {"mean_return": -8.0, "std_return": 1.0}}))
     group, = aggregate([run], style="heldout", reps=200)["groups"]
     assert group["random_mean"] == -20.0 and group["transfer"]["per_seed"] == pytest.approx([0.4])
+
+
+def test_a_run_trained_on_bags_of_the_aggregated_style_keeps_no_share_of_a_transfer(tmp_path: Path) -> None:
+    """Fine-tuned on held-out-style bags, its held-out return is in-domain: listed, but no share kept.
+    (bag_sources alone do not split a group; in use, offline runs differ by their bags.)"""
+    def offline(name: str, seed: int, style: str) -> Path:
+        sources = [{"bag": "/b", "world": "simulator", "camera_styles": {style: 5}, "face_labels": {"distance": 5}}]
+        return _held_out(make_run(tmp_path, name, seed, 10.0, random=-20.0, bag_sources=sources), 4.0, -20.0, 1.0)
+
+    transfer = _held_out(make_run(tmp_path, "s1", 1, 10.0, random=-20.0), 4.0, -20.0, 1.0)
+    group, = aggregate([offline("s0", 0, "heldout"), transfer], style="heldout", reps=200)["groups"]
+    assert group["greedy_returns"] == [4.0, 4.0] and group["random_mean"] == -20.0
+    assert group["transfer"]["per_seed"][0] is None and group["transfer"]["per_seed"][1] == pytest.approx(0.8)
+    group, = aggregate([offline("s2", 2, "flat"), transfer], style="heldout", reps=200)["groups"]
+    assert group["transfer"]["per_seed"] == pytest.approx([0.8, 0.8])  # bags of another style: a transfer

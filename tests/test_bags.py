@@ -17,6 +17,7 @@ from mcap_ros2.reader import read_ros2_messages
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosReliability
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from socialdqn_agent.offline import build_replay
 from socialdqn_common import topics
 from socialdqn_common.records import StateRecord
@@ -31,6 +32,7 @@ from socialdqn_data.bag import (
     typestore,
 )
 from socialdqn_data.dataset import BagSource, load_steps
+from socialdqn_msgs import msg as wire
 from std_msgs.msg import String
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -152,15 +154,72 @@ def test_frames_in_the_dataset_are_the_network_frames(tmp_path: Path) -> None:
 
 def test_each_bag_says_whether_the_simulator_drew_its_frames_and_in_which_style(tmp_path: Path) -> None:
     simulated = write_bag(tmp_path / "sim", chain(), truth_style="heldout")
-    camera = write_bag(tmp_path / "robot", chain())
-    _, _, report = load_steps([simulated, camera], 4, RewardTable(), progress=False)
+    robot = write_bag(tmp_path / "robot", chain())
+    _, _, report = load_steps([simulated, robot], 4, RewardTable(), progress=False)
     # chain(): three steps whose 8-frame states start 12 s apart, so 4 x 8 distinct frames
     assert report.sources == [BagSource(str(simulated), "simulator", {"heldout": 32}, {"distance": 32}),
-                              BagSource(str(camera), "camera", {}, {})]
-    assert report.summary().endswith("frames from sim: the simulator (heldout style), robot: a camera "
-                                     "(no simulator ground truth)")
-    assert report.to_dict()["sources"][1] == {"bag": str(camera), "world": "camera", "camera_styles": {},
+                              BagSource(str(robot), "unknown", {}, {})]
+    assert report.summary().endswith("; sim: the simulator (style heldout, face labels distance); "
+                                     "robot: no simulator ground truth (a robot's camera?)")
+    assert report.to_dict()["sources"][1] == {"bag": str(robot), "world": "unknown", "camera_styles": {},
                                               "face_labels": {}}
+
+
+# the ground truth's definition before camera_style and face_labels (2026-12-18), as bags of then hold it
+OLD_GROUND_TRUTH = """std_msgs/Header header
+string face
+bool mutual_gaze
+bool engaged
+string human_id
+string group
+float32 distance_m
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+
+def test_a_ground_truth_of_the_older_definition_is_the_simulators_in_an_unrecorded_style(tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "bag", chain(steps=1))  # 16 frames
+    recovered = tmp_path / "old"
+    writer = BagWriter(recovered)
+    msgtype = "socialdqn_msgs/msg/GroundTruth"
+    writer.add_topic(topics.SIM_GROUND_TRUTH, msgtype, definition=OLD_GROUND_TRUTH)
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(OLD_GROUND_TRUTH, msgtype))
+    types = store.types
+    with AnyReader([bag], default_typestore=typestore()) as reader:  # the bag's own messages, as recorded
+        for connection, stamp, raw in reader.messages():
+            writer.write_raw(connection.topic, connection.msgtype, stamp, raw)
+            if connection.topic == topics.CAMERA:
+                sec, nanosec = divmod(stamp, S)
+                header = types["std_msgs/msg/Header"](types["builtin_interfaces/msg/Time"](sec, nanosec), "")
+                old = types[msgtype](header, "happiness", False, True, "f1", "positive", 2.0)
+                writer.write_raw(topics.SIM_GROUND_TRUTH, msgtype, stamp, store.serialize_cdr(old, msgtype))
+    writer.close()
+    steps, _, report = load_steps([recovered], 4, RewardTable(), progress=False)
+    assert len(steps) == 1
+    assert report.sources == [BagSource(str(recovered), "simulator", {"unrecorded": 16}, {"unrecorded": 16})]
+
+
+def test_a_ground_truth_the_record_refuses_still_marks_the_bag_as_the_simulators(tmp_path: Path) -> None:
+    """A labelling rule this code does not know (a newer simulator's) is counted as invalid, not dropped:
+    the frames are the simulator's all the same."""
+    writer = BagWriter(tmp_path / "bag")
+    for stamp in (1 * S, 2 * S, 3 * S):
+        truth = wire.GroundTruth(face="no_face", human_id="f1", group="neutral", camera_style="flat",
+                                 face_labels="newer" if stamp == 2 * S else "recall")
+        truth.header.stamp.sec = stamp // S
+        writer.write_raw(topics.SIM_GROUND_TRUTH, "socialdqn_msgs/msg/GroundTruth", stamp, serialize_message(truth))
+    writer.close()
+    _, _, report = load_steps([tmp_path / "bag"], 4, RewardTable(), progress=False)
+    assert report.sources == [BagSource(str(tmp_path / "bag"), "simulator", {"flat": 2, "invalid": 1},
+                                        {"recall": 2, "invalid": 1})]
 
 
 def test_a_frame_the_agent_had_no_signals_for_is_accepted(tmp_path: Path) -> None:

@@ -9,7 +9,15 @@ from types import SimpleNamespace
 import pytest
 from bagfactory import step_record
 from rclpy.serialization import serialize_message
-from socialdqn_common.messages import MESSAGE_CLASS, RENAMED, from_message, message_field, parse_message, to_message
+from socialdqn_common.messages import (
+    MESSAGE_CLASS,
+    RENAMED,
+    bag_record,
+    from_message,
+    message_field,
+    parse_message,
+    to_message,
+)
 from socialdqn_common.records import (
     ROBOT_COMMANDS,
     SOCIAL_ACTIONS,
@@ -58,18 +66,20 @@ def test_times_map_to_header_stamp_and_time_fields() -> None:
     assert (truth.header.stamp.sec, truth.header.stamp.nanosec) == (12, 5)
 
 
-def test_a_message_of_an_older_definition_gets_the_defaults_of_the_fields_it_lacks() -> None:
+def test_a_recorded_message_of_an_older_definition_gets_the_defaults_of_the_fields_it_lacks() -> None:
     """A bag's messages are decoded with the definition they were recorded with: a ground truth from
-    before camera_style and face_labels reads as not sent, but a missing field without a default is
-    still refused."""
+    before camera_style and face_labels reads as not sent. A missing field without a default is still
+    refused, and a live message must have every field (one lacking some is from another build)."""
     header = SimpleNamespace(stamp=SimpleNamespace(sec=3, nanosec=7))
     old = SimpleNamespace(header=header, face="no_face", mutual_gaze=False, engaged=False, human_id="",
                           group="neutral", distance_m=4.0)
-    truth = from_message(GroundTruth, old)
+    truth = bag_record(GroundTruth, old, "socialdqn_msgs/msg/GroundTruth")
     assert (truth.stamp_ns, truth.distance_m, truth.camera_style, truth.face_labels) == (3_000_000_007, 4.0, "", "")
+    with pytest.raises(RecordError, match="no field camera_style"):
+        from_message(GroundTruth, old)
     del old.group
     with pytest.raises(RecordError, match="no field group"):
-        from_message(GroundTruth, old)
+        bag_record(GroundTruth, old, "socialdqn_msgs/msg/GroundTruth")
 
 
 def test_a_step_travels_as_the_bags_transition() -> None:

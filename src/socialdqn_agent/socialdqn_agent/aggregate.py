@@ -40,11 +40,12 @@ from socialdqn_agent.config import TrainConfig
 from socialdqn_agent.metrics import share_kept
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.report import moving_stats, save_figure  # noqa: E402
-from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, POLICIES, metrics_name  # noqa: E402
+from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, POLICIES, bags_in_style, metrics_name  # noqa: E402
 
 # vary between seeds of one configuration and change nothing learned, or (a distilled run's teacher file) are
 # each seed's own: the teacher's seed goes with the student's, its style stays in the identity
-IGNORED_KEYS = ("seed", "git_commit", "device", "teacher.checkpoint", "teacher.sha256")
+# bag_sources: what train-offline read off its bags, which "bags" already names
+IGNORED_KEYS = ("seed", "git_commit", "device", "teacher.checkpoint", "teacher.sha256", "bag_sources")
 CONFIDENCE = 0.95
 CURVE_POINTS = 50
 
@@ -170,6 +171,8 @@ def load_run(path: str | Path, style: str | None = None) -> Run:
     greedy, random, emotion_only = (_mean_return(evaluation, policy, name, given) for policy in POLICIES)
     if random is None and own is not None:
         random = own[1]  # the random policy never reads the frames: in every style the same world, seeds, return
+    if style is not None and bags_in_style(config, style):
+        own = None  # trained on bags of this style: in-domain, no share of a transfer to keep
     return Run(run, config, greedy, random, _read_returns(run / LOG_NAME, given),
                by_emotion if isinstance(by_emotion, dict) else {}, emotion_only, own)
 

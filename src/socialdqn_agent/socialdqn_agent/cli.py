@@ -167,12 +167,13 @@ def _print_kept(target: EvaluationTarget, metrics: dict) -> None:
 
 def _evaluate(args: argparse.Namespace) -> int:
     from socialdqn_agent.evaluate import evaluate_policies, load_target, record_results
+    from socialdqn_agent.runs import bags_in_style
 
     target = load_target(args.run, args.style)
     if target.env.camera_style != target.trained_style:
         print(f"style: {target.env.camera_style} (trained in {target.trained_style}); results in "
               f"{target.metrics_path.name}")
-    in_domain = target.bags_in_style()
+    in_domain = bags_in_style(target.config.raw, target.env.camera_style)
     if in_domain:
         print(f"note: trained on {len(in_domain)} bag(s) recorded in the {target.env.camera_style} style "
               f"({', '.join(in_domain)}): this return is in-domain, not a measure of transfer")

@@ -186,12 +186,6 @@ class EvaluationTarget:
     def trained_style(self) -> str:
         return self.config.env.camera_style
 
-    def bags_in_style(self) -> list[str]:
-        """The bags of a ``train-offline`` run recorded in the evaluated style: there its return is
-        in-domain, whatever its ``env`` says (an older run records no ``bag_sources``: none found)."""
-        sources = self.config.raw.get("bag_sources") or []
-        return [source["bag"] for source in sources if self.env.camera_style in source.get("camera_styles", {})]
-
 
 def load_target(run: str | Path, style: str | None = None, device: str | None = None) -> EvaluationTarget:
     """A run folder's (or checkpoint file's) network and world, in ``style`` (default: the run's own), on

@@ -39,6 +39,13 @@ def metrics_name(style: str, trained_style: str) -> str:
     return METRICS_NAME if style == trained_style else STYLE_METRICS.format(style=style)
 
 
+def bags_in_style(config: dict[str, Any], style: str) -> list[str]:
+    """The bags a ``train-offline`` run learned from that were recorded in ``style`` (its config's
+    ``bag_sources``): evaluated there its return is in-domain, not a measure of transfer. A run that
+    records none (online training, or offline before 2026-12-18) has none."""
+    return [source["bag"] for source in config.get("bag_sources") or [] if style in source.get("camera_styles", {})]
+
+
 def git_commit() -> str | None:
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,

@@ -108,20 +108,21 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _as_dict(cls: type[Record], message: Any) -> dict[str, Any]:
-    """The record's fields of ``message``. One with a default may be absent: a message read from a bag
-    with the definition it was recorded with, from before that field existed, gets the default."""
+def _as_dict(cls: type[Record], message: Any, recorded: bool = False) -> dict[str, Any]:
+    """The record's fields of ``message``. With ``recorded`` (a bag's message, decoded with the definition
+    it was recorded with) a field with a default may be absent, from before it existed, and gets the
+    default; a live message lacking one comes from a build of other interfaces and is refused."""
     data: dict[str, Any] = {}
     for item in fields(cls):
         path = message_field(cls, item.name)
         try:
             value = _resolve(message, path)
         except AttributeError as error:
-            if item.default is not MISSING or item.default_factory is not MISSING:
+            if recorded and (item.default is not MISSING or item.default_factory is not MISSING):
                 continue
             raise RecordError(f"{cls.KIND}: the message has no field {path}") from error
         nested = _nested_record(cls, item.name)
-        data[item.name] = _as_dict(nested, value) if nested else _plain(value)
+        data[item.name] = _as_dict(nested, value, recorded) if nested else _plain(value)
     return data
 
 
@@ -149,7 +150,8 @@ JSON_TYPE = "std_msgs/msg/String"  # how every record travelled before the typed
 
 def bag_record(cls: type[R], message: Any, msgtype: str) -> R:
     """The record of a message read from a bag: a ``socialdqn_msgs`` message, or in bags recorded
-    before the typed topics the JSON record inside a ``std_msgs/String``; RecordError if invalid."""
+    before the typed topics the JSON record inside a ``std_msgs/String``; fields added since it was
+    recorded get their defaults; RecordError if invalid."""
     if msgtype == JSON_TYPE:
         return cls.from_json(message.data)
-    return from_message(cls, message)
+    return cls.from_dict(_as_dict(cls, message, recorded=True))

@@ -60,25 +60,28 @@ class Step:
     next_emotion: int
 
 
-SIMULATOR, CAMERA = "simulator", "camera"
+SIMULATOR, UNKNOWN = "simulator", "unknown"
 UNRECORDED = "unrecorded"  # a simulator's frame whose ground truth predates camera_style and face_labels
+INVALID = "invalid"  # a ground truth message the record refuses (say, a labelling rule this code does not know)
 
 
 @dataclass
 class BagSource:
     """Which domain a bag's frames came from. A simulated session records the simulator's ground truth,
-    which names the image style that drew each frame and the rule that labelled its face; a robot's has
-    none, nor has one whose images came from anywhere but our simulator."""
+    which names the image style that drew each frame and the rule that labelled its face (in the
+    sim_human node, ``recall`` follows its own camera mode, the size of the bag's images). A bag with
+    none is a robot's, or one recorded without that topic: its domain is unknown."""
 
     bag: str
-    world: str  # SIMULATOR or CAMERA
+    world: str  # SIMULATOR or UNKNOWN
     camera_styles: dict[str, int] = field(default_factory=dict)  # simulator: frames per image style
     face_labels: dict[str, int] = field(default_factory=dict)  # simulator: frames per face-labelling rule
 
     def describe(self) -> str:
-        if self.world == CAMERA:
-            return "a camera (no simulator ground truth)"
-        return f"the simulator ({', '.join(sorted(self.camera_styles))} style)"
+        if self.world == UNKNOWN:
+            return "no simulator ground truth (a robot's camera?)"
+        return (f"the simulator (style {' + '.join(sorted(self.camera_styles))}, "
+                f"face labels {' + '.join(sorted(self.face_labels))})")
 
 
 @dataclass
@@ -105,7 +108,7 @@ class DatasetReport:
         return (f"{self.used} of {self.records} transitions from {len(self.bags)} bag(s) in {self.episodes} "
                 f"episode chains; dropped: {dropped}; reward recomputed differently for {self.reward_differs}"
                 + (f"; {self.bad_images} undecodable camera messages" if self.bad_images else "")
-                + "; frames from " + ", ".join(f"{Path(s.bag).name}: {s.describe()}" for s in self.sources))
+                + "".join(f"; {Path(source.bag).name}: {source.describe()}" for source in self.sources))
 
 
 class _BagScan:
@@ -123,8 +126,9 @@ class _BagScan:
         small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS, topics.SIM_GROUND_TRUTH}
         connections = [c for c in reader.connections if c.topic in small_topics]
         self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
-        self.styles: Counter = Counter()
-        self.face_labels: Counter = Counter()
+        self.truths = 0
+        self.styles: Counter[str] = Counter()
+        self.face_labels: Counter[str] = Counter()
         signals: dict[int, FrameSignals] = {}
         for connection, _, raw in reader.messages(connections=connections):
             message = decode_cdr(reader.typestore, raw, connection.msgtype)
@@ -132,12 +136,11 @@ class _BagScan:
                 self.transitions.append(message)
                 self.camera_topic = message.camera_topic
                 continue
+            if connection.topic == topics.SIM_GROUND_TRUTH:
+                self._count_truth(message, connection.msgtype)
+                continue
             try:  # typed, or JSON in bags recorded before the typed topics
-                if connection.topic == topics.SIM_GROUND_TRUTH:
-                    truth = bag_record(GroundTruth, message, connection.msgtype)
-                    self.styles[truth.camera_style or UNRECORDED] += 1
-                    self.face_labels[truth.face_labels or UNRECORDED] += 1
-                elif connection.topic == topics.FRAME_SIGNALS:
+                if connection.topic == topics.FRAME_SIGNALS:
                     record = bag_record(FrameSignals, message, connection.msgtype)
                     signals[record.stamp_ns] = record
                 else:
@@ -152,6 +155,18 @@ class _BagScan:
         for stamp in self.signalled:
             with contextlib.suppress(UnknownExpression):
                 self.labels[stamp] = label_for(signals[stamp].expression)
+
+    def _count_truth(self, message: Any, msgtype: str) -> None:
+        """One ground truth message: a frame the simulator drew, counted by style and labelling rule."""
+        self.truths += 1
+        try:
+            truth = bag_record(GroundTruth, message, msgtype)
+        except RecordError:
+            self.styles[INVALID] += 1
+            self.face_labels[INVALID] += 1
+            return
+        self.styles[truth.camera_style or UNRECORDED] += 1
+        self.face_labels[truth.face_labels or UNRECORDED] += 1
 
 
 def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: RewardTable, bag: str
@@ -250,7 +265,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
                 else:
                     candidates.append(step)
                     report.without_status += step.action_id not in scan.statuses
-            report.sources.append(BagSource(str(bag), SIMULATOR if scan.styles else CAMERA, dict(scan.styles),
+            report.sources.append(BagSource(str(bag), SIMULATOR if scan.truths else UNKNOWN, dict(scan.styles),
                                             dict(scan.face_labels)))
             wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
             bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report)

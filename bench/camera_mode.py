@@ -1,0 +1,98 @@
+"""Trained runs with the robot's camera mode: greedy returns with the simulated camera at 640x480 (vga)
+against 320x240 (qvga), the mode every run trained in, on the same episodes.
+
+Why: on Pepper perception needs the top camera's 640x480 mode to find faces beyond about 1.7 m
+(docs/robot.md), and the agent's frames then come from that stream. ``to_network_frame`` averages a
+640x480 frame down to 320x240 before its 198x198 resize, and every style draws the same scene in both
+modes, so the network's input differs only by how edges are sampled. This measures whether that
+difference changes what a policy does. The random and emotion-only floors never read the frames, so
+they are the same in both modes. Paired differences get rliable's bootstrap CI (``socialdqn
+aggregate``'s).
+
+    .venv/bin/python bench/camera_mode.py RUN [RUN ...] --out docs/img/camera-mode/results.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from _common import machine
+from socialdqn_agent.aggregate import interval_estimates
+from socialdqn_agent.evaluate import evaluate_policies, load_target
+from socialdqn_common.camera import NAOQI_RESOLUTIONS
+from socialdqn_common.files import atomic_write_text
+from tqdm import tqdm
+
+MODES = ("qvga", "vga")  # the mode runs trained in, then the robot's perception mode
+OWN = "own"
+
+
+def greedy_return(run: Path, style: str, mode: str, seed: int) -> float:
+    """The paper protocol's greedy mean return of ``run`` in ``style`` (OWN: the run's) with the camera in ``mode``."""
+    target = load_target(run, None if style == OWN else style, device="cpu")
+    _, width, height = NAOQI_RESOLUTIONS[mode]
+    target = replace(target, env=replace(target.env, camera_width=width, camera_height=height))
+    return evaluate_policies(target, ["greedy"], seed=seed, progress=False)["greedy"]["mean_return"]
+
+
+def measure(runs: list[Path], styles: list[str], seed: int) -> list[dict[str, Any]]:
+    cells = [(run, style, mode) for run in runs for style in styles for mode in MODES]
+    rows = []
+    for run, style, mode in tqdm(cells, desc="evaluations", unit="eval"):
+        rows.append({"run": str(run.resolve()), "style": style, "mode": mode,
+                     "greedy": greedy_return(run, style, mode, seed)})
+    return rows
+
+
+def summary(rows: list[dict[str, Any]], reps: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """Per style: each mode's mean and the paired difference vga - qvga, with 95 % CIs of the means."""
+    out = {}
+    for style in dict.fromkeys(row["style"] for row in rows):
+        by_run: dict[str, dict[str, float]] = {}
+        for row in rows:
+            if row["style"] == style:
+                by_run.setdefault(row["run"], {})[row["mode"]] = row["greedy"]
+        qvga, vga = np.array([[modes["qvga"], modes["vga"]] for modes in by_run.values()]).T
+        entry: dict[str, Any] = {"runs": len(qvga)}
+        for name, scores in (("qvga", qvga), ("vga", vga), ("vga_minus_qvga", vga - qvga)):
+            points, intervals = interval_estimates(scores, reps, seed)
+            entry[name] = {"mean": float(points[0]), "ci": [float(intervals[0, 0]), float(intervals[1, 0])]}
+        out[style] = entry
+    return out
+
+
+def table(result: dict[str, Any]) -> str:
+    lines = ["| style | runs | qvga (trained) [95 % CI] | vga (robot) [95 % CI] | vga - qvga, paired [95 % CI] |",
+             "|---|---|---|---|---|"]
+    for style, entry in result.items():
+        cells = [f"{entry[k]['mean']:+.2f} [{entry[k]['ci'][0]:+.2f}, {entry[k]['ci'][1]:+.2f}]"
+                 for k in ("qvga", "vga", "vga_minus_qvga")]
+        lines.append(f"| {style} | {entry['runs']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", type=Path, help="run folders (each evaluated in every style and mode)")
+    parser.add_argument("--style", action="append", dest="styles",
+                        help=f"camera style (repeatable; '{OWN}': each run's own; default {OWN} and heldout)")
+    parser.add_argument("--seed", type=int, default=0, help="evaluation seed (socialdqn evaluate's default: 0)")
+    parser.add_argument("--out", type=Path, help="write every evaluation and the summary here (JSON)")
+    args = parser.parse_args()
+    rows = measure(args.runs, args.styles or [OWN, "heldout"], args.seed)
+    result = summary(rows)
+    print(f"machine: {machine()}")
+    print(table(result))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args.out, json.dumps({"machine": machine(), "seed": args.seed, "rows": rows,
+                                                "summary": result}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
