@@ -10,6 +10,8 @@ they are the same in both modes. Paired differences get rliable's bootstrap CI (
 aggregate``'s).
 
     .venv/bin/python bench/camera_mode.py RUN [RUN ...] --out docs/img/camera-mode/results.json
+    .venv/bin/python bench/camera_mode.py --from docs/img/camera-mode/results.json \
+        --plot docs/img/camera-mode/paired.png
 """
 
 from __future__ import annotations
@@ -20,13 +22,18 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from _common import machine
-from socialdqn_agent.aggregate import interval_estimates
-from socialdqn_agent.evaluate import evaluate_policies, load_target
-from socialdqn_common.camera import NAOQI_RESOLUTIONS
-from socialdqn_common.files import atomic_write_text
-from tqdm import tqdm
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from _common import machine  # noqa: E402
+from socialdqn_agent.aggregate import interval_estimates  # noqa: E402
+from socialdqn_agent.evaluate import evaluate_policies, load_target  # noqa: E402
+from socialdqn_agent.report import save_figure  # noqa: E402
+from socialdqn_common.camera import NAOQI_RESOLUTIONS  # noqa: E402
+from socialdqn_common.files import atomic_write_text  # noqa: E402
+from tqdm import tqdm  # noqa: E402
 
 MODES = ("qvga", "vga")  # the mode runs trained in, then the robot's perception mode
 OWN = "own"
@@ -76,18 +83,46 @@ def table(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def plot(rows: list[dict[str, Any]], path: Path) -> Path:
+    """One panel per style: each run's greedy return in both modes, joined, so a pair's change shows."""
+    styles = list(dict.fromkeys(row["style"] for row in rows))
+    fig, axes = plt.subplots(1, len(styles), figsize=(4 * len(styles), 3.6), sharey=True, squeeze=False)
+    for axis, style in zip(axes[0], styles, strict=True):
+        by_run: dict[str, dict[str, float]] = {}
+        for row in rows:
+            if row["style"] == style:
+                by_run.setdefault(row["run"], {})[row["mode"]] = row["greedy"]
+        for modes in by_run.values():
+            axis.plot([0, 1], [modes[mode] for mode in MODES], marker="o", color="tab:blue", alpha=0.7)
+        axis.set_xticks([0, 1], ["qvga 320x240\n(trained)", "vga 640x480\n(robot)"])
+        axis.set_xlim(-0.3, 1.3)
+        axis.set_title(f"{style} style, {len(by_run)} runs")
+        axis.grid(alpha=0.3)
+    axes[0][0].set_ylabel("greedy mean return (5 x 500 steps)")
+    return save_figure(fig, path)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("runs", nargs="+", type=Path, help="run folders (each evaluated in every style and mode)")
+    parser.add_argument("runs", nargs="*", type=Path, help="run folders (each evaluated in every style and mode)")
+    parser.add_argument("--from", dest="saved", type=Path, help="summarize the evaluations of an earlier --out")
+    parser.add_argument("--plot", type=Path, help="draw each run's pair of returns here (PNG)")
     parser.add_argument("--style", action="append", dest="styles",
                         help=f"camera style (repeatable; '{OWN}': each run's own; default {OWN} and heldout)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed (socialdqn evaluate's default: 0)")
     parser.add_argument("--out", type=Path, help="write every evaluation and the summary here (JSON)")
     args = parser.parse_args()
-    rows = measure(args.runs, args.styles or [OWN, "heldout"], args.seed)
+    if bool(args.runs) == bool(args.saved):
+        parser.error("give run folders to evaluate, or --from an earlier --out")
+    if args.saved:
+        rows = json.loads(args.saved.read_text())["rows"]
+    else:
+        rows = measure(args.runs, args.styles or [OWN, "heldout"], args.seed)
+        print(f"machine: {machine()}")
     result = summary(rows)
-    print(f"machine: {machine()}")
     print(table(result))
+    if args.plot:
+        print(f"plot: {plot(rows, args.plot)}")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(args.out, json.dumps({"machine": machine(), "seed": args.seed, "rows": rows,
