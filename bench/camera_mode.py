@@ -4,8 +4,10 @@ against 320x240 (qvga), the mode every run trained in, on the same episodes.
 Why: on Pepper perception needs the top camera's 640x480 mode to find faces beyond about 1.7 m
 (docs/robot.md), and the agent's frames then come from that stream. ``to_network_frame`` averages a
 640x480 frame down to 320x240 before its 198x198 resize, and every style draws the same scene in both
-modes, so the network's input differs only by how edges are sampled. This measures whether that
-difference changes what a policy does. The random and emotion-only floors never read the frames, so
+modes, so the network's input differs in how edges are sampled and in the sensor noise of the random
+styles, which averaged down is about half as strong. This measures whether that changes a policy's
+return. Each 320x240 evaluation is listed beside the one the run recorded (``recorded``), a check
+that the protocol reproduces it. The random and emotion-only floors never read the frames, so
 they are the same in both modes. Paired differences get rliable's bootstrap CI (``socialdqn
 aggregate``'s).
 
@@ -47,24 +49,36 @@ def greedy_return(run: Path, style: str, mode: str, seed: int) -> float:
     return evaluate_policies(target, ["greedy"], seed=seed, progress=False)["greedy"]["mean_return"]
 
 
+def recorded_return(run: Path, style: str) -> float | None:
+    """The greedy mean return ``socialdqn evaluate`` recorded for ``run`` in ``style`` at 320x240, if any."""
+    target = load_target(run, None if style == OWN else style, device="cpu")
+    if not target.metrics_path.exists():
+        return None
+    return json.loads(target.metrics_path.read_text()).get("greedy", {}).get("mean_return")
+
+
 def measure(runs: list[Path], styles: list[str], seed: int) -> list[dict[str, Any]]:
     cells = [(run, style, mode) for run in runs for style in styles for mode in MODES]
     rows = []
     for run, style, mode in tqdm(cells, desc="evaluations", unit="eval"):
-        rows.append({"run": str(run.resolve()), "style": style, "mode": mode,
-                     "greedy": greedy_return(run, style, mode, seed)})
+        row = {"run": str(run.resolve()), "style": style, "mode": mode, "greedy": greedy_return(run, style, mode, seed)}
+        if mode == "qvga":
+            row["recorded"] = recorded_return(run, style)
+        rows.append(row)
     return rows
 
 
 def summary(rows: list[dict[str, Any]], reps: int = 2000, seed: int = 0) -> dict[str, Any]:
-    """Per style: each mode's mean and the paired difference vga - qvga, with 95 % CIs of the means."""
+    """Per style: each mode's mean and the paired difference vga - qvga, with 95 % CIs of the means. Runs
+    are taken in the order of their paths, so the bootstrap (which depends on it) does not depend on
+    how the evaluations were split or listed."""
     out = {}
     for style in dict.fromkeys(row["style"] for row in rows):
         by_run: dict[str, dict[str, float]] = {}
         for row in rows:
             if row["style"] == style:
                 by_run.setdefault(row["run"], {})[row["mode"]] = row["greedy"]
-        qvga, vga = np.array([[modes["qvga"], modes["vga"]] for modes in by_run.values()]).T
+        qvga, vga = np.array([[by_run[run]["qvga"], by_run[run]["vga"]] for run in sorted(by_run)]).T
         entry: dict[str, Any] = {"runs": len(qvga)}
         for name, scores in (("qvga", qvga), ("vga", vga), ("vga_minus_qvga", vga - qvga)):
             points, intervals = interval_estimates(scores, reps, seed)
@@ -114,19 +128,19 @@ def main() -> None:
     args = parser.parse_args()
     if bool(args.runs) == bool(args.saved):
         parser.error("give run folders to evaluate, or --from an earlier --out")
-    if args.saved:
-        rows = json.loads(args.saved.read_text())["rows"]
+    if args.saved:  # the evaluations and where they ran, as saved
+        record = json.loads(args.saved.read_text())
     else:
-        rows = measure(args.runs, args.styles or [OWN, "heldout"], args.seed)
-        print(f"machine: {machine()}")
-    result = summary(rows)
-    print(table(result))
+        record = {"machine": machine(), "seed": args.seed,
+                  "rows": measure(args.runs, args.styles or [OWN, "heldout"], args.seed)}
+    print(f"machine: {record.get('machine')}")
+    record["summary"] = summary(record["rows"])
+    print(table(record["summary"]))
     if args.plot:
-        print(f"plot: {plot(rows, args.plot)}")
+        print(f"plot: {plot(record['rows'], args.plot)}")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(args.out, json.dumps({"machine": machine(), "seed": args.seed, "rows": rows,
-                                                "summary": result}, indent=2) + "\n")
+        atomic_write_text(args.out, json.dumps(record, indent=2) + "\n")
 
 
 if __name__ == "__main__":

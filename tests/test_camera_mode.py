@@ -15,20 +15,23 @@ from camera_mode import summary, table  # noqa: E402
 
 
 def test_the_difference_is_paired_per_run_and_each_mode_has_its_mean() -> None:
-    rows = [{"run": run, "style": "heldout", "mode": mode, "greedy": value}
-            for run, qvga, vga in (("a", 10.0, 8.0), ("b", 14.0, 13.0)) for mode, value in (("qvga", qvga),
-                                                                                          ("vga", vga))]
+    """Rows come in any order (here the vga ones reversed): each run's two modes are paired by its name."""
+    cells = (("b", 10.0, 8.0), ("a", 14.0, 13.0), ("c", 12.0, 12.0))  # vga - qvga: -2, -1, 0
+    rows = [{"run": run, "style": "heldout", "mode": "qvga", "greedy": qvga} for run, qvga, _ in cells]
+    rows += [{"run": run, "style": "heldout", "mode": "vga", "greedy": vga} for run, _, vga in reversed(cells)]
     rows += [{"run": "a", "style": "own", "mode": "qvga", "greedy": 1.0},
              {"run": "a", "style": "own", "mode": "vga", "greedy": 4.0}]
     result = summary(rows, reps=200)
     held = result["heldout"]
-    assert held["runs"] == 2
-    assert held["qvga"]["mean"] == pytest.approx(12.0) and held["vga"]["mean"] == pytest.approx(10.5)
-    assert held["vga_minus_qvga"]["mean"] == pytest.approx(-1.5)  # (-2 + -1) / 2, not a difference of unpaired draws
-    assert -2.0 <= held["vga_minus_qvga"]["ci"][0] <= -1.5 <= held["vga_minus_qvga"]["ci"][1] <= -1.0
+    assert held["runs"] == 3
+    assert held["qvga"]["mean"] == pytest.approx(12.0) and held["vga"]["mean"] == pytest.approx(11.0)
+    # paired, every resample's mean difference lies between the runs' own -2 and 0; unpaired (vga of one
+    # run against qvga of another) the differences would reach -6 and +3
+    low, high = held["vga_minus_qvga"]["ci"]
+    assert held["vga_minus_qvga"]["mean"] == pytest.approx(-1.0) and -2.0 <= low < -1.0 < high <= 0.0
     assert result["own"]["vga_minus_qvga"]["mean"] == pytest.approx(3.0)
     lines = table(result).splitlines()
-    assert lines[2].startswith("| heldout | 2 | +12.00 [") and "| -1.50 [" in lines[2]
+    assert lines[2].startswith("| heldout | 3 | +12.00 [") and "| -1.00 [" in lines[2]
     assert lines[3].startswith("| own | 1 | +1.00 [+1.00, +1.00] | +4.00 [+4.00, +4.00] | +3.00 [+3.00, +3.00] |")
 
 
