@@ -257,12 +257,13 @@ def test_offline_training_on_the_bag_trains_evaluates_and_reports(graph: Graph) 
     # cannot be rebuilt or confirmed); nothing else may drop one
     dropped = re.search(r"dropped: (.*?); reward", train.stdout).group(1)
     assert dropped == "none" or set(re.findall(r"\d+ ([^,]+)", dropped)) <= RECORDER_MISSES, train.stdout
-    # the run's env is the fast preset's (randomized), its bag the simulator node's flat frames: the
-    # config says both, each for what it is
+    # the bag says its frames are the simulator node's, flat, distance-labelled; the ground truths that
+    # tests/publish_bad_inputs.py sends (3, NaN distance) are recorded too and counted as invalid
     config = yaml.safe_load((runs / "latest" / "config.yaml").read_text())
     (source,) = config["bag_sources"]
-    assert config["env"]["camera_style"] == "randomized" and source["world"] == "simulator", source
-    assert list(source["camera_styles"]) == ["flat"] and list(source["face_labels"]) == ["distance"], source
+    assert source["world"] == "simulator" and source["bag"] == str((graph.bags / "e2e").resolve()), source
+    for counts, rule in ((source["camera_styles"], "flat"), (source["face_labels"], "distance")):
+        assert {rule} <= counts.keys() <= {rule, "invalid"} and counts.get("invalid", 0) <= 3, source
     evaluate = subprocess.run([BIN / "socialdqn", "evaluate", runs / "latest", "--runs", "2", "--steps", "100",
                                "--no-progress"], capture_output=True, text=True, timeout=600)
     assert evaluate.returncode == 0, evaluate.stderr

@@ -8,6 +8,7 @@ lens 1.15 m high on row 120, so a person d m ahead is 299.03 / d px per metre, t
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -148,7 +149,8 @@ def test_the_world_runs_exactly_as_in_the_flat_style() -> None:
 
 
 def test_the_live_simulator_renders_the_held_out_style() -> None:
-    """LiveSim takes the style from its SimConfig: held-out frames, reproducible, the flat world's truth."""
+    """LiveSim takes the style from its SimConfig: held-out frames, reproducible, the flat world's truth
+    (which names the style that drew it)."""
     def frames(style: str) -> list[tuple]:
         sim = LiveSim(SimConfig(camera_style=style), camera_rate_hz=10.0, seed=3)
         outputs = [sim.tick() for _ in range(30)]
@@ -157,7 +159,8 @@ def test_the_live_simulator_renders_the_held_out_style() -> None:
     heldout, again, flat = frames("heldout"), frames("heldout"), frames("flat")
     assert len(heldout) == 30
     assert all(np.array_equal(a[0], b[0]) and a[1] == b[1] for a, b in zip(heldout, again, strict=True))
-    assert [truth for _, truth in heldout] == [truth for _, truth in flat]
+    assert {truth.camera_style for _, truth in heldout} == {"heldout"}
+    assert [replace(truth, camera_style="flat") for _, truth in heldout] == [truth for _, truth in flat]
     assert all(np.abs(h.astype(int) - f).mean() > 20 for (h, _), (f, _) in zip(heldout, flat, strict=True))
 
 
