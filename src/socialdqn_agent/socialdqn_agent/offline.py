@@ -13,7 +13,7 @@ back the old learning rate over ``learner.lr``. The source's path and sha256 are
 
 config.yaml's ``env`` is the world ``socialdqn evaluate`` runs the policy in, not where its data came
 from: that is ``bag_sources``, each bag's world as it recorded it (the simulator, with the image styles
-and face-labelling rules its ground truth names, or a camera, with none).
+and face-labelling rules its ground truth names, or unknown where it has none, as a robot's).
 """
 
 from __future__ import annotations
