@@ -19,6 +19,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from graph import NodeProcess, readme_commands, ros_env, steps_logged, wait_for, with_params  # noqa: E402
+from socialdqn_common.emotions import DEFAULT_FACE_LABELS, FACE_LABELS  # noqa: E402
 
 ORDER = ("sim_human", "hri_perception", "pepper_bridge", "socialdqn_recorder", "socialdqn_agent")
 
@@ -26,6 +27,8 @@ ORDER = ("sim_human", "hri_perception", "pepper_bridge", "socialdqn_recorder", "
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--style", default="heldout")
+    parser.add_argument("--face-labels", choices=FACE_LABELS, default=DEFAULT_FACE_LABELS,
+                        help="the simulator's face-labelling rule (recall: as the robot's detector finds faces)")
     parser.add_argument("--checkpoint", default="''", help="run folder the exploring agent acts with")
     parser.add_argument("--bags", type=Path, required=True, help="folder for the bag")
     parser.add_argument("--name", default="recorded")
@@ -38,7 +41,8 @@ def main() -> int:
     logs = args.bags / f"{args.name}-logs"
     logs.mkdir(parents=True, exist_ok=True)
     env = ros_env(200 + os.getpid() % 30, logs)
-    extra = {"sim_human": {"rate": args.rate, "camera_style": args.style, "seed": args.seed},
+    extra = {"sim_human": {"rate": args.rate, "camera_style": args.style, "seed": args.seed,
+                           "face_labels": args.face_labels},
              "socialdqn_recorder": {"output_dir": args.bags.resolve(), "bag_name": args.name},
              "socialdqn_agent": {"checkpoint": args.checkpoint, "epsilon": 1.0, "epsilon_end": 0.05,
                                  "epsilon_decay_steps": args.decay, "seed": args.seed}}
@@ -54,7 +58,8 @@ def main() -> int:
             node.stop()
     closed = re.search(r"closed .*", recorder.text())
     print(f"{steps_logged([agent])} agent steps in {time.monotonic() - start:.0f} s at rate {args.rate:g}, "
-          f"style {args.style}; recorder: {closed.group(0) if closed else recorder.text()[-500:]}")
+          f"style {args.style}, face labels {args.face_labels}; "
+          f"recorder: {closed.group(0) if closed else recorder.text()[-500:]}")
     return 0
 
 

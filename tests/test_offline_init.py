@@ -106,6 +106,15 @@ def test_a_missing_checkpoint_is_refused(tmp_path: Path, capsys) -> None:
     assert code == 2 and f"no checkpoint at {tmp_path / CHECKPOINT_NAME}" in capsys.readouterr().err
 
 
+def test_too_few_usable_transitions_are_refused_with_why_the_others_were_dropped(tmp_path: Path, capsys) -> None:
+    bag = write_bag(tmp_path / "bag", chain(steps=3), skip_frames={0})  # the first state's first frame
+    code = main(["train-offline", "--bags", str(bag), "--updates", "1", "--set", "learner.batch_size=4",
+                 "--runs-dir", str(tmp_path / "runs"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "only 2 usable transitions; need at least a batch (4)" in err
+    assert "dropped: 1 camera frame missing" in err and "bag: no simulator ground truth" in err
+
+
 def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_domain(tmp_path: Path, capsys) -> None:
     """Its env is the fast preset's (randomized); its bags are the simulator's held-out frames, so its
     held-out return is no measure of transfer and no share kept is claimed for it."""

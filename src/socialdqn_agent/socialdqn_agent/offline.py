@@ -126,9 +126,9 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     # env says which world the run is evaluated in; what it learned from is what its bags recorded
     config.raw["bag_sources"] = [asdict(source) for source in report.sources]
     atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
-    if len(steps) < config.learner.batch_size:
+    if len(steps) < config.learner.batch_size:  # with the reasons, so the user sees what the bags lacked
         raise ConfigError(f"only {len(steps)} usable transitions; need at least a batch "
-                          f"({config.learner.batch_size})")
+                          f"({config.learner.batch_size}): {report.summary()}")
     replay, chains = build_replay(steps, frames, num_emotions, config.seed)
     report.episodes = chains
     del frames
