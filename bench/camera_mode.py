@@ -31,7 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from _common import machine  # noqa: E402
 from socialdqn_agent.aggregate import interval_estimates  # noqa: E402
-from socialdqn_agent.evaluate import evaluate_policies, load_target  # noqa: E402
+from socialdqn_agent.evaluate import EvaluationTarget, evaluate_policies, load_target  # noqa: E402
 from socialdqn_agent.report import save_figure  # noqa: E402
 from socialdqn_common.camera import NAOQI_RESOLUTIONS  # noqa: E402
 from socialdqn_common.files import atomic_write_text  # noqa: E402
@@ -41,31 +41,44 @@ MODES = ("qvga", "vga")  # the mode runs trained in, then the robot's perception
 OWN = "own"
 
 
-def greedy_return(run: Path, style: str, mode: str, seed: int) -> float:
-    """The paper protocol's greedy mean return of ``run`` in ``style`` (OWN: the run's) with the camera in ``mode``."""
-    target = load_target(run, None if style == OWN else style, device="cpu")
+def greedy_return(target: EvaluationTarget, mode: str, seed: int) -> float:
+    """The paper protocol's greedy mean return of ``target`` with the camera in ``mode``."""
     _, width, height = NAOQI_RESOLUTIONS[mode]
     target = replace(target, env=replace(target.env, camera_width=width, camera_height=height))
     return evaluate_policies(target, ["greedy"], seed=seed, progress=False)["greedy"]["mean_return"]
 
 
-def recorded_return(run: Path, style: str) -> float | None:
-    """The greedy mean return ``socialdqn evaluate`` recorded for ``run`` in ``style`` at 320x240, if any."""
-    target = load_target(run, None if style == OWN else style, device="cpu")
+def recorded_return(target: EvaluationTarget) -> float | None:
+    """The greedy mean return ``socialdqn evaluate`` recorded for ``target``'s style at 320x240, if any."""
     if not target.metrics_path.exists():
         return None
     return json.loads(target.metrics_path.read_text()).get("greedy", {}).get("mean_return")
 
 
 def measure(runs: list[Path], styles: list[str], seed: int) -> list[dict[str, Any]]:
-    cells = [(run, style, mode) for run in runs for style in styles for mode in MODES]
+    """Every run in every style (OWN: the run's) and mode; each checkpoint is loaded once per style."""
     rows = []
-    for run, style, mode in tqdm(cells, desc="evaluations", unit="eval"):
-        row = {"run": str(run.resolve()), "style": style, "mode": mode, "greedy": greedy_return(run, style, mode, seed)}
-        if mode == "qvga":
-            row["recorded"] = recorded_return(run, style)
-        rows.append(row)
+    with tqdm(total=len(runs) * len(styles) * len(MODES), desc="evaluations", unit="eval") as bar:
+        for run in runs:
+            for style in styles:
+                target = load_target(run, None if style == OWN else style, device="cpu")
+                for mode in MODES:
+                    row = {"run": str(run.resolve()), "style": style, "mode": mode,
+                           "greedy": greedy_return(target, mode, seed)}
+                    if mode == "qvga":
+                        row["recorded"] = recorded_return(target)
+                    rows.append(row)
+                    bar.update(1)
     return rows
+
+
+def returns_by_run(rows: list[dict[str, Any]], style: str) -> dict[str, dict[str, float]]:
+    """``style``'s greedy returns as {run: {mode: return}}: the pairs, whatever the rows' order."""
+    by_run: dict[str, dict[str, float]] = {}
+    for row in rows:
+        if row["style"] == style:
+            by_run.setdefault(row["run"], {})[row["mode"]] = row["greedy"]
+    return by_run
 
 
 def summary(rows: list[dict[str, Any]], reps: int = 2000, seed: int = 0) -> dict[str, Any]:
@@ -74,10 +87,7 @@ def summary(rows: list[dict[str, Any]], reps: int = 2000, seed: int = 0) -> dict
     how the evaluations were split or listed."""
     out = {}
     for style in dict.fromkeys(row["style"] for row in rows):
-        by_run: dict[str, dict[str, float]] = {}
-        for row in rows:
-            if row["style"] == style:
-                by_run.setdefault(row["run"], {})[row["mode"]] = row["greedy"]
+        by_run = returns_by_run(rows, style)
         qvga, vga = np.array([[by_run[run]["qvga"], by_run[run]["vga"]] for run in sorted(by_run)]).T
         entry: dict[str, Any] = {"runs": len(qvga)}
         for name, scores in (("qvga", qvga), ("vga", vga), ("vga_minus_qvga", vga - qvga)):
@@ -102,10 +112,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> Path:
     styles = list(dict.fromkeys(row["style"] for row in rows))
     fig, axes = plt.subplots(1, len(styles), figsize=(4 * len(styles), 3.6), sharey=True, squeeze=False)
     for axis, style in zip(axes[0], styles, strict=True):
-        by_run: dict[str, dict[str, float]] = {}
-        for row in rows:
-            if row["style"] == style:
-                by_run.setdefault(row["run"], {})[row["mode"]] = row["greedy"]
+        by_run = returns_by_run(rows, style)
         for modes in by_run.values():
             axis.plot([0, 1], [modes[mode] for mode in MODES], marker="o", color="tab:blue", alpha=0.7)
         axis.set_xticks([0, 1], ["qvga 320x240\n(trained)", "vga 640x480\n(robot)"])

@@ -126,8 +126,7 @@ class _BagScan:
         small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS, topics.SIM_GROUND_TRUTH}
         connections = [c for c in reader.connections if c.topic in small_topics]
         self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
-        self.truths = 0
-        self.styles: Counter[str] = Counter()
+        self.styles: Counter[str] = Counter()  # every ground truth message counts once, refused ones too
         self.face_labels: Counter[str] = Counter()
         signals: dict[int, FrameSignals] = {}
         for connection, _, raw in reader.messages(connections=connections):
@@ -158,7 +157,6 @@ class _BagScan:
 
     def _count_truth(self, message: Any, msgtype: str) -> None:
         """One ground truth message: a frame the simulator drew, counted by style and labelling rule."""
-        self.truths += 1
         try:
             truth = bag_record(GroundTruth, message, msgtype)
         except RecordError:
@@ -265,7 +263,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
                 else:
                     candidates.append(step)
                     report.without_status += step.action_id not in scan.statuses
-            report.sources.append(BagSource(str(bag), SIMULATOR if scan.truths else UNKNOWN, dict(scan.styles),
+            report.sources.append(BagSource(str(bag), SIMULATOR if scan.styles else UNKNOWN, dict(scan.styles),
                                             dict(scan.face_labels)))
             wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
             bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report)
