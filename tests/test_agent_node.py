@@ -16,7 +16,8 @@ import torch
 from graph import NodeProcess, readme_commands, ros_env, with_params
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
-from socialdqn_agent.agent_node import ActingConfig, acting_interval, face_label_note
+from socialdqn_agent.agent_node import ActingConfig, acting_interval
+from socialdqn_agent.face_labels import face_label_note
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
 from socialdqn_agent.presets import ConfigError
 from socialdqn_common import qos, topics
@@ -164,3 +165,44 @@ def test_the_agent_says_when_the_emotion_input_may_not_mean_what_it_meant_in_tra
     note = face_label_note("recall", "qvga", (640, 480))
     assert "320x240 images" in note and "-p image_width:=320 -p image_height:=240" in note
     assert "leave unchecked" in face_label_note("recall", "vga", None)
+
+
+def test_a_fine_tuned_run_reads_its_sources_simulator_labels_and_its_bags_labels() -> None:
+    """train-offline's env is its preset's: the faces its --init source learned from are in the init record,
+    and its bags' are in bag_sources (a robot's bag has no ground truth: perception labelled its faces)."""
+    run = {"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25, "face_labels": "distance"},
+           "bags": ["/b/robot", "/b/sim", "/b/old"],
+           "init": {"checkpoint": "/r/checkpoint.pt", "sha256": "0" * 64, "face_labels": "recall",
+                    "face_recall_camera": "qvga"},
+           "bag_sources": [{"bag": "/b/robot", "world": "unknown", "camera_styles": {}, "face_labels": {}},
+                           {"bag": "/b/sim", "world": "simulator", "camera_styles": {"heldout": 8},
+                            "face_labels": {"distance": 5, "recall": 3}},
+                           {"bag": "/b/old", "world": "simulator", "camera_styles": {"unrecorded": 4},
+                            "face_labels": {"unrecorded": 4}}]}
+    acting = ActingConfig.from_mapping(run)
+    assert (acting.face_labels, acting.face_recall_camera) == ("recall", "qvga")
+    assert acting.bag_labels == (("distance", 1), ("perception", 1), ("recall", 1), ("unrecorded", 1))
+    assert acting.learned_in_simulator
+    scratch = {**run, "init": None}  # trained on the bags alone
+    acting = ActingConfig.from_mapping(scratch)
+    assert (acting.face_labels, acting.learned_in_simulator) == ("distance", False)
+    for bad in ({"bag_sources": ["/b/robot"]}, {"init": "/r/checkpoint.pt"},
+                {"bag_sources": [{"world": "simulator", "face_labels": {"guess": 1}}]}):
+        with pytest.raises(ConfigError, match=next(iter(bad))):
+            ActingConfig.from_mapping({**run, **bad})
+
+
+def test_the_agent_says_what_a_fine_tuned_networks_faces_were_labelled_by() -> None:
+    robot = {"perception": 2}
+    assert face_label_note("recall", "vga", (640, 480), robot) == ""  # recall in training, then the robot's own
+    note = face_label_note("recall", "vga", (640, 480), {"perception": 1, "distance": 1})
+    assert note.startswith("the network was fine-tuned on 2 bags: 1 from the simulator, faces labelled by distance, "
+                           "1 with perception's face labels") and "in 1 of them" in note, note
+    note = face_label_note("distance", "vga", (640, 480), {"perception": 1})
+    assert "distance cut" in note and note.endswith("; it was then fine-tuned on 1 bag: 1 with perception's face "
+                                                    "labels (no simulator ground truth)"), note
+    # trained on robot bags alone: the preset's simulator labels say nothing about it
+    assert face_label_note("distance", "vga", (640, 480), robot, simulated=False) == ""
+    note = face_label_note("recall", "vga", (640, 480), {"unrecorded": 1}, simulated=False)
+    assert note.startswith("the network learned only on 1 bag: 1 from the simulator, by a rule they do not record; "
+                           "in 1 of them"), note

@@ -17,7 +17,8 @@ from socialdqn_agent.offline import initial_learner, load_init
 from socialdqn_agent.runs import CONFIG_NAME, read_metrics
 
 
-def source_run(folder: Path, social: bool = True, emotions: int = 4) -> tuple[Path, dict[str, torch.Tensor]]:
+def source_run(folder: Path, social: bool = True, emotions: int = 4, overrides: list[str] | None = None
+               ) -> tuple[Path, dict[str, torch.Tensor]]:
     """A run folder whose checkpoint's target network differs from its online one, as after training."""
     torch.manual_seed(7)
     learner = DQNLearner(learner_config(), social, emotions, device="cpu")
@@ -27,7 +28,7 @@ def source_run(folder: Path, social: bool = True, emotions: int = 4) -> tuple[Pa
     folder.mkdir()
     save_checkpoint(folder / CHECKPOINT_NAME, model_state=learner.online.state_dict(),
                     meta=network_meta(social, emotions), learner=learner.state_dict(),
-                    train_state={"episode": 1}, config=build_config("fast").raw)
+                    train_state={"episode": 1}, config=build_config("fast", overrides).raw)
     online = {k: v.clone() for k, v in learner.online.state_dict().items()}
     assert not torch.equal(learner.target.state_dict()["features.0.weight"], online["features.0.weight"])
     return folder, online
@@ -35,7 +36,9 @@ def source_run(folder: Path, social: bool = True, emotions: int = 4) -> tuple[Pa
 
 def expected_record(folder: Path) -> dict[str, str]:
     path = (folder / CHECKPOINT_NAME).resolve()
-    return {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    # the fast preset names no face labels: SimDRLSR's distance cut, the recall curve of 640x480 by default
+    return {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+            "face_labels": "distance", "face_recall_camera": "vga"}
 
 
 def test_both_networks_start_from_the_source_online_weights_and_the_optimizer_fresh(tmp_path: Path) -> None:
@@ -52,6 +55,13 @@ def test_both_networks_start_from_the_source_online_weights_and_the_optimizer_fr
             assert torch.equal(state[key].cpu(), value), key
     assert learner.optimizer.state_dict()["state"] == {} and learner.learn_calls == 0
     assert learner.optimizer.param_groups[0]["lr"] == config.learner.lr
+
+
+def test_the_init_record_keeps_how_the_sources_faces_were_labelled(tmp_path: Path) -> None:
+    """The fine-tuning run's env is its own preset's, so only the record says what its source learned from."""
+    folder, _ = source_run(tmp_path / "source", overrides=["env.face_labels=recall", "env.face_recall_camera=qvga"])
+    record = load_init(folder, build_config("fast")).record
+    assert (record["face_labels"], record["face_recall_camera"]) == ("recall", "qvga")
 
 
 def test_a_fine_tuning_run_records_its_init_and_trains_from_it(tmp_path: Path, capsys) -> None:

@@ -320,13 +320,15 @@ def test_processing_stats() -> None:
 
 def test_the_pipeline_keeps_up_with_a_10_fps_camera(faces, classifier, astronaut, camera) -> None:
     """One core, 320x240, with and without a face: well inside the 100 ms camera period
-    (bench/perception_speed.py measures it properly; this guards against a slow default)."""
+    (bench/perception_speed.py measures it properly; this guards against a slow default). Timed by this
+    thread's CPU time, which other load on the cores does not inflate: the pipeline runs on one thread
+    (OpenCV and the classifier are set to one), so a wall-clock bound failed when the suite shared them."""
     pipeline = detector(faces, classifier)
     frames = [astronaut, sim_frame(camera)] * 6
     times = []
     for i, frame in enumerate(frames):
-        start = time.perf_counter()
+        start = time.thread_time()
         pipeline.process(frame, i)
-        times.append(time.perf_counter() - start)
-    assert statistics.median(times) < 0.1  # loose: the suite may share the cores; the bench gives ~20 ms
+        times.append(time.thread_time() - start)
+    assert statistics.median(times) < 0.1  # the bench gives ~20 ms
     assert pipeline.stats.summary().count == len(frames)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import torch
 from hri_perception.images import ImageError, image_to_gray
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
@@ -47,10 +48,15 @@ from std_msgs.msg import Float32MultiArray
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, recorded_config
+from socialdqn_agent.face_labels import bag_labels, face_label_note, learned_in_simulator, simulator_labels
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
 from socialdqn_agent.presets import ConfigError, load_preset
+
+# how long a stopping agent waits, at most, for its reliable subscribers (the recorder) to acknowledge its
+# last outputs
+SHUTDOWN_ACK_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -63,19 +69,25 @@ class ActingConfig:
     max_steps: int
     rewards: RewardTable
     frame_interval_s: float  # the spacing of the frames the network learned from
-    face_labels: str = DEFAULT_FACE_LABELS  # how training labelled faces (socialdqn_common.emotions.FACE_LABELS)
-    face_recall_camera: str = DEFAULT_FACE_RECALL_CAMERA  # the camera mode of the recall curve "recall" followed
+    # how the simulator labelled faces (socialdqn_common.emotions.FACE_LABELS) and the camera mode of the
+    # recall curve "recall" followed: the run's, or its --init source's (socialdqn_agent.face_labels)
+    face_labels: str = DEFAULT_FACE_LABELS
+    face_recall_camera: str = DEFAULT_FACE_RECALL_CAMERA
+    bag_labels: tuple[tuple[str, int], ...] = ()  # bags per source of their face labels, of a train-offline run
+    learned_in_simulator: bool = True  # False: an offline run without --init, which knows its bags only
 
     @classmethod
     def from_mapping(cls, config: dict) -> ActingConfig:
         try:
             env = config["env"]
+            face_labels, face_recall_camera = simulator_labels(config)
             acting = cls(social=config["social"], num_emotion_classes=env["num_emotion_classes"],
                          max_steps=env["max_steps"], rewards=RewardTable.from_dict(config.get("rewards")),
                          # configs that do not name it come from runs that all captured SimDRLSR's spacing
                          frame_interval_s=float(env.get("frame_interval_s", FRAME_INTERVAL_S)),
-                         face_labels=env.get("face_labels", DEFAULT_FACE_LABELS),
-                         face_recall_camera=env.get("face_recall_camera", DEFAULT_FACE_RECALL_CAMERA))
+                         face_labels=face_labels, face_recall_camera=face_recall_camera,
+                         bag_labels=tuple(sorted(bag_labels(config).items())),
+                         learned_in_simulator=learned_in_simulator(config))
         except (KeyError, TypeError, ValueError) as error:
             raise ConfigError(f"the run's config cannot drive the agent: {error!r}") from error
         if not isinstance(acting.social, bool) or acting.num_emotion_classes not in CLASS_NAMES \
@@ -99,29 +111,6 @@ def acting_interval(requested_s: float, trained_s: float) -> tuple[float, str]:
         return trained_s, ""
     return requested_s, (f"frame_interval_s {requested_s:g} s, but the network learned from frames "
                          f"{trained_s:g} s apart: its states will not look like its training states")
-
-
-def face_label_note(face_labels: str, recall_camera: str, expect_size: tuple[int, int] | None) -> str:
-    """A warning when the emotion input may not mean on a robot what it meant in training ('' when it does).
-
-    On a robot a face exists only where perception's detector finds it, and it finds fewer with distance
-    and in smaller images; a run's labels either ignored that (``distance``) or followed the detector's recall
-    measured in images of one camera mode (``recall``). In the simulator graph the labels are the simulator's
-    own, so this is said, not refused."""
-    if face_labels == "distance":
-        return ("the network learned from faces labelled by SimDRLSR's distance cut (env.face_labels distance); on a "
-                "robot perception's detector misses far faces, which then read as no face where training saw an "
-                "emotion (docs/robot.md#why-640480-how-far-away-a-face-is-found)")
-    _, width, height = NAOQI_RESOLUTIONS[recall_camera]
-    learned = (f"the network learned face labels as the detector finds faces in {width}x{height} images "
-               f"(env.face_recall_camera {recall_camera})")
-    if expect_size is None:
-        return f"{learned}; image_width/image_height 0 leave unchecked that the camera gives such images"
-    if tuple(expect_size) != (width, height):
-        return (f"{learned}, but this agent expects {expect_size[0]}x{expect_size[1]} ones: on a robot run the "
-                f"camera (and so perception) at {width}x{height} and start the agent with "
-                f"-p image_width:={width} -p image_height:={height}")
-    return ""
 
 
 def load_policy_and_config(checkpoint: str, preset: str, schedule: EpsilonSchedule, seed: int, device: str
@@ -176,7 +165,8 @@ class AgentNode(Node):
         self.expect_size = (width, height) if width and height else None
         face_note = ""
         if checkpoint:  # an untrained network learned from no labels
-            face_note = face_label_note(config.face_labels, config.face_recall_camera, self.expect_size)
+            face_note = face_label_note(config.face_labels, config.face_recall_camera, self.expect_size,
+                                        dict(config.bag_labels), config.learned_in_simulator)
         # all transient local: a recorder that starts with the agent, or joins later, still gets the first ones
         self.action_pub = self.create_publisher(wire.ActionCommand, topics.ACTION, qos.agent_output())
         self.q_pub = self.create_publisher(Float32MultiArray, topics.Q_VALUES, qos.agent_output())
@@ -205,6 +195,14 @@ class AgentNode(Node):
         for warning in (interval_warning, face_note):
             if warning:
                 self.get_logger().warning(warning)
+
+    def close(self) -> None:
+        """Before the publishers are destroyed, give the last outputs a moment to be acknowledged: a
+        reliable message still unacknowledged when its writer goes is lost, so a Ctrl-C right after a
+        decision would leave the bag an action without its Q-values."""
+        deadline = time.monotonic() + SHUTDOWN_ACK_S
+        for publisher in (self.action_pub, self.q_pub, self.step_pub, self.episode_pub):
+            publisher.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
 
     # --- outputs ---
     def publish_action(self, command: ActionCommand, decision: Decision) -> None:

@@ -9,7 +9,8 @@ simulation, then on what the robot recorded). Both networks start from the run's
 which is the policy it acts with (its target network lags by its own schedule); the optimizer starts
 fresh, since Adam's moment estimates belong to the old data and its saved state would also bring
 back the old learning rate over ``learner.lr``. The source's path and sha256 are recorded as
-``init`` in config.yaml and in the checkpoint's train_state.
+``init`` in config.yaml and in the checkpoint's train_state, with how the simulator labelled the faces
+the source learned from (its ``env`` is not this run's), which the agent node reports at startup.
 
 config.yaml's ``env`` is the world ``socialdqn evaluate`` runs the policy in, not where its data came
 from: that is ``bag_sources``, each bag's world as it recorded it (the simulator, with the image styles
@@ -39,6 +40,7 @@ from socialdqn_agent.checkpoint import (
     save_checkpoint,
 )
 from socialdqn_agent.config import TrainConfig, dump_yaml
+from socialdqn_agent.face_labels import simulator_labels
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.replay import ReplayBuffer
@@ -81,7 +83,9 @@ class InitWeights:
     """A trained online network to fine-tune, and the record of which file it came from."""
 
     model: dict[str, torch.Tensor]
-    record: dict[str, str]  # checkpoint: its absolute path; sha256: of the file, as sha256sum prints it
+    # checkpoint: its absolute path; sha256: of the file, as sha256sum prints it; face_labels and
+    # face_recall_camera: how the simulator labelled the faces it learned from (socialdqn_agent.face_labels)
+    record: dict[str, str]
 
 
 def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights:
@@ -98,6 +102,11 @@ def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights
         raise CheckpointError(f"--init {path} was trained with {meta['num_emotions']} emotion classes, this run "
                               f"has {emotions}: --set env.num_emotion_classes={meta['num_emotions']} to match it")
     network_from_checkpoint(data, "cpu", emotions)  # the frame input and the weights themselves fit
+    if isinstance(data.get("config"), dict):  # this run's env is its preset's: what the source's faces meant
+        try:
+            record["face_labels"], record["face_recall_camera"] = simulator_labels(data["config"])
+        except ValueError as error:
+            raise CheckpointError(f"--init {path}: {error}") from error
     return InitWeights(data["model"], record)
 
 
