@@ -17,8 +17,8 @@ from graph import NodeProcess, readme_commands, ros_env, with_params
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from socialdqn_agent.agent_node import ActingConfig, acting_interval
-from socialdqn_agent.face_labels import face_label_note
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
+from socialdqn_agent.face_labels import LearnedFrom, bag_kind, face_label_note, learned_from
 from socialdqn_agent.presets import ConfigError
 from socialdqn_common import qos, topics
 from socialdqn_common.messages import from_message, to_message
@@ -147,62 +147,70 @@ def test_the_acting_config_reads_the_runs_frame_spacing_and_refuses_a_bad_one() 
 def test_the_acting_config_reads_how_the_run_labelled_faces_and_refuses_an_unknown_way() -> None:
     run = {"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25}}
     acting = ActingConfig.from_mapping(run)  # a run that names neither: SimDRLSR's distance cut
-    assert (acting.face_labels, acting.face_recall_camera) == ("distance", "vga")
+    assert acting.learned_from == LearnedFrom(("distance", "vga"))
     run["env"].update(face_labels="recall", face_recall_camera="qvga")
-    acting = ActingConfig.from_mapping(run)
-    assert (acting.face_labels, acting.face_recall_camera) == ("recall", "qvga")
+    assert ActingConfig.from_mapping(run).learned_from == LearnedFrom(("recall", "qvga"))
     for bad in ({"face_labels": "cut"}, {"face_recall_camera": "hd"}):
         with pytest.raises(ConfigError, match=next(iter(bad))):
             ActingConfig.from_mapping({**run, "env": {**run["env"], **bad}})
 
 
 def test_the_agent_says_when_the_emotion_input_may_not_mean_what_it_meant_in_training() -> None:
-    assert "distance cut" in face_label_note("distance", "vga", (640, 480))  # whatever the camera
-    assert face_label_note("recall", "vga", (640, 480)) == ""  # the detector's recall at this camera's size
-    assert face_label_note("recall", "qvga", (320, 240)) == ""
-    note = face_label_note("recall", "vga", (320, 240))
-    assert "640x480 images" in note and "expects 320x240" in note and "-p image_width:=640 -p image_height:=480" in note
-    note = face_label_note("recall", "qvga", (640, 480))
-    assert "320x240 images" in note and "-p image_width:=320 -p image_height:=240" in note
-    assert "leave unchecked" in face_label_note("recall", "vga", None)
+    def note(labels: str, camera: str, size: tuple[int, int] | None) -> str:
+        return face_label_note(LearnedFrom((labels, camera)), size)
+
+    assert "distance cut" in note("distance", "vga", (640, 480))  # whatever the camera
+    assert note("recall", "vga", (640, 480)) == ""  # the detector's recall at this camera's size
+    assert note("recall", "qvga", (320, 240)) == ""
+    text = note("recall", "vga", (320, 240))
+    assert "640x480 images" in text and "expects 320x240" in text and "-p image_width:=640 -p image_height:=480" in text
+    text = note("recall", "qvga", (640, 480))
+    assert "320x240 images" in text and "-p image_width:=320 -p image_height:=240" in text
+    assert "leave unchecked" in note("recall", "vga", None)
 
 
-def test_a_fine_tuned_run_reads_its_sources_simulator_labels_and_its_bags_labels() -> None:
-    """train-offline's env is its preset's: the faces its --init source learned from are in the init record,
-    and its bags' are in bag_sources (a robot's bag has no ground truth: perception labelled its faces)."""
-    run = {"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25, "face_labels": "distance"},
-           "bags": ["/b/robot", "/b/sim", "/b/old"],
-           "init": {"checkpoint": "/r/checkpoint.pt", "sha256": "0" * 64, "face_labels": "recall",
-                    "face_recall_camera": "qvga"},
-           "bag_sources": [{"bag": "/b/robot", "world": "unknown", "camera_styles": {}, "face_labels": {}},
-                           {"bag": "/b/sim", "world": "simulator", "camera_styles": {"heldout": 8},
-                            "face_labels": {"distance": 5, "recall": 3}},
-                           {"bag": "/b/old", "world": "simulator", "camera_styles": {"unrecorded": 4},
-                            "face_labels": {"unrecorded": 4}}]}
-    acting = ActingConfig.from_mapping(run)
-    assert (acting.face_labels, acting.face_recall_camera) == ("recall", "qvga")
-    assert acting.bag_labels == (("distance", 1), ("perception", 1), ("recall", 1), ("unrecorded", 1))
-    assert acting.learned_in_simulator
-    scratch = {**run, "init": None}  # trained on the bags alone
-    acting = ActingConfig.from_mapping(scratch)
-    assert (acting.face_labels, acting.learned_in_simulator) == ("distance", False)
-    for bad in ({"bag_sources": ["/b/robot"]}, {"init": "/r/checkpoint.pt"},
-                {"bag_sources": [{"world": "simulator", "face_labels": {"guess": 1}}]}):
-        with pytest.raises(ConfigError, match=next(iter(bad))):
-            ActingConfig.from_mapping({**run, **bad})
+ROBOT_BAG = {"bag": "/b/robot", "world": "unknown", "camera_styles": {}, "face_labels": {}}
+SIM_BAG = {"bag": "/b/sim", "world": "simulator", "camera_styles": {"heldout": 8}, "face_labels": {"recall": 8}}
+
+
+def test_where_a_fine_tuned_network_learned_its_labels_is_carried_through_every_init() -> None:
+    """A chain: trained in the simulator with recall labels (A), fine-tuned on a robot's bag and a simulated
+    one (B), then on a bag of mixed rules (C); and a run that learned from a robot's bag alone."""
+    a = LearnedFrom(learned_from({"env": {"face_labels": "recall", "face_recall_camera": "qvga"}}).simulator)
+    assert a == LearnedFrom(("recall", "qvga"))
+    b = a.then_on([ROBOT_BAG, SIM_BAG])
+    mixed = {**SIM_BAG, "face_labels": {"distance": 5, "recall": 3}}
+    c = LearnedFrom.from_dict(b.to_dict()).then_on([mixed])  # as train-offline --init B reads it back
+    assert c == LearnedFrom(("recall", "qvga"), (("mixed", 1), ("perception", 1), ("recall", 1)))
+    assert learned_from({"learned_from": c.to_dict(), "env": {"face_labels": "distance"}}) == c  # not the preset's env
+    alone = {"env": {}, "bags": ["/b/robot"], "init": None, "bag_sources": [ROBOT_BAG]}
+    assert learned_from(alone) == LearnedFrom(None, (("perception", 1),))
+    # train-offline runs recorded before learned_from: read from what they have
+    assert learned_from({**alone, "init": {"checkpoint": "/r/c.pt"}}) == LearnedFrom("unrecorded", (("perception", 1),))
+    old = {"env": {}, "bags": ["/b/1", "/b/2"]}  # from before bag_sources too
+    assert learned_from(old) == LearnedFrom(None, (("unrecorded", 2),))
+    assert bag_kind({"world": "simulator", "face_labels": {"invalid": 3}}) == "unrecorded"
+    for bad in ({"learned_from": {"simulator": "guess"}}, {"learned_from": {"simulator": None, "bags": {"x": 1}}},
+                {"learned_from": {"simulator": {"face_labels": "cut"}}}, {"learned_from": "recall"}):
+        with pytest.raises(ValueError, match="learned_from"):
+            learned_from(bad)
 
 
 def test_the_agent_says_what_a_fine_tuned_networks_faces_were_labelled_by() -> None:
-    robot = {"perception": 2}
-    assert face_label_note("recall", "vga", (640, 480), robot) == ""  # recall in training, then the robot's own
-    note = face_label_note("recall", "vga", (640, 480), {"perception": 1, "distance": 1})
-    assert note.startswith("the network was fine-tuned on 2 bags: 1 from the simulator, faces labelled by distance, "
-                           "1 with perception's face labels") and "in 1 of them" in note, note
-    note = face_label_note("distance", "vga", (640, 480), {"perception": 1})
-    assert "distance cut" in note and note.endswith("; it was then fine-tuned on 1 bag: 1 with perception's face "
-                                                    "labels (no simulator ground truth)"), note
-    # trained on robot bags alone: the preset's simulator labels say nothing about it
-    assert face_label_note("distance", "vga", (640, 480), robot, simulated=False) == ""
-    note = face_label_note("recall", "vga", (640, 480), {"unrecorded": 1}, simulated=False)
-    assert note.startswith("the network learned only on 1 bag: 1 from the simulator, by a rule they do not record; "
-                           "in 1 of them"), note
+    recall = ("recall", "vga")
+    robot = LearnedFrom(recall, (("perception", 2),))
+    assert face_label_note(robot, (640, 480)) == ""  # recall in training, then the robot's own
+    note = face_label_note(LearnedFrom(recall, (("distance", 1), ("perception", 1))), (640, 480))
+    assert note.startswith("the network was fine-tuned on 2 bags (1 simulated, faces by distance; 1 a robot's, faces "
+                           "as perception found them): in 1 of them faces were not labelled as the robot's"), note
+    note = face_label_note(LearnedFrom(("distance", "vga"), (("perception", 1),)), (640, 480))
+    assert "distance cut" in note and note.endswith("; it was then fine-tuned on 1 bag (1 a robot's, faces as "
+                                                    "perception found them)"), note
+    assert face_label_note(LearnedFrom(None, (("perception", 3),)), (640, 480)) == ""  # a robot's bags alone
+    note = face_label_note(LearnedFrom(None, (("mixed", 1), ("perception", 1))), (640, 480))
+    assert note.startswith("the network learned only from 2 bags (1 simulated, faces by several rules; 1 a "), note
+    assert "in 1 of them" in note
+    note = face_label_note(LearnedFrom("unrecorded", (("perception", 1),)), (640, 480))
+    assert note.startswith("how the simulator labelled the faces this network first learned from is not recorded"), note
+    assert ActingConfig.from_mapping({"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25},
+                                      "learned_from": robot.to_dict()}).learned_from == robot

@@ -12,6 +12,7 @@ from bagfactory import chain, write_bag
 from socialdqn_agent.checkpoint import CHECKPOINT_NAME, load_checkpoint, network_meta, save_checkpoint
 from socialdqn_agent.cli import main
 from socialdqn_agent.config import TrainConfig, build_config, learner_config
+from socialdqn_agent.face_labels import LearnedFrom
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.offline import initial_learner, load_init
 from socialdqn_agent.runs import CONFIG_NAME, read_metrics
@@ -36,9 +37,7 @@ def source_run(folder: Path, social: bool = True, emotions: int = 4, overrides: 
 
 def expected_record(folder: Path) -> dict[str, str]:
     path = (folder / CHECKPOINT_NAME).resolve()
-    # the fast preset names no face labels: SimDRLSR's distance cut, the recall curve of 640x480 by default
-    return {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-            "face_labels": "distance", "face_recall_camera": "vga"}
+    return {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
 
 
 def test_both_networks_start_from_the_source_online_weights_and_the_optimizer_fresh(tmp_path: Path) -> None:
@@ -57,11 +56,10 @@ def test_both_networks_start_from_the_source_online_weights_and_the_optimizer_fr
     assert learner.optimizer.param_groups[0]["lr"] == config.learner.lr
 
 
-def test_the_init_record_keeps_how_the_sources_faces_were_labelled(tmp_path: Path) -> None:
-    """The fine-tuning run's env is its own preset's, so only the record says what its source learned from."""
+def test_the_init_carries_where_its_source_learned_its_face_labels(tmp_path: Path) -> None:
+    """A fine-tuning run's env is its own preset's, so only the source's config says what it learned from."""
     folder, _ = source_run(tmp_path / "source", overrides=["env.face_labels=recall", "env.face_recall_camera=qvga"])
-    record = load_init(folder, build_config("fast")).record
-    assert (record["face_labels"], record["face_recall_camera"]) == ("recall", "qvga")
+    assert load_init(folder, build_config("fast")).learned_from == LearnedFrom(("recall", "qvga"))
 
 
 def test_a_fine_tuning_run_records_its_init_and_trains_from_it(tmp_path: Path, capsys) -> None:
@@ -139,6 +137,10 @@ def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_doma
     assert config["env"]["camera_style"] == "randomized"
     assert config["bag_sources"] == [{"bag": str(bag.resolve()), "world": "simulator", "camera_styles": {"heldout": 32},
                                       "face_labels": {"distance": 32}}]
+    # the source learned in the simulator with the fast preset's labels (none named: the distance cut), then
+    # this run on one simulated bag labelled by distance
+    assert config["learned_from"] == {"simulator": {"face_labels": "distance", "face_recall_camera": "vga"},
+                                      "bags": {"distance": 1}}
     capsys.readouterr()
 
     def evaluate(style: str) -> str:

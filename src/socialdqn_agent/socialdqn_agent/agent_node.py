@@ -20,8 +20,8 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from socialdqn_common import qos, topics
-from socialdqn_common.camera import NAOQI_RESOLUTIONS, DroppedFrames
-from socialdqn_common.emotions import CLASS_NAMES, DEFAULT_FACE_LABELS, DEFAULT_FACE_RECALL_CAMERA, FACE_LABELS
+from socialdqn_common.camera import DroppedFrames
+from socialdqn_common.emotions import CLASS_NAMES
 from socialdqn_common.messages import parse_message, to_message
 from socialdqn_common.records import (
     SOCIAL_ACTIONS,
@@ -48,7 +48,7 @@ from std_msgs.msg import Float32MultiArray
 
 from socialdqn_agent.agent_loop import AgentLoop, Callbacks, LoopConfig
 from socialdqn_agent.checkpoint import CheckpointError, load_checkpoint, network_from_checkpoint, recorded_config
-from socialdqn_agent.face_labels import bag_labels, face_label_note, learned_in_simulator, simulator_labels
+from socialdqn_agent.face_labels import LearnedFrom, face_label_note, learned_from
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
@@ -69,35 +69,26 @@ class ActingConfig:
     max_steps: int
     rewards: RewardTable
     frame_interval_s: float  # the spacing of the frames the network learned from
-    # how the simulator labelled faces (socialdqn_common.emotions.FACE_LABELS) and the camera mode of the
-    # recall curve "recall" followed: the run's, or its --init source's (socialdqn_agent.face_labels)
-    face_labels: str = DEFAULT_FACE_LABELS
-    face_recall_camera: str = DEFAULT_FACE_RECALL_CAMERA
-    bag_labels: tuple[tuple[str, int], ...] = ()  # bags per source of their face labels, of a train-offline run
-    learned_in_simulator: bool = True  # False: an offline run without --init, which knows its bags only
+    # where its face labels came from: the simulator's rule, then bags (socialdqn_agent.face_labels)
+    learned_from: LearnedFrom
 
     @classmethod
     def from_mapping(cls, config: dict) -> ActingConfig:
         try:
             env = config["env"]
-            face_labels, face_recall_camera = simulator_labels(config)
             acting = cls(social=config["social"], num_emotion_classes=env["num_emotion_classes"],
                          max_steps=env["max_steps"], rewards=RewardTable.from_dict(config.get("rewards")),
                          # configs that do not name it come from runs that all captured SimDRLSR's spacing
                          frame_interval_s=float(env.get("frame_interval_s", FRAME_INTERVAL_S)),
-                         face_labels=face_labels, face_recall_camera=face_recall_camera,
-                         bag_labels=tuple(sorted(bag_labels(config).items())),
-                         learned_in_simulator=learned_in_simulator(config))
+                         learned_from=learned_from(config))
         except (KeyError, TypeError, ValueError) as error:
             raise ConfigError(f"the run's config cannot drive the agent: {error!r}") from error
         if not isinstance(acting.social, bool) or acting.num_emotion_classes not in CLASS_NAMES \
                 or not isinstance(acting.max_steps, int) or acting.max_steps < 1 \
-                or not math.isfinite(acting.frame_interval_s) or acting.frame_interval_s <= 0 \
-                or acting.face_labels not in FACE_LABELS or acting.face_recall_camera not in NAOQI_RESOLUTIONS:
+                or not math.isfinite(acting.frame_interval_s) or acting.frame_interval_s <= 0:
             raise ConfigError(f"the run's config cannot drive the agent: social {acting.social!r}, "
                               f"{acting.num_emotion_classes!r} emotion classes, max_steps {acting.max_steps!r}, "
-                              f"frame_interval_s {acting.frame_interval_s!r}, face_labels {acting.face_labels!r}, "
-                              f"face_recall_camera {acting.face_recall_camera!r}")
+                              f"frame_interval_s {acting.frame_interval_s!r}")
         return acting
 
 
@@ -165,8 +156,7 @@ class AgentNode(Node):
         self.expect_size = (width, height) if width and height else None
         face_note = ""
         if checkpoint:  # an untrained network learned from no labels
-            face_note = face_label_note(config.face_labels, config.face_recall_camera, self.expect_size,
-                                        dict(config.bag_labels), config.learned_in_simulator)
+            face_note = face_label_note(config.learned_from, self.expect_size)
         # all transient local: a recorder that starts with the agent, or joins later, still gets the first ones
         self.action_pub = self.create_publisher(wire.ActionCommand, topics.ACTION, qos.agent_output())
         self.q_pub = self.create_publisher(Float32MultiArray, topics.Q_VALUES, qos.agent_output())
@@ -200,9 +190,13 @@ class AgentNode(Node):
         """Before the publishers are destroyed, give the last outputs a moment to be acknowledged: a
         reliable message still unacknowledged when its writer goes is lost, so a Ctrl-C right after a
         decision would leave the bag an action without its Q-values."""
+        if not self.context.ok():  # shut down from outside: the publishers can no longer be asked
+            return
         deadline = time.monotonic() + SHUTDOWN_ACK_S
         for publisher in (self.action_pub, self.q_pub, self.step_pub, self.episode_pub):
-            publisher.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
+            if not publisher.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic()))):
+                self.get_logger().warning(f"stopping before every subscriber of {publisher.topic_name} "
+                                          f"acknowledged its last messages (waited up to {SHUTDOWN_ACK_S:g} s)")
 
     # --- outputs ---
     def publish_action(self, command: ActionCommand, decision: Decision) -> None:

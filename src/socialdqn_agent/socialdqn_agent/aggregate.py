@@ -44,8 +44,10 @@ from socialdqn_agent.runs import CONFIG_NAME, LOG_NAME, METRICS_NAME, POLICIES, 
 
 # vary between seeds of one configuration and change nothing learned, or (a distilled run's teacher file) are
 # each seed's own: the teacher's seed goes with the student's, its style stays in the identity
-# bag_sources: what train-offline read off its bags, which "bags" already names
+# bag_sources and learned_from: what train-offline read off its bags and its --init source, which "bags"
+# and "init" already name
 IGNORED_KEYS = ("seed", "git_commit", "device", "teacher.checkpoint", "teacher.sha256", "bag_sources")
+IGNORED_SECTIONS = ("learned_from.",)
 CONFIDENCE = 0.95
 CURVE_POINTS = 50
 
@@ -189,8 +191,13 @@ def flatten(config: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+def ignored(key: str) -> bool:
+    """Whether a flattened config key leaves a run's group (and its label) as it is."""
+    return key in IGNORED_KEYS or key.startswith(IGNORED_SECTIONS)
+
+
 def _identity(run: Run) -> str:
-    settings = {k: v for k, v in flatten(run.config).items() if k not in IGNORED_KEYS}
+    settings = {k: v for k, v in flatten(run.config).items() if not ignored(k)}
     return json.dumps(settings, sort_keys=True, default=str)
 
 
@@ -219,7 +226,7 @@ def group_runs(runs: list[Run]) -> list[Group]:
             f"{run.path}: the same teacher (sha256 {run.config['teacher']['sha256']}) as {first.path}; "
             "a group's distilled runs must have distinct teachers"))
     settings = [flatten(members[0].config) for members in by_identity.values()]
-    keys = sorted({k for s in settings for k in s} - {*IGNORED_KEYS, "preset"})
+    keys = sorted(k for k in {k for s in settings for k in s} - {"preset"} if not ignored(k))
     differing = [k for k in keys if len({json.dumps(s.get(k, "unset"), default=str) for s in settings}) > 1]
     groups = []
     for members, flat in zip(by_identity.values(), settings, strict=True):

@@ -21,7 +21,7 @@ from socialdqn_agent.presets import ConfigError, apply_override, load_preset
 
 _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
              "exploration", "checkpoint_every", "evaluation", "offline", "distill", "bags", "bag_sources",
-             "init", "teacher", "git_commit"}
+             "learned_from", "init", "teacher", "git_commit"}
 
 
 @dataclass

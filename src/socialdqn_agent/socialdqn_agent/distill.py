@@ -117,7 +117,7 @@ def _student_config(teacher_config: TrainConfig, record: dict[str, str], style: 
                     overrides: list[str] | None, seed: int | None) -> TrainConfig:
     style = style or DEFAULT_STUDENT_STYLE
     data = copy.deepcopy(teacher_config.raw)
-    for key in ("git_commit", "bags", "bag_sources", "init", "teacher"):
+    for key in ("git_commit", "bags", "bag_sources", "learned_from", "init", "teacher"):
         data.pop(key, None)
     for assignment in overrides or []:
         if assignment.split("=", 1)[0].strip() == "env.camera_style":

@@ -1,101 +1,144 @@
-"""What a run's emotion input learned from, and the agent's startup note when that may not be what a
+"""Where a network's face labels came from, and the agent's startup note when they may not mean what a
 robot's perception gives.
 
-A network's face labels come from up to two places: its training in the simulator (``env.face_labels``,
-``env.face_recall_camera``) and the bags ``train-offline`` then trained it on (``bag_sources``). A run
-fine-tuned with ``--init`` carries its source's simulator labels in its ``init`` record, since its own
-``env`` is the preset it was evaluated with, not what its source learned from. Plain dictionaries, as a
-checkpoint records them, so the robot's agent needs neither the simulator nor the bag reader.
+A network learns its emotion input in the simulator (``env.face_labels``, ``env.face_recall_camera``),
+from bags (``train-offline``, each bag's ``bag_sources`` entry), or both (``train-offline --init``, whose
+own ``env`` is only the preset it is evaluated with). ``train-offline`` records the whole history as
+``learned_from`` in its config, carried on through every ``--init``; a run recorded before that key is
+read from what it has. Plain mappings, as a checkpoint records them, so the robot's agent needs neither
+the simulator nor the bag reader.
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import dataclass
 from typing import Any
 
 from socialdqn_common.camera import NAOQI_RESOLUTIONS
-from socialdqn_common.emotions import DEFAULT_FACE_LABELS, DEFAULT_FACE_RECALL_CAMERA
+from socialdqn_common.emotions import DEFAULT_FACE_LABELS, DEFAULT_FACE_RECALL_CAMERA, FACE_LABELS
+from socialdqn_common.provenance import SIMULATOR, UNRECORDED
 
-# a bag without the simulator's ground truth (a robot's): its faces are the ones perception found
-PERCEPTION = "perception"
-# a simulated bag's faces labelled by SimDRLSR's distance cut, or by a rule its (older) ground truth does not
-# name: neither follows what the robot's detector finds
-UNLIKE_THE_ROBOT = ("distance", "unrecorded")
-_SOURCES = {PERCEPTION: "with perception's face labels (no simulator ground truth)",
-            "distance": "from the simulator, faces labelled by distance", "recall": "from the simulator, faces "
-            "labelled by the detector's recall", "unrecorded": "from the simulator, by a rule they do not record"}
-
-
-def simulator_labels(config: dict[str, Any]) -> tuple[str, str]:
-    """How the simulator labelled the faces a run's network learned from: its ``--init`` source's, where it
-    was fine-tuned from one, else its own ``env``'s (``face_labels``, ``face_recall_camera``)."""
-    init, env = _mapping(config, "init"), _mapping(config, "env")
-    source = init if "face_labels" in init else env
-    return (source.get("face_labels", DEFAULT_FACE_LABELS),
-            source.get("face_recall_camera", DEFAULT_FACE_RECALL_CAMERA))
+PERCEPTION = "perception"  # a bag without the simulator's ground truth (a robot's): faces as perception found them
+MIXED = "mixed"  # a simulated bag whose frames were labelled by more than one rule
+BAG_KINDS = (PERCEPTION, *FACE_LABELS, UNRECORDED, MIXED)
+_DESCRIBED = {PERCEPTION: "a robot's, faces as perception found them", "distance": "simulated, faces by distance",
+              "recall": "simulated, faces by the detector's recall", UNRECORDED: "faces by a rule not recorded",
+              MIXED: "simulated, faces by several rules"}
+# bag kinds whose faces were not labelled as the robot's detector finds them
+UNLIKE_THE_ROBOT = ("distance", UNRECORDED, MIXED)
+LINK = "docs/robot.md#why-640480-how-far-away-a-face-is-found"
 
 
-def bag_labels(config: dict[str, Any]) -> dict[str, int]:
-    """Bags per source of their face labels, of the bags ``train-offline`` trained the run on ({} for a
-    run trained in the simulator): :data:`PERCEPTION`, or the labelling rules the simulator recorded."""
-    sources = config.get("bag_sources") or []
-    if not isinstance(sources, list) or not all(isinstance(source, dict) for source in sources):
-        raise ValueError(f"bag_sources must be a list of mappings, not {sources!r}")
-    counts: Counter[str] = Counter()
-    for source in sources:
-        if source.get("world") != "simulator":
-            counts[PERCEPTION] += 1
-        else:
-            counts.update(set(source.get("face_labels") or {"unrecorded": 0}))
-    if unknown := set(counts) - set(_SOURCES):
-        raise ValueError(f"bag_sources name face labels {sorted(unknown)}, not one of {tuple(_SOURCES)}")
-    return dict(counts)
+@dataclass(frozen=True)
+class LearnedFrom:
+    """``simulator``: how the simulator labelled the faces the network learned from, as (face_labels,
+    face_recall_camera), None if it never learned there, or UNRECORDED (an ``--init`` source recorded
+    before ``learned_from``); ``bags``: the bags it was then trained on, counted per kind (BAG_KINDS)."""
+
+    simulator: tuple[str, str] | str | None
+    bags: tuple[tuple[str, int], ...] = ()
+
+    def then_on(self, bag_sources: list[Any]) -> LearnedFrom:
+        """This history, then trained on bags with these ``bag_sources`` entries."""
+        counts = Counter(dict(self.bags))
+        counts.update(bag_kind(source) for source in bag_sources)
+        return LearnedFrom(self.simulator, tuple(sorted(counts.items())))
+
+    def to_dict(self) -> dict[str, Any]:
+        simulator = self.simulator
+        if isinstance(simulator, tuple):
+            simulator = {"face_labels": simulator[0], "face_recall_camera": simulator[1]}
+        return {"simulator": simulator, "bags": dict(self.bags)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> LearnedFrom:
+        simulator, bags = data.get("simulator"), data.get("bags") or {}
+        if isinstance(simulator, dict):
+            simulator = _labels(simulator, "learned_from.simulator")
+        elif simulator not in (None, UNRECORDED):
+            raise ValueError(f"learned_from.simulator must be a mapping, null or {UNRECORDED!r}, not {simulator!r}")
+        if not isinstance(bags, dict) or not set(bags) <= set(BAG_KINDS) \
+                or not all(isinstance(n, int) and n > 0 for n in bags.values()):
+            raise ValueError(f"learned_from.bags must count bags of the kinds {BAG_KINDS}, not {bags!r}")
+        return cls(simulator, tuple(sorted(bags.items())))
 
 
-def _mapping(config: dict[str, Any], key: str) -> dict[str, Any]:
-    value = config.get(key) or {}
-    if not isinstance(value, dict):
-        raise ValueError(f"{key} must be a mapping, not {value!r}")
-    return value
+def learned_from(config: dict[str, Any]) -> LearnedFrom:
+    """Where a run's network learned its face labels, from its config (ValueError if that is malformed)."""
+    recorded = config.get("learned_from")
+    if recorded is not None:
+        if not isinstance(recorded, dict):
+            raise ValueError(f"learned_from must be a mapping, not {recorded!r}")
+        return LearnedFrom.from_dict(recorded)
+    bags = config.get("bags")
+    if not bags:  # trained (or distilled) in the simulator
+        return LearnedFrom(_labels(config.get("env") or {}, "env"))
+    sources = config.get("bag_sources")  # a train-offline run from before learned_from
+    if not isinstance(sources, list):  # ... and from before bag_sources
+        sources = [None] * len(bags)
+    return LearnedFrom(UNRECORDED if config.get("init") else None).then_on(sources)
 
 
-def learned_in_simulator(config: dict[str, Any]) -> bool:
-    """Whether the network learned in the simulator at all: an offline run without ``--init`` knows its bags only."""
-    return not config.get("bags") or bool(config.get("init"))
+def bag_kind(source: Any) -> str:
+    """One ``bag_sources`` entry's kind of face labels (BAG_KINDS); UNRECORDED where it does not say."""
+    if not isinstance(source, dict):
+        return UNRECORDED
+    if source.get("world") != SIMULATOR:
+        return PERCEPTION
+    rules = set(source.get("face_labels") or ())
+    if len(rules) > 1:
+        return MIXED
+    rule = rules.pop() if rules else UNRECORDED
+    return rule if rule in FACE_LABELS else UNRECORDED  # a refused ground truth names no rule either
 
 
-def face_label_note(face_labels: str, recall_camera: str, expect_size: tuple[int, int] | None,
-                    bags: dict[str, int] | None = None, simulated: bool = True) -> str:
+def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> str:
     """A warning when the emotion input may not mean on a robot what it meant in training ('' when it does).
 
     On a robot a face exists only where perception's detector finds it, and it finds fewer with distance and
-    in smaller images; a run's simulator labels either ignored that (``distance``) or followed the detector's
-    recall measured in images of one camera mode (``recall``). ``bags`` (:func:`bag_labels`) are what it was
-    then trained on; ``simulated`` False: only on them. In the simulator graph the labels are the simulator's
-    own, so this is said, not refused."""
-    own = _simulator_note(face_labels, recall_camera, expect_size) if simulated else ""
-    if not bags:
-        return own
-    total = sum(bags.values())
-    described = f"{total} bag{'s' * (total != 1)}: " + ", ".join(
-        f"{count} {_SOURCES[rule]}" for rule, count in sorted(bags.items()))
-    if own:
-        return f"{own}; it was then fine-tuned on {described}"
-    unlike = sum(bags.get(rule, 0) for rule in UNLIKE_THE_ROBOT)
-    if unlike:
-        return (f"the network {'was fine-tuned' if simulated else 'learned only'} on {described}; in {unlike} of "
-                "them the simulator labelled faces by distance or by an unrecorded rule, not as the robot's detector "
-                "finds them (docs/robot.md#why-640480-how-far-away-a-face-is-found)")
-    return ""
+    in smaller images; the simulator's labels either ignored that (``distance``) or followed the detector's
+    recall measured in images of one camera mode (``recall``); a robot's bags carry perception's own. In the
+    simulator graph the labels are the simulator's, so this is said, not refused."""
+    simulator = _simulator_note(learned.simulator, expect_size)
+    if not learned.bags:
+        return simulator
+    total = sum(count for _, count in learned.bags)
+    described = (f"{total} bag{'s' * (total != 1)} ("
+                 + "; ".join(f"{count} {_DESCRIBED[kind]}" for kind, count in learned.bags) + ")")
+    if simulator:
+        return f"{simulator}; it was then fine-tuned on {described}"
+    unlike = sum(count for kind, count in learned.bags if kind in UNLIKE_THE_ROBOT)
+    if not unlike:
+        return ""
+    head = "was fine-tuned on" if learned.simulator is not None else "learned only from"
+    return f"the network {head} {described}: in {unlike} of them faces were not labelled as the robot's " \
+           f"detector finds them ({LINK})"
 
-def _simulator_note(face_labels: str, recall_camera: str, expect_size: tuple[int, int] | None) -> str:
+
+def _labels(values: dict[str, Any], where: str) -> tuple[str, str]:
+    labels = values.get("face_labels", DEFAULT_FACE_LABELS)
+    camera = values.get("face_recall_camera", DEFAULT_FACE_RECALL_CAMERA)
+    if labels not in FACE_LABELS or camera not in NAOQI_RESOLUTIONS:
+        raise ValueError(f"{where}: face_labels {labels!r} (one of {FACE_LABELS}), face_recall_camera {camera!r} "
+                         f"(one of {tuple(NAOQI_RESOLUTIONS)})")
+    return labels, camera
+
+
+def _simulator_note(simulator: tuple[str, str] | str | None, expect_size: tuple[int, int] | None) -> str:
+    if simulator is None:
+        return ""
+    if simulator == UNRECORDED:
+        return ("how the simulator labelled the faces this network first learned from is not recorded (it was "
+                f"fine-tuned from a run recorded before learned_from was; {LINK})")
+    face_labels, recall_camera = simulator
     if face_labels == "distance":
-        return ("the network learned from faces labelled by SimDRLSR's distance cut (env.face_labels distance); on a "
+        return ("the network learned from faces labelled by SimDRLSR's distance cut (face_labels distance); on a "
                 "robot perception's detector misses far faces, which then read as no face where training saw an "
-                "emotion (docs/robot.md#why-640480-how-far-away-a-face-is-found)")
+                f"emotion ({LINK})")
     _, width, height = NAOQI_RESOLUTIONS[recall_camera]
     learned = (f"the network learned face labels as the detector finds faces in {width}x{height} images "
-               f"(env.face_recall_camera {recall_camera})")
+               f"(face_recall_camera {recall_camera})")
     if expect_size is None:
         return f"{learned}; image_width/image_height 0 leave unchecked that the camera gives such images"
     if tuple(expect_size) != (width, height):

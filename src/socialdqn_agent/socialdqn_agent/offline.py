@@ -9,12 +9,13 @@ simulation, then on what the robot recorded). Both networks start from the run's
 which is the policy it acts with (its target network lags by its own schedule); the optimizer starts
 fresh, since Adam's moment estimates belong to the old data and its saved state would also bring
 back the old learning rate over ``learner.lr``. The source's path and sha256 are recorded as
-``init`` in config.yaml and in the checkpoint's train_state, with how the simulator labelled the faces
-the source learned from (its ``env`` is not this run's), which the agent node reports at startup.
+``init`` in config.yaml and in the checkpoint's train_state.
 
 config.yaml's ``env`` is the world ``socialdqn evaluate`` runs the policy in, not where its data came
 from: that is ``bag_sources``, each bag's world as it recorded it (the simulator, with the image styles
-and face-labelling rules its ground truth names, or unknown where it has none, as a robot's).
+and face-labelling rules its ground truth names, or unknown where it has none, as a robot's), and
+``learned_from``, how the faces were labelled in everything the network learned from, ``--init``'s
+source included (socialdqn_agent.face_labels), which the agent node reports at startup.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import numpy as np
 import torch
 from socialdqn_common.emotions import one_hot
 from socialdqn_common.files import atomic_write_text
+from socialdqn_common.provenance import UNRECORDED
 from socialdqn_data.dataset import Step, load_steps
 
 from socialdqn_agent.checkpoint import (
@@ -40,7 +42,7 @@ from socialdqn_agent.checkpoint import (
     save_checkpoint,
 )
 from socialdqn_agent.config import TrainConfig, dump_yaml
-from socialdqn_agent.face_labels import simulator_labels
+from socialdqn_agent.face_labels import LearnedFrom, learned_from
 from socialdqn_agent.learner import DQNLearner
 from socialdqn_agent.presets import ConfigError
 from socialdqn_agent.replay import ReplayBuffer
@@ -83,9 +85,8 @@ class InitWeights:
     """A trained online network to fine-tune, and the record of which file it came from."""
 
     model: dict[str, torch.Tensor]
-    # checkpoint: its absolute path; sha256: of the file, as sha256sum prints it; face_labels and
-    # face_recall_camera: how the simulator labelled the faces it learned from (socialdqn_agent.face_labels)
-    record: dict[str, str]
+    record: dict[str, str]  # checkpoint: its absolute path; sha256: of the file, as sha256sum prints it
+    learned_from: LearnedFrom  # where its face labels came from, which the fine-tuned run's learned_from goes on from
 
 
 def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights:
@@ -102,12 +103,11 @@ def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights
         raise CheckpointError(f"--init {path} was trained with {meta['num_emotions']} emotion classes, this run "
                               f"has {emotions}: --set env.num_emotion_classes={meta['num_emotions']} to match it")
     network_from_checkpoint(data, "cpu", emotions)  # the frame input and the weights themselves fit
-    if isinstance(data.get("config"), dict):  # this run's env is its preset's: what the source's faces meant
-        try:
-            record["face_labels"], record["face_recall_camera"] = simulator_labels(data["config"])
-        except ValueError as error:
-            raise CheckpointError(f"--init {path}: {error}") from error
-    return InitWeights(data["model"], record)
+    try:
+        history = learned_from(data["config"]) if isinstance(data.get("config"), dict) else LearnedFrom(UNRECORDED)
+    except ValueError as error:
+        raise CheckpointError(f"--init {path}: {error}") from error
+    return InitWeights(data["model"], record, history)
 
 
 def initial_learner(config: TrainConfig, init: InitWeights | None = None) -> DQNLearner:
@@ -134,6 +134,8 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     steps, frames, report = load_steps(bags, num_emotions, config.rewards, config.env.frame_size, progress)
     # env says which world the run is evaluated in; what it learned from is what its bags recorded
     config.raw["bag_sources"] = [asdict(source) for source in report.sources]
+    history = init.learned_from if init is not None else LearnedFrom(None)
+    config.raw["learned_from"] = history.then_on(config.raw["bag_sources"]).to_dict()
     atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
     if len(steps) < config.learner.batch_size:  # with the reasons, so the user sees what the bags lacked
         raise ConfigError(f"only {len(steps)} usable transitions; need at least a batch "

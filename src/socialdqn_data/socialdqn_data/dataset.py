@@ -24,6 +24,7 @@ from socialdqn_common import topics
 from socialdqn_common.actions import ACTIONS
 from socialdqn_common.emotions import CLASS_NAMES, majority_class
 from socialdqn_common.messages import bag_record
+from socialdqn_common.provenance import INVALID, SIMULATOR, UNKNOWN, UNRECORDED
 from socialdqn_common.records import ActionStatus, FrameSignals, GroundTruth, RecordError, time_ns
 from socialdqn_common.reward import RewardTable, action_reward, is_terminal, timeout_penalty
 from socialdqn_common.state import FRAME_SIZE, to_network_frame
@@ -58,11 +59,6 @@ class Step:
     next_state: tuple[int, ...]
     next_labels: list[str]
     next_emotion: int
-
-
-SIMULATOR, UNKNOWN = "simulator", "unknown"
-UNRECORDED = "unrecorded"  # a simulator's frame whose ground truth predates camera_style and face_labels
-INVALID = "invalid"  # a ground truth message the record refuses (say, a labelling rule this code does not know)
 
 
 @dataclass
