@@ -21,6 +21,7 @@ from _common import machine
 from socialdqn_agent.checkpoint import load_checkpoint, recorded_config, resolve_checkpoint
 from socialdqn_agent.config import TrainConfig
 from socialdqn_agent.evaluate import named_policy, run_protocol
+from socialdqn_agent.face_labels import learned_from
 from socialdqn_agent.runs import POLICIES
 from socialdqn_common.emotions import FACE_LABELS
 
@@ -53,12 +54,14 @@ def main() -> int:
     for run in args.runs:
         data = load_checkpoint(resolve_checkpoint(run), "cpu")
         config = TrainConfig.from_dict(recorded_config(data, run))
+        simulator = learned_from(config.raw).simulator  # a fine-tuned run's env is its preset's, not its source's
+        trained_with = simulator[0] if isinstance(simulator, tuple) else "bags only" if simulator is None else simulator
         for labels in args.labels or FACE_LABELS:
             result = evaluate(data, config, labels, args.seed, args.floors)
             results[f"{run}:{labels}"] = {name: {"mean_return": r["mean_return"], "std_return": r["std_return"]}
                                           for name, r in result.items()}
             cells = " | ".join(f"{r['mean_return']:+.2f} ± {r['std_return']:.2f}" for r in result.values())
-            print(f"| {run} | {config.env.face_labels} | {labels} | {cells} |", flush=True)
+            print(f"| {run} | {trained_with} | {labels} | {cells} |", flush=True)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")
     return 0

@@ -175,8 +175,8 @@ SIM_BAG = {"bag": "/b/sim", "world": "simulator", "camera_styles": {"heldout": 8
 
 def test_where_a_fine_tuned_network_learned_its_labels_is_carried_through_every_init() -> None:
     """A chain: trained in the simulator with recall labels (A), fine-tuned on a robot's bag and a simulated
-    one (B), then on a bag of mixed rules (C); and a run that learned from a robot's bag alone."""
-    a = LearnedFrom(learned_from({"env": {"face_labels": "recall", "face_recall_camera": "qvga"}}).simulator)
+    one (B), then on a bag of mixed rules (C); and runs that learned from bags alone."""
+    a = learned_from({"env": {"face_labels": "recall", "face_recall_camera": "qvga"}})
     assert a == LearnedFrom(("recall", "qvga"))
     b = a.then_on([ROBOT_BAG, SIM_BAG])
     mixed = {**SIM_BAG, "face_labels": {"distance": 5, "recall": 3}}
@@ -187,13 +187,25 @@ def test_where_a_fine_tuned_network_learned_its_labels_is_carried_through_every_
     assert learned_from(alone) == LearnedFrom(None, (("perception", 1),))
     # train-offline runs recorded before learned_from: read from what they have
     assert learned_from({**alone, "init": {"checkpoint": "/r/c.pt"}}) == LearnedFrom("unrecorded", (("perception", 1),))
-    old = {"env": {}, "bags": ["/b/1", "/b/2"]}  # from before bag_sources too
-    assert learned_from(old) == LearnedFrom(None, (("unrecorded", 2),))
-    assert bag_kind({"world": "simulator", "face_labels": {"invalid": 3}}) == "unrecorded"
+    old = {"env": {}, "bags": ["/b/1", "/b/2"]}  # from before bag_sources too: a robot's or simulated, unknown
+    assert learned_from(old) == LearnedFrom(None, (("unsourced", 2),))
+    assert bag_kind({"world": "simulator", "face_labels": {"invalid": 3}}) == "unrecorded"  # refused ground truths
+    assert bag_kind({"world": "simulator", "face_labels": {"recall": 9, "invalid": 1}}) == "mixed"
+    assert bag_kind({"world": "simulator", "face_labels": "recall"}) == "unrecorded"  # not a count of frames
+    assert bag_kind({"bag": "/b"}) == "unsourced"
     for bad in ({"learned_from": {"simulator": "guess"}}, {"learned_from": {"simulator": None, "bags": {"x": 1}}},
-                {"learned_from": {"simulator": {"face_labels": "cut"}}}, {"learned_from": "recall"}):
+                {"learned_from": {"simulator": None, "bags": {"perception": True}}}, {"learned_from": {"bags": {}}},
+                {"learned_from": {"simulator": {"face_labels": "cut"}}}, {"learned_from": "recall"},
+                {"learned_from": {"simulator": {"face_recall_camera": ["vga"]}}}):
         with pytest.raises(ValueError, match="learned_from"):
             learned_from(bad)
+    for bad in ({"env": "flat"}, {"env": {}, "bags": 3}):
+        with pytest.raises(ValueError, match="env|bags"):
+            learned_from(bad)
+
+
+ROBOT = "1 without simulator ground truth (a robot's: faces as its perception found them)"
+UNLIKE = "faces were not, or may not have been, labelled as the robot's detector finds them"
 
 
 def test_the_agent_says_what_a_fine_tuned_networks_faces_were_labelled_by() -> None:
@@ -201,15 +213,21 @@ def test_the_agent_says_what_a_fine_tuned_networks_faces_were_labelled_by() -> N
     robot = LearnedFrom(recall, (("perception", 2),))
     assert face_label_note(robot, (640, 480)) == ""  # recall in training, then the robot's own
     note = face_label_note(LearnedFrom(recall, (("distance", 1), ("perception", 1))), (640, 480))
-    assert note.startswith("the network was fine-tuned on 2 bags (1 simulated, faces by distance; 1 a robot's, faces "
-                           "as perception found them): in 1 of them faces were not labelled as the robot's"), note
+    assert note.startswith(f"the network was fine-tuned on 2 bags (1 simulated, faces labelled by distance; {ROBOT}): "
+                           f"in 1 of them {UNLIKE}"), note
     note = face_label_note(LearnedFrom(("distance", "vga"), (("perception", 1),)), (640, 480))
-    assert "distance cut" in note and note.endswith("; it was then fine-tuned on 1 bag (1 a robot's, faces as "
-                                                    "perception found them)"), note
+    assert "distance cut" in note and note.endswith(f"; it was then fine-tuned on 1 bag ({ROBOT})"), note
+    # both: the camera mode to fix, and a bag unlike the robot's
+    note = face_label_note(LearnedFrom(("recall", "qvga"), (("distance", 1),)), (640, 480))
+    assert "-p image_width:=320" in note and f"fine-tuned on 1 bag (1 simulated, faces labelled by distance): in it " \
+        f"{UNLIKE}" in note, note
     assert face_label_note(LearnedFrom(None, (("perception", 3),)), (640, 480)) == ""  # a robot's bags alone
     note = face_label_note(LearnedFrom(None, (("mixed", 1), ("perception", 1))), (640, 480))
-    assert note.startswith("the network learned only from 2 bags (1 simulated, faces by several rules; 1 a "), note
-    assert "in 1 of them" in note
+    assert note.startswith("the network learned only from 2 bags (1 simulated, labelled by several rules or partly "
+                           f"not recorded; {ROBOT}): in 1 of them"), note
+    note = face_label_note(LearnedFrom(None, (("unsourced", 2),)), (640, 480))
+    assert note.startswith(f"the network learned only from 2 bags (2 whose source is not recorded): in 2 of them "
+                           f"{UNLIKE}"), note
     note = face_label_note(LearnedFrom("unrecorded", (("perception", 1),)), (640, 480))
     assert note.startswith("how the simulator labelled the faces this network first learned from is not recorded"), note
     assert ActingConfig.from_mapping({"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25},

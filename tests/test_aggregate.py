@@ -424,10 +424,14 @@ def test_a_run_trained_on_bags_of_the_aggregated_style_keeps_no_share_of_a_trans
 
 
 def test_where_runs_learned_their_face_labels_neither_splits_nor_labels_a_group(tmp_path: Path) -> None:
-    """learned_from follows from init and bags: a seed recorded before it and one recorded after stay one group."""
+    """learned_from follows from init and bags: a seed recorded before it and one after stay one group, and
+    groups set apart by their bags are told apart by those, not by learned_from."""
     init = {"checkpoint": "/r/c.pt", "sha256": "0" * 64}
     learned = {"simulator": {"face_labels": "distance", "face_recall_camera": "vga"}, "bags": {"perception": 1}}
     runs = [make_run(tmp_path, "before", 0, 4.0, random=-20.0, init=init, bags=["/b"]),
-            make_run(tmp_path, "after", 1, 6.0, random=-20.0, init=init, bags=["/b"], learned_from=learned)]
-    group, = aggregate(runs, reps=200)["groups"]
-    assert group["greedy_returns"] == [4.0, 6.0] and "learned_from" not in group["label"]
+            make_run(tmp_path, "after", 1, 6.0, random=-20.0, init=init, bags=["/b"], learned_from=learned),
+            make_run(tmp_path, "other", 2, 8.0, random=-20.0, init=init, bags=["/c"],
+                     learned_from={**learned, "bags": {"distance": 1}})]
+    groups = aggregate(runs, reps=200)["groups"]
+    assert [group["greedy_returns"] for group in groups] == [[4.0, 6.0], [8.0]]
+    assert all(set(group["differs"]) == {"bags"} for group in groups), [group["differs"] for group in groups]

@@ -109,3 +109,10 @@ def test_a_key_a_config_leaves_out_takes_the_paper_presets_value() -> None:
 def test_a_section_that_is_not_a_mapping_is_refused() -> None:
     with pytest.raises(ConfigError, match="section 'learner' must be a mapping"):
         TrainConfig.from_dict({"learner": [1, 2]})
+
+
+def test_what_a_run_records_about_itself_cannot_be_set_by_an_override() -> None:
+    """Say, --set learned_from.bags.perception=1 would silence the agent's note on a simulator-trained run."""
+    for key in ("learned_from.bags.perception=1", "init.sha256=0", "git_commit=abc", "bags=[/b]"):
+        with pytest.raises(ConfigError, match="recorded by the run itself"):
+            build_config("fast", [key])

@@ -141,6 +141,14 @@ def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_doma
     # this run on one simulated bag labelled by distance
     assert config["learned_from"] == {"simulator": {"face_labels": "distance", "face_recall_camera": "vga"},
                                       "bags": {"distance": 1}}
+    # fine-tuned again from that run, on a bag without ground truth (a robot's): the history goes on
+    robot_bag = write_bag(tmp_path / "robot_bag", chain(steps=3))  # no truth_style: no ground truth
+    code = main(["train-offline", "--init", str(run.resolve()), "--bags", str(robot_bag), "--updates", "1",
+                 "--set", "learner.batch_size=2", "--runs-dir", str(tmp_path / "again"), "--no-progress"])
+    assert code == 0, capsys.readouterr().err
+    assert yaml.safe_load((tmp_path / "again" / "latest" / CONFIG_NAME).read_text())["learned_from"] == {
+        "simulator": {"face_labels": "distance", "face_recall_camera": "vga"}, "bags": {"distance": 1, "perception": 1}}
+    capsys.readouterr()
     capsys.readouterr()
 
     def evaluate(style: str) -> str:

@@ -191,13 +191,13 @@ def flatten(config: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def ignored(key: str) -> bool:
+def _ignored(key: str) -> bool:
     """Whether a flattened config key leaves a run's group (and its label) as it is."""
     return key in IGNORED_KEYS or key.startswith(IGNORED_SECTIONS)
 
 
 def _identity(run: Run) -> str:
-    settings = {k: v for k, v in flatten(run.config).items() if not ignored(k)}
+    settings = {k: v for k, v in flatten(run.config).items() if not _ignored(k)}
     return json.dumps(settings, sort_keys=True, default=str)
 
 
@@ -226,7 +226,7 @@ def group_runs(runs: list[Run]) -> list[Group]:
             f"{run.path}: the same teacher (sha256 {run.config['teacher']['sha256']}) as {first.path}; "
             "a group's distilled runs must have distinct teachers"))
     settings = [flatten(members[0].config) for members in by_identity.values()]
-    keys = sorted(k for k in {k for s in settings for k in s} - {"preset"} if not ignored(k))
+    keys = sorted(k for k in {k for s in settings for k in s} - {"preset"} if not _ignored(k))
     differing = [k for k in keys if len({json.dumps(s.get(k, "unset"), default=str) for s in settings}) > 1]
     groups = []
     for members, flat in zip(by_identity.values(), settings, strict=True):

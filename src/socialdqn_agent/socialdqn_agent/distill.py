@@ -65,7 +65,7 @@ from socialdqn_agent.checkpoint import (
 from socialdqn_agent.config import TrainConfig, dump_yaml
 from socialdqn_agent.learner import random_shifts, shift_frames
 from socialdqn_agent.policy import explore, state_q_values
-from socialdqn_agent.presets import ConfigError, apply_override
+from socialdqn_agent.presets import RECORDED_KEYS, ConfigError, apply_override
 from socialdqn_agent.runs import CONFIG_NAME, git_commit, truncate_log
 from socialdqn_agent.train import seed_everything
 
@@ -117,7 +117,7 @@ def _student_config(teacher_config: TrainConfig, record: dict[str, str], style: 
                     overrides: list[str] | None, seed: int | None) -> TrainConfig:
     style = style or DEFAULT_STUDENT_STYLE
     data = copy.deepcopy(teacher_config.raw)
-    for key in ("git_commit", "bags", "bag_sources", "learned_from", "init", "teacher"):
+    for key in RECORDED_KEYS:
         data.pop(key, None)
     for assignment in overrides or []:
         if assignment.split("=", 1)[0].strip() == "env.camera_style":

@@ -17,16 +17,20 @@ from typing import Any
 
 from socialdqn_common.camera import NAOQI_RESOLUTIONS
 from socialdqn_common.emotions import DEFAULT_FACE_LABELS, DEFAULT_FACE_RECALL_CAMERA, FACE_LABELS
-from socialdqn_common.provenance import SIMULATOR, UNRECORDED
+from socialdqn_common.provenance import SIMULATOR, UNKNOWN, UNRECORDED
 
 PERCEPTION = "perception"  # a bag without the simulator's ground truth (a robot's): faces as perception found them
-MIXED = "mixed"  # a simulated bag whose frames were labelled by more than one rule
-BAG_KINDS = (PERCEPTION, *FACE_LABELS, UNRECORDED, MIXED)
-_DESCRIBED = {PERCEPTION: "a robot's, faces as perception found them", "distance": "simulated, faces by distance",
-              "recall": "simulated, faces by the detector's recall", UNRECORDED: "faces by a rule not recorded",
-              MIXED: "simulated, faces by several rules"}
-# bag kinds whose faces were not labelled as the robot's detector finds them
-UNLIKE_THE_ROBOT = ("distance", UNRECORDED, MIXED)
+MIXED = "mixed"  # a simulated bag whose frames were labelled by more than one rule, or partly by one not recorded
+UNSOURCED = "unsourced"  # a bag of a run recorded before bag_sources: a robot's or simulated, nobody knows
+# how the note describes a bag of each kind; the simulator's rules are socialdqn_common.emotions.FACE_LABELS
+_DESCRIBED = {PERCEPTION: "without simulator ground truth (a robot's: faces as its perception found them)",
+              "distance": "simulated, faces labelled by distance", "recall": "simulated, faces labelled by the "
+              "detector's recall", UNRECORDED: "simulated, the labelling rule not recorded",
+              MIXED: "simulated, labelled by several rules or partly not recorded",
+              UNSOURCED: "whose source is not recorded"}
+BAG_KINDS = tuple(_DESCRIBED)
+# bag kinds whose faces were not, or may not have been, labelled as the robot's detector finds them
+UNLIKE_THE_ROBOT = ("distance", UNRECORDED, MIXED, UNSOURCED)
 LINK = "docs/robot.md#why-640480-how-far-away-a-face-is-found"
 
 
@@ -53,44 +57,46 @@ class LearnedFrom:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> LearnedFrom:
-        simulator, bags = data.get("simulator"), data.get("bags") or {}
+        if "simulator" not in data:
+            raise ValueError(f"learned_from must name its simulator (a mapping, null or {UNRECORDED!r}): {data!r}")
+        simulator, bags = data["simulator"], data.get("bags") or {}
         if isinstance(simulator, dict):
             simulator = _labels(simulator, "learned_from.simulator")
         elif simulator not in (None, UNRECORDED):
             raise ValueError(f"learned_from.simulator must be a mapping, null or {UNRECORDED!r}, not {simulator!r}")
-        if not isinstance(bags, dict) or not set(bags) <= set(BAG_KINDS) \
-                or not all(isinstance(n, int) and n > 0 for n in bags.values()):
+        if not isinstance(bags, dict) or not all(kind in BAG_KINDS and type(count) is int and count > 0
+                                                 for kind, count in bags.items()):
             raise ValueError(f"learned_from.bags must count bags of the kinds {BAG_KINDS}, not {bags!r}")
         return cls(simulator, tuple(sorted(bags.items())))
 
 
 def learned_from(config: dict[str, Any]) -> LearnedFrom:
     """Where a run's network learned its face labels, from its config (ValueError if that is malformed)."""
-    recorded = config.get("learned_from")
-    if recorded is not None:
-        if not isinstance(recorded, dict):
-            raise ValueError(f"learned_from must be a mapping, not {recorded!r}")
-        return LearnedFrom.from_dict(recorded)
+    if config.get("learned_from") is not None:
+        return LearnedFrom.from_dict(_mapping(config, "learned_from"))
     bags = config.get("bags")
     if not bags:  # trained (or distilled) in the simulator
-        return LearnedFrom(_labels(config.get("env") or {}, "env"))
-    sources = config.get("bag_sources")  # a train-offline run from before learned_from
+        return LearnedFrom(_labels(_mapping(config, "env"), "env"))
+    if not isinstance(bags, list):
+        raise ValueError(f"bags must be a list of bag folders, not {bags!r}")
+    start = LearnedFrom(UNRECORDED if config.get("init") else None)  # a train-offline run from before learned_from
+    sources = config.get("bag_sources")
     if not isinstance(sources, list):  # ... and from before bag_sources
-        sources = [None] * len(bags)
-    return LearnedFrom(UNRECORDED if config.get("init") else None).then_on(sources)
+        return LearnedFrom(start.simulator, ((UNSOURCED, len(bags)),))
+    return start.then_on(sources)
 
 
 def bag_kind(source: Any) -> str:
-    """One ``bag_sources`` entry's kind of face labels (BAG_KINDS); UNRECORDED where it does not say."""
-    if not isinstance(source, dict):
-        return UNRECORDED
-    if source.get("world") != SIMULATOR:
-        return PERCEPTION
-    rules = set(source.get("face_labels") or ())
-    if len(rules) > 1:
-        return MIXED
-    rule = rules.pop() if rules else UNRECORDED
-    return rule if rule in FACE_LABELS else UNRECORDED  # a refused ground truth names no rule either
+    """One ``bag_sources`` entry's kind of face labels (BAG_KINDS)."""
+    world = source.get("world") if isinstance(source, dict) else None
+    if world == SIMULATOR:
+        labels = source.get("face_labels")
+        rules = {rule for rule in labels if isinstance(rule, str)} if isinstance(labels, dict) else set()
+        known = rules & set(FACE_LABELS) & set(_DESCRIBED)
+        if not known:  # none recorded, or only refused ground truths
+            return UNRECORDED
+        return known.pop() if rules == known and len(known) == 1 else MIXED
+    return PERCEPTION if world == UNKNOWN else UNSOURCED
 
 
 def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> str:
@@ -106,20 +112,29 @@ def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -
     total = sum(count for _, count in learned.bags)
     described = (f"{total} bag{'s' * (total != 1)} ("
                  + "; ".join(f"{count} {_DESCRIBED[kind]}" for kind, count in learned.bags) + ")")
-    if simulator:
-        return f"{simulator}; it was then fine-tuned on {described}"
     unlike = sum(count for kind, count in learned.bags if kind in UNLIKE_THE_ROBOT)
+    unlike_note = (f": in {'it' if total == 1 else f'{unlike} of them'} faces were not, or may not have been, "
+                   f"labelled as the robot's detector finds them ({LINK})") if unlike else ""
+    if simulator:
+        return f"{simulator}; it was then fine-tuned on {described}{unlike_note}"
     if not unlike:
         return ""
     head = "was fine-tuned on" if learned.simulator is not None else "learned only from"
-    return f"the network {head} {described}: in {unlike} of them faces were not labelled as the robot's " \
-           f"detector finds them ({LINK})"
+    return f"the network {head} {described}{unlike_note}"
+
+
+def _mapping(config: dict[str, Any], key: str) -> dict[str, Any]:
+    value = config.get(key) or {}
+    if not isinstance(value, dict):
+        raise ValueError(f"{key} must be a mapping, not {value!r}")
+    return value
 
 
 def _labels(values: dict[str, Any], where: str) -> tuple[str, str]:
     labels = values.get("face_labels", DEFAULT_FACE_LABELS)
     camera = values.get("face_recall_camera", DEFAULT_FACE_RECALL_CAMERA)
-    if labels not in FACE_LABELS or camera not in NAOQI_RESOLUTIONS:
+    if not isinstance(labels, str) or not isinstance(camera, str) or labels not in FACE_LABELS \
+            or camera not in NAOQI_RESOLUTIONS:
         raise ValueError(f"{where}: face_labels {labels!r} (one of {FACE_LABELS}), face_recall_camera {camera!r} "
                          f"(one of {tuple(NAOQI_RESOLUTIONS)})")
     return labels, camera
@@ -129,8 +144,8 @@ def _simulator_note(simulator: tuple[str, str] | str | None, expect_size: tuple[
     if simulator is None:
         return ""
     if simulator == UNRECORDED:
-        return ("how the simulator labelled the faces this network first learned from is not recorded (it was "
-                f"fine-tuned from a run recorded before learned_from was; {LINK})")
+        return ("how the simulator labelled the faces this network first learned from is not recorded: its "
+                f"--init source does not say ({LINK})")
     face_labels, recall_camera = simulator
     if face_labels == "distance":
         return ("the network learned from faces labelled by SimDRLSR's distance cut (face_labels distance); on a "

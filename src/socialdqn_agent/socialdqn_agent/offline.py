@@ -103,7 +103,7 @@ def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights
         raise CheckpointError(f"--init {path} was trained with {meta['num_emotions']} emotion classes, this run "
                               f"has {emotions}: --set env.num_emotion_classes={meta['num_emotions']} to match it")
     network_from_checkpoint(data, "cpu", emotions)  # the frame input and the weights themselves fit
-    try:
+    try:  # a source without a config can still be fine-tuned (its network fits); what its faces meant is unknown
         history = learned_from(data["config"]) if isinstance(data.get("config"), dict) else LearnedFrom(UNRECORDED)
     except ValueError as error:
         raise CheckpointError(f"--init {path}: {error}") from error

@@ -37,12 +37,18 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
     return data
 
 
+# what a run writes about itself (its code, data and sources): set by an override, it would misstate the run
+RECORDED_KEYS = ("git_commit", "bags", "bag_sources", "learned_from", "init", "teacher")
+
+
 def apply_override(config: dict[str, Any], assignment: str) -> None:
     """Apply ``a.b.c=value`` (the value parsed as YAML) in place."""
     key, sep, raw = assignment.partition("=")
     if not sep or not key:
         raise ConfigError(f"override {assignment!r} must look like section.key=value")
     parts = key.strip().split(".")
+    if parts[0] in RECORDED_KEYS:
+        raise ConfigError(f"override {assignment!r}: {parts[0]} is recorded by the run itself, not set")
     node = config
     for part in parts[:-1]:
         node = node.setdefault(part, {})
