@@ -48,6 +48,7 @@ ROWS = (
         (("distill", "update_every=2"), ("every2", "update_every=2"))),
     Row("distilled, one update every 2 steps (`make run`'s recipe): every ungated draw",
         (("distill-ten", EVERY_2), ("fresh", "fast"), ("fresh2", "fast"), ("fresh3", "fast"))),
+    Row("the same recipe, face labels by the detector's recall (ungated)", (("recall-distilled", "fast"),)),
     Row("the same recipe, the students `make run`'s pair gate kept (four starts; selected, not a recipe's draws)",
         (("pair", "fast"),)),
     Row("image only: flat renderer, DQN",

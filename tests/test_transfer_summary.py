@@ -75,7 +75,12 @@ def test_the_rows_on_record_give_the_figures_docs_transfer_md_quotes() -> None:
     assert (floors.random, floors.emotion_only, floors.emotion_only_recall) == pytest.approx((-19.96, 2.24, -0.88))
     summaries = {row.name: summarize(row, transfer_summary.RECORD, floors.random, reps=200)
                  for row in transfer_summary.ROWS}
-    assert [len(s.runs) for s in summaries.values()] == [5, 5, 5, 5, 5, 9, 9, 26, 4, 5, 5, 5]
+    assert [len(s.runs) for s in summaries.values()] == [5, 5, 5, 5, 5, 9, 9, 26, 5, 4, 5, 5, 5]
+    recall = next(s for name, s in summaries.items() if name.startswith("the same recipe, face labels by"))
+    # seeds 71-75, the per-seed table of docs/transfer.md
+    assert recall.own[0] == pytest.approx((6.90 - 14.38 + 15.54 + 9.94 + 3.50) / 5)
+    assert recall.heldout[0] == pytest.approx((5.12 - 21.18 + 14.54 + 13.30 + 1.16) / 5)
+    assert recall.kept["of_means"] == pytest.approx(0.929, abs=5e-4)  # "92.9 %"
     every_4, every_2 = (next(s for name, s in summaries.items() if name.startswith(f"distilled, one update every {k}"))
                         for k in (4, 2))
     assert every_4.kept["of_means"] == pytest.approx(0.845, abs=5e-4)  # "84.5 %" of the nine paired teachers
