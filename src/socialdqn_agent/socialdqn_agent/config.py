@@ -17,11 +17,10 @@ from socialdqn_common.reward import RewardTable
 from socialdqn_common.settings import dataclass_from_dict
 
 from socialdqn_agent.learner import LearnerConfig, default_device
-from socialdqn_agent.presets import ConfigError, apply_override, load_preset
+from socialdqn_agent.presets import RECORDED_KEYS, ConfigError, apply_override, load_preset
 
 _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
-             "exploration", "checkpoint_every", "evaluation", "offline", "distill", "bags", "bag_sources",
-             "learned_from", "init", "teacher", "git_commit"}
+             "exploration", "checkpoint_every", "evaluation", "offline", "distill", *RECORDED_KEYS}
 
 
 @dataclass
