@@ -9,11 +9,13 @@ must keep acting.
 from __future__ import annotations
 
 import os
+import signal
+import sys
 from pathlib import Path
 
 import pytest
 import torch
-from graph import NodeProcess, readme_commands, ros_env, with_params
+from graph import NodeProcess, readme_commands, ros_env, wait_for, with_params
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from socialdqn_agent.agent_node import ActingConfig, acting_interval
@@ -121,6 +123,35 @@ def test_agent_survives_a_warning_then_an_error_and_keeps_acting(tmp_path: Path,
     assert f"frame_interval_s {FRAME_S:g} s, but the network learned from frames 1 s apart" in log, log
     # and that its faces were labelled by the distance cut (the fast preset's), which a robot's detector does not follow
     assert "faces labelled by SimDRLSR's distance cut" in log, log
+    assert UNACKNOWLEDGED not in log, log  # every subscriber (the probe) acknowledged before the stop
+    assert code == 0, log
+
+
+UNACKNOWLEDGED = f"stopping before every subscriber of {topics.EPISODE} acknowledged its last messages"
+
+
+def test_the_agent_waits_for_its_last_outputs_to_be_acknowledged_and_says_when_they_were_not(
+        tmp_path: Path, checkpoint: Path, robot: FakeRobot) -> None:
+    """A reliable subscriber stopped with SIGSTOP never acknowledges the request the agent publishes
+    next, so the agent's stop waits its full second for it, then says so, and still exits cleanly."""
+    env = ros_env(DOMAIN, tmp_path / "roslog")
+    listener = NodeProcess("episode_listener", [sys.executable, str(Path(__file__).parent / "episode_listener.py")],
+                           env, tmp_path)
+    argv = with_params(readme_commands()["socialdqn_agent"], checkpoint=checkpoint, use_sim_time="false",
+                       reset_timeout_s=1.0)  # no bridge answers: the reset is requested again each second
+    agent = NodeProcess("socialdqn_agent", argv, env, tmp_path)
+    try:
+        wait_for(lambda: "request " in listener.text(), 30, "the listener's first episode request")
+        listener.process.send_signal(signal.SIGSTOP)
+        seen = len(robot.episodes)
+        robot.until(lambda: len(robot.episodes) > seen + 1, "two requests published while the listener is stopped",
+                    10)
+    finally:
+        code = agent.stop()
+        listener.process.send_signal(signal.SIGCONT)
+        listener.stop()
+    log = agent.text()
+    assert UNACKNOWLEDGED in log, log
     assert code == 0, log
 
 

@@ -54,9 +54,11 @@ from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
 from socialdqn_agent.presets import ConfigError, load_preset
 
-# how long a stopping agent waits, at most, for its reliable subscribers (the recorder) to acknowledge its
-# last outputs
-SHUTDOWN_ACK_S = 1.0
+# How long a stopping agent waits, at most, for its reliable subscribers (the recorder) to acknowledge its
+# last outputs. Fast DDS (Jazzy's default middleware) readers acknowledge a few samples only when the
+# writer's periodic heartbeat asks, every 3 s by default: measured, a live subscriber's acknowledgement came
+# up to 3.01 s after the message, so a shorter wait warned about subscribers that had the message.
+SHUTDOWN_ACK_S = 3.5
 
 
 @dataclass(frozen=True)
@@ -187,13 +189,18 @@ class AgentNode(Node):
                 self.get_logger().warning(warning)
 
     def close(self) -> None:
-        """Before the publishers are destroyed, give the last outputs a moment to be acknowledged: a
-        reliable message still unacknowledged when its writer goes is lost, so a Ctrl-C right after a
-        decision would leave the bag an action without its Q-values."""
+        """Before the publishers are destroyed, wait for the last outputs to be acknowledged: a reliable
+        message that did not arrive is resent only while its writer exists, so a Ctrl-C right after a
+        decision could leave the bag an action without its Q-values. Returns at once when every output
+        is acknowledged already (no output in the last few seconds)."""
         if not self.context.ok():  # shut down from outside: the publishers can no longer be asked
             return
+        publishers = (self.action_pub, self.q_pub, self.step_pub, self.episode_pub)
+        if all(publisher.wait_for_all_acked(Duration(seconds=0)) for publisher in publishers):
+            return
+        self.get_logger().info(f"waiting up to {SHUTDOWN_ACK_S:g} s for subscribers to acknowledge the last outputs")
         deadline = time.monotonic() + SHUTDOWN_ACK_S
-        for publisher in (self.action_pub, self.q_pub, self.step_pub, self.episode_pub):
+        for publisher in publishers:
             if not publisher.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic()))):
                 self.get_logger().warning(f"stopping before every subscriber of {publisher.topic_name} "
                                           f"acknowledged its last messages (waited up to {SHUTDOWN_ACK_S:g} s)")
