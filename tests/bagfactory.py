@@ -17,8 +17,9 @@ S = 1_000_000_000
 CLASSES = ["no_face", "neutral", "positive", "negative"]
 
 
-def image(stamp_ns: int, value: int) -> bytes:
-    msg = Image(height=240, width=320, encoding="mono8", step=320, data=bytes([value]) * (320 * 240))
+def image(stamp_ns: int, value: int, size: tuple[int, int] = (320, 240)) -> bytes:
+    width, height = size
+    msg = Image(height=height, width=width, encoding="mono8", step=width, data=bytes([value]) * (width * height))
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, S)
     return serialize_message(msg)
 
@@ -47,18 +48,18 @@ def _record(writer: BagWriter, topic: str, stamp: int, record, json_records: boo
 
 def write_bag(path: Path, records: list[StepRecord], skip_frames: set[int] = frozenset(),
               statuses: dict[str, bool] | None = None, expressions: dict[int, str] | None = None,
-              json_records: bool = False, skip_signals: set[int] = frozenset(), truth_style: str | None = None
-              ) -> Path:
+              json_records: bool = False, skip_signals: set[int] = frozenset(), truth_style: str | None = None,
+              image_size: tuple[int, int] = (320, 240)) -> Path:
     """``expressions``: what perception saw per frame stamp (default "happy"; "" = no face);
     ``json_records``: the bag of a recorder from before the typed topics; ``skip_frames`` and
     ``skip_signals``: stamps whose image or frame signals the recorder missed; ``truth_style``: a
     simulated session's, whose ground truth names this image style and the distance labels (None: a
-    camera's, without ground truth)."""
+    camera's, without ground truth); ``image_size``: the camera's (width, height)."""
     writer = BagWriter(path)
     stamps = sorted({s for r in records for s in (*r.state.stamps_ns, *r.next_state.stamps_ns)})
     for stamp in stamps:
         if stamp not in skip_frames:
-            writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", stamp, image(stamp, stamp // S % 250))
+            writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", stamp, image(stamp, stamp // S % 250, image_size))
         if truth_style is not None:
             truth = GroundTruth(stamp_ns=stamp, face="happiness", mutual_gaze=False, engaged=True, human_id="f1",
                                 group="positive", camera_style=truth_style, face_labels="distance")

@@ -20,7 +20,7 @@ from ros_probe import RosProbe
 from sensor_msgs.msg import Image
 from socialdqn_agent.agent_node import ActingConfig, acting_interval
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
-from socialdqn_agent.face_labels import LearnedFrom, bag_kind, face_label_note, learned_from
+from socialdqn_agent.face_labels import LearnedFrom, bag_camera, bag_kind, face_label_note, learned_from
 from socialdqn_agent.presets import ConfigError
 from socialdqn_common import qos, topics
 from socialdqn_common.messages import from_message, to_message
@@ -263,3 +263,38 @@ def test_the_agent_says_what_a_fine_tuned_networks_faces_were_labelled_by() -> N
     assert note.startswith("how the simulator labelled the faces this network first learned from is not recorded"), note
     assert ActingConfig.from_mapping({"social": True, "env": {"num_emotion_classes": 4, "max_steps": 25},
                                       "learned_from": robot.to_dict()}).learned_from == robot
+
+
+def test_bags_are_counted_by_the_size_of_their_images_where_a_detector_found_their_faces() -> None:
+    sized = {**ROBOT_BAG, "image_sizes": {"640x480": 40}}
+    learned = LearnedFrom(None).then_on([
+        sized,
+        {**SIM_BAG, "image_sizes": {"320x240": 8}},  # recall labels: counted
+        {**SIM_BAG, "face_labels": {"distance": 8}, "image_sizes": {"320x240": 8}},  # the distance cut: not
+        {**ROBOT_BAG, "image_sizes": {"640x480": 4, "320x240": 4}},
+        ROBOT_BAG,  # read before image sizes were counted: not
+    ])
+    assert learned.cameras == (("320x240", 1), ("640x480", 1), ("mixed", 1))
+    assert learned.bags == (("distance", 1), ("perception", 3), ("recall", 1))
+    assert LearnedFrom.from_dict(learned.to_dict()) == learned
+    assert LearnedFrom.from_dict({"simulator": None, "bags": {"perception": 1}}).cameras == ()  # before the key
+    assert bag_camera({"image_sizes": {"big": 3}}) is None and bag_camera({"image_sizes": {}}) is None
+    for bad in ({"640x480": 0}, {"640by480": 1}, {"0x480": 2}, [1]):
+        with pytest.raises(ValueError, match="learned_from.cameras"):
+            learned_from({"learned_from": {"simulator": None, "cameras": bad}})
+
+
+def test_the_agent_says_when_its_bags_faces_were_found_in_images_of_another_size() -> None:
+    robot_vga = LearnedFrom(("recall", "vga"), (("perception", 1),), (("640x480", 1),))
+    assert face_label_note(robot_vga, (640, 480)) == ""
+    assert "another size" not in face_label_note(robot_vga, None)  # no expected size: nothing to compare
+    note = face_label_note(robot_vga, (320, 240))
+    assert note.startswith("the network learned face labels as the detector finds faces in 640x480 images"), note
+    assert note.endswith("; 1 bag it was trained on, whose faces were found by a detector, holds images of another "
+                         "size than the 320x240 this agent expects (1 640x480): a detector finds faces by their size "
+                         "in pixels, so there the emotion input meant faces found at that size; run the camera (and "
+                         "perception) at the bags' size, or fine-tune on bags recorded at 320x240"), note
+    alone = LearnedFrom(None, (("perception", 3),), (("320x240", 1), ("640x480", 1), ("mixed", 1)))
+    assert face_label_note(alone, (640, 480)).startswith(
+        "2 bags it was trained on, whose faces were found by a detector, hold images of another size than the "
+        "640x480 this agent expects (1 320x240 and 1 of several sizes): ")

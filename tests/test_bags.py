@@ -154,15 +154,25 @@ def test_frames_in_the_dataset_are_the_network_frames(tmp_path: Path) -> None:
 
 def test_each_bag_says_whether_the_simulator_drew_its_frames_and_in_which_style(tmp_path: Path) -> None:
     simulated = write_bag(tmp_path / "sim", chain(), truth_style="heldout")
-    robot = write_bag(tmp_path / "robot", chain())
+    robot = write_bag(tmp_path / "robot", chain(), image_size=(640, 480))
     _, _, report = load_steps([simulated, robot], 4, RewardTable(), progress=False)
     # chain(): three steps whose 8-frame states start 12 s apart, so 4 x 8 distinct frames
-    assert report.sources == [BagSource(str(simulated), "simulator", {"heldout": 32}, {"distance": 32}),
-                              BagSource(str(robot), "unknown", {}, {})]
-    assert report.summary().endswith("; sim: the simulator (style heldout, face labels distance); "
-                                     "robot: no simulator ground truth (a robot's camera?)")
+    assert report.sources == [BagSource(str(simulated), "simulator", {"heldout": 32}, {"distance": 32},
+                                        {"320x240": 32}),
+                              BagSource(str(robot), "unknown", {}, {}, {"640x480": 32})]
+    assert report.summary().endswith("; sim: the simulator (style heldout, face labels distance, images 320x240); "
+                                     "robot: no simulator ground truth (a robot's camera?, images 640x480)")
     assert report.to_dict()["sources"][1] == {"bag": str(robot), "world": "unknown", "camera_styles": {},
-                                              "face_labels": {}}
+                                              "face_labels": {}, "image_sizes": {"640x480": 32}}
+
+
+def test_a_bags_image_sizes_count_the_frames_of_the_steps_it_gives(tmp_path: Path) -> None:
+    """chain(steps=2): states at 0-7 s, 12-19 s, 24-31 s. Without the image at 27 s the second step is
+    dropped, so the sizes count the first step's 16 frames, not the 23 images read for both."""
+    bag = write_bag(tmp_path / "bag", chain(steps=2), skip_frames={27 * S})
+    steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
+    assert [s.step for s in steps] == [1] and report.dropped == {"camera frame missing": 1}
+    assert report.sources[0].image_sizes == {"320x240": 16}
 
 
 # the ground truth's definition before camera_style and face_labels (2026-12-18), as bags of then hold it
@@ -204,7 +214,8 @@ def test_a_ground_truth_of_the_older_definition_is_the_simulators_in_an_unrecord
     writer.close()
     steps, _, report = load_steps([recovered], 4, RewardTable(), progress=False)
     assert len(steps) == 1
-    assert report.sources == [BagSource(str(recovered), "simulator", {"unrecorded": 16}, {"unrecorded": 16})]
+    assert report.sources == [BagSource(str(recovered), "simulator", {"unrecorded": 16}, {"unrecorded": 16},
+                                        {"320x240": 16})]
 
 
 def test_a_ground_truth_the_record_refuses_still_marks_the_bag_as_the_simulators(tmp_path: Path) -> None:

@@ -74,7 +74,7 @@ def test_other_encapsulations_are_refused_by_name(kind: int, name: str) -> None:
 
 @pytest.mark.parametrize("name", ["CDR_BE", "CDR2_LE", "CDR2_BE"])
 def test_the_offline_loader_reads_camera_frames_in_each_encapsulation(tmp_path, monkeypatch, name: str) -> None:
-    monkeypatch.setattr(bagfactory, "image", lambda stamp, value: packed_image(KINDS[name], stamp, value))
+    monkeypatch.setattr(bagfactory, "image", lambda stamp, value, size: packed_image(KINDS[name], stamp, value))
     steps, frames, report = load_steps([write_bag(tmp_path / "bag", chain(steps=2))], 4, RewardTable(),
                                        progress=False)
     assert report.used == 2 and not report.dropped and report.bad_images == 0
@@ -83,7 +83,7 @@ def test_the_offline_loader_reads_camera_frames_in_each_encapsulation(tmp_path, 
 
 
 def test_a_bag_with_an_encapsulation_ros2_does_not_write_is_refused_naming_the_bag(tmp_path, monkeypatch) -> None:
-    monkeypatch.setattr(bagfactory, "image", lambda stamp, value: packed_image(0x09, stamp, value))
+    monkeypatch.setattr(bagfactory, "image", lambda stamp, value, size: packed_image(0x09, stamp, value))
     bag = write_bag(tmp_path / "bag", chain(steps=1))
     with pytest.raises(BagError, match=rf"{bag}: encapsulation 0x0009 \(D_CDR2_LE\)"):
         load_steps([bag], 4, RewardTable(), progress=False)

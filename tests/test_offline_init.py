@@ -136,18 +136,19 @@ def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_doma
     config = yaml.safe_load((run / CONFIG_NAME).read_text())
     assert config["env"]["camera_style"] == "randomized"
     assert config["bag_sources"] == [{"bag": str(bag.resolve()), "world": "simulator", "camera_styles": {"heldout": 32},
-                                      "face_labels": {"distance": 32}}]
+                                      "face_labels": {"distance": 32}, "image_sizes": {"320x240": 32}}]
     # the source learned in the simulator with the fast preset's labels (none named: the distance cut), then
-    # this run on one simulated bag labelled by distance
+    # this run on one simulated bag labelled by distance (whatever its images' size: no camera counted)
     assert config["learned_from"] == {"simulator": {"face_labels": "distance", "face_recall_camera": "vga"},
-                                      "bags": {"distance": 1}}
-    # fine-tuned again from that run, on a bag without ground truth (a robot's): the history goes on
-    robot_bag = write_bag(tmp_path / "robot_bag", chain(steps=3))  # no truth_style: no ground truth
+                                      "bags": {"distance": 1}, "cameras": {}}
+    # fine-tuned again from that run, on a bag without ground truth (a robot's at 640x480): the history goes on
+    robot_bag = write_bag(tmp_path / "robot_bag", chain(steps=3), image_size=(640, 480))  # no ground truth
     code = main(["train-offline", "--init", str(run.resolve()), "--bags", str(robot_bag), "--updates", "1",
                  "--set", "learner.batch_size=2", "--runs-dir", str(tmp_path / "again"), "--no-progress"])
     assert code == 0, capsys.readouterr().err
     assert yaml.safe_load((tmp_path / "again" / "latest" / CONFIG_NAME).read_text())["learned_from"] == {
-        "simulator": {"face_labels": "distance", "face_recall_camera": "vga"}, "bags": {"distance": 1, "perception": 1}}
+        "simulator": {"face_labels": "distance", "face_recall_camera": "vga"}, "bags": {"distance": 1, "perception": 1},
+        "cameras": {"640x480": 1}}
     capsys.readouterr()
     capsys.readouterr()
 

@@ -34,11 +34,14 @@ def test_every_transition_is_used_with_its_json_signals_and_statuses() -> None:
 
 def test_its_frames_are_the_simulators_of_a_style_it_did_not_record() -> None:
     """Its ground truth predates camera_style and face_labels: a simulated session, style unknown."""
-    _, _, report = load_steps([BAG], 4, RewardTable(), progress=False)
+    steps, _, report = load_steps([BAG], 4, RewardTable(), progress=False)
     counts = yaml.safe_load((BAG / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     truths = next(t["message_count"] for t in counts["topics_with_message_count"]
                   if t["topic_metadata"]["name"] == "/sim/ground_truth")
-    assert report.sources == [BagSource(str(BAG), "simulator", {"unrecorded": truths}, {"unrecorded": truths})]
+    # its six steps make one chain, each step's next state the following step's state: 7 states of 8 frames
+    assert len(steps) == 6 and all(a.next_state == b.state for a, b in zip(steps, steps[1:], strict=False))
+    assert report.sources == [BagSource(str(BAG), "simulator", {"unrecorded": truths}, {"unrecorded": truths},
+                                        {"320x240": 7 * 8})]
 
 
 def test_train_offline_and_referee_export_read_it(tmp_path: Path, capsys) -> None:

@@ -11,6 +11,7 @@ the simulator nor the bag reader.
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from dataclasses import dataclass
 from typing import Any
@@ -31,6 +32,10 @@ _DESCRIBED = {PERCEPTION: "without simulator ground truth (a robot's: faces as i
 BAG_KINDS = tuple(_DESCRIBED)
 # bag kinds whose faces were not, or may not have been, labelled as the robot's detector finds them
 UNLIKE_THE_ROBOT = ("distance", UNRECORDED, MIXED, UNSOURCED)
+# bag kinds whose faces exist where a detector finds them, which depends on their size in pixels, so on the
+# size of the bag's images: perception's on a robot, the simulated detector's recall in the simulator
+DETECTED = (PERCEPTION, "recall")
+_SIZE = re.compile(r"[1-9][0-9]*x[1-9][0-9]*")  # "WIDTHxHEIGHT", as bag_sources counts images
 LINK = "docs/robot.md#why-640480-how-far-away-a-face-is-found"
 
 
@@ -38,36 +43,48 @@ LINK = "docs/robot.md#why-640480-how-far-away-a-face-is-found"
 class LearnedFrom:
     """``simulator``: how the simulator labelled the faces the network learned from, as (face_labels,
     face_recall_camera), None if it never learned there, or UNRECORDED (an ``--init`` source recorded
-    before ``learned_from``); ``bags``: the bags it was then trained on, counted per kind (BAG_KINDS)."""
+    before ``learned_from``); ``bags``: the bags it was then trained on, counted per kind (BAG_KINDS);
+    ``cameras``: those of a DETECTED kind counted by the size of their images (:func:`bag_camera`;
+    bags read before ``bag_sources`` counted sizes are not in it)."""
 
     simulator: tuple[str, str] | str | None
     bags: tuple[tuple[str, int], ...] = ()
+    cameras: tuple[tuple[str, int], ...] = ()
 
     def then_on(self, bag_sources: list[Any]) -> LearnedFrom:
         """This history, then trained on bags with these ``bag_sources`` entries."""
-        counts = Counter(dict(self.bags))
-        counts.update(bag_kind(source) for source in bag_sources)
-        return LearnedFrom(self.simulator, tuple(sorted(counts.items())))
+        counts, cameras = Counter(dict(self.bags)), Counter(dict(self.cameras))
+        for source in bag_sources:
+            kind = bag_kind(source)
+            counts[kind] += 1
+            camera = bag_camera(source) if kind in DETECTED else None
+            if camera is not None:
+                cameras[camera] += 1
+        return LearnedFrom(self.simulator, tuple(sorted(counts.items())), tuple(sorted(cameras.items())))
 
     def to_dict(self) -> dict[str, Any]:
         simulator = self.simulator
         if isinstance(simulator, tuple):
             simulator = {"face_labels": simulator[0], "face_recall_camera": simulator[1]}
-        return {"simulator": simulator, "bags": dict(self.bags)}
+        return {"simulator": simulator, "bags": dict(self.bags), "cameras": dict(self.cameras)}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> LearnedFrom:
         if "simulator" not in data:
             raise ValueError(f"learned_from must name its simulator (a mapping, null or {UNRECORDED!r}): {data!r}")
-        simulator, bags = data["simulator"], data.get("bags") or {}
+        simulator, bags, cameras = data["simulator"], data.get("bags") or {}, data.get("cameras") or {}
         if isinstance(simulator, dict):
             simulator = _labels(simulator, "learned_from.simulator")
         elif simulator not in (None, UNRECORDED):
             raise ValueError(f"learned_from.simulator must be a mapping, null or {UNRECORDED!r}, not {simulator!r}")
-        if not isinstance(bags, dict) or not all(kind in BAG_KINDS and type(count) is int and count > 0
-                                                 for kind, count in bags.items()):
+        if not isinstance(bags, dict) or not all(kind in BAG_KINDS and _count(count) for kind, count in bags.items()):
             raise ValueError(f"learned_from.bags must count bags of the kinds {BAG_KINDS}, not {bags!r}")
-        return cls(simulator, tuple(sorted(bags.items())))
+        if not isinstance(cameras, dict) or not all(
+                isinstance(size, str) and (size == MIXED or _SIZE.fullmatch(size)) and _count(count)
+                for size, count in cameras.items()):
+            raise ValueError(f"learned_from.cameras must count bags by image size (WIDTHxHEIGHT or {MIXED!r}), "
+                             f"not {cameras!r}")
+        return cls(simulator, tuple(sorted(bags.items())), tuple(sorted(cameras.items())))
 
 
 def learned_from(config: dict[str, Any]) -> LearnedFrom:
@@ -99,6 +116,18 @@ def bag_kind(source: Any) -> str:
     return PERCEPTION if world == UNKNOWN else UNSOURCED
 
 
+def bag_camera(source: Any) -> str | None:
+    """The size of one ``bag_sources`` entry's images, "WIDTHxHEIGHT"; MIXED for several; None when the
+    entry counts none (read before image sizes were, or a bag without usable steps)."""
+    sizes = source.get("image_sizes") if isinstance(source, dict) else None
+    if not isinstance(sizes, dict):
+        return None
+    known = [size for size in sizes if isinstance(size, str) and _SIZE.fullmatch(size)]
+    if not known:
+        return None
+    return known[0] if len(sizes) == 1 else MIXED
+
+
 def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> str:
     """A warning when the emotion input may not mean on a robot what it meant in training ('' when it does).
 
@@ -106,6 +135,12 @@ def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -
     in smaller images; the simulator's labels either ignored that (``distance``) or followed the detector's
     recall measured in images of one camera mode (``recall``); a robot's bags carry perception's own. In the
     simulator graph the labels are the simulator's, so this is said, not refused."""
+    note = _labels_note(learned, expect_size)
+    camera = _camera_note(learned.cameras, expect_size)
+    return f"{note}; {camera}" if note and camera else note or camera
+
+
+def _labels_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> str:
     simulator = _simulator_note(learned.simulator, expect_size)
     if not learned.bags:
         return simulator
@@ -121,6 +156,28 @@ def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -
         return ""
     head = "was fine-tuned on" if learned.simulator is not None else "learned only from"
     return f"the network {head} {described}{unlike_note}"
+
+
+def _camera_note(cameras: tuple[tuple[str, int], ...], expect_size: tuple[int, int] | None) -> str:
+    """Bags whose faces were found in images of another size than the agent's: a detector finds fewer
+    faces in smaller images, so there the emotion input meant something else."""
+    if expect_size is None:
+        return ""
+    expected = f"{expect_size[0]}x{expect_size[1]}"
+    other = [(size, count) for size, count in cameras if size != expected]
+    if not other:
+        return ""
+    total = sum(count for _, count in other)
+    held = " and ".join(f"{count} {'of several sizes' if size == MIXED else size}" for size, count in other)
+    return (f"{total} bag{'s' * (total != 1)} it was trained on, whose faces were found by a detector, "
+            f"{'hold' if total != 1 else 'holds'} images of another size than the {expected} this agent "
+            f"expects ({held}): a detector finds faces by their size in pixels, so there the emotion input "
+            f"meant faces found at that size; run the camera (and perception) at the bags' size, or fine-tune "
+            f"on bags recorded at {expected}")
+
+
+def _count(value: Any) -> bool:
+    return type(value) is int and value > 0
 
 
 def _mapping(config: dict[str, Any], key: str) -> dict[str, Any]:

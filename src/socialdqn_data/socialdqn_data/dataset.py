@@ -66,18 +66,22 @@ class BagSource:
     """Which domain a bag's frames came from. A simulated session records the simulator's ground truth,
     which names the image style that drew each frame and the rule that labelled its face (in the
     sim_human node, ``recall`` follows its own camera mode, the size of the bag's images). A bag with
-    none is a robot's, or one recorded without that topic: its domain is unknown."""
+    none is a robot's, or one recorded without that topic: its domain is unknown. The size of the
+    images its steps use is counted either way: a detector, the robot's or the simulated ``recall``
+    rule, finds faces by their size in pixels, so the labels hold for images of that size."""
 
     bag: str
     world: str  # SIMULATOR or UNKNOWN
     camera_styles: dict[str, int] = field(default_factory=dict)  # simulator: frames per image style
     face_labels: dict[str, int] = field(default_factory=dict)  # simulator: frames per face-labelling rule
+    image_sizes: dict[str, int] = field(default_factory=dict)  # the steps' camera images per "WIDTHxHEIGHT"
 
     def describe(self) -> str:
+        images = f", images {' + '.join(sorted(self.image_sizes))}" if self.image_sizes else ""
         if self.world == UNKNOWN:
-            return "no simulator ground truth (a robot's camera?)"
+            return f"no simulator ground truth (a robot's camera?{images})"
         return (f"the simulator (style {' + '.join(sorted(self.camera_styles))}, "
-                f"face labels {' + '.join(sorted(self.face_labels))})")
+                f"face labels {' + '.join(sorted(self.face_labels))}{images})")
 
 
 @dataclass
@@ -208,8 +212,9 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
 
 
 def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame_size: int | None,
-                   report: DatasetReport) -> dict[int, np.ndarray]:
-    """Pass 2: the referenced camera images, as network frames (``frame_size`` None: grey, as recorded)."""
+                   report: DatasetReport, sizes: dict[int, str]) -> dict[int, np.ndarray]:
+    """Pass 2: the referenced camera images, as network frames (``frame_size`` None: grey, as recorded),
+    and into ``sizes`` each one's size as recorded ("WIDTHxHEIGHT")."""
     frames: dict[int, np.ndarray] = {}
     connections = [c for c in reader.connections if c.topic == camera_topic]
     for connection, _, raw in reader.messages(connections=connections):
@@ -221,6 +226,7 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
             try:
                 gray = image_to_gray(decode_cdr(reader.typestore, raw, connection.msgtype))
                 frames[stamp] = gray if frame_size is None else to_network_frame(gray, frame_size)
+                sizes[stamp] = f"{gray.shape[1]}x{gray.shape[0]}"
             except ImageError:
                 report.bad_images += 1
     return frames
@@ -259,15 +265,18 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
                 else:
                     candidates.append(step)
                     report.without_status += step.action_id not in scan.statuses
-            report.sources.append(BagSource(str(bag), SIMULATOR if scan.styles else UNKNOWN, dict(scan.styles),
-                                            dict(scan.face_labels)))
             wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
-            bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report)
+            sizes: dict[int, str] = {}
+            bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report, sizes)
+        used: set[int] = set()
         for step in candidates:
             if all(s in bag_frames for s in (*step.state, *step.next_state)):
                 steps.append(step)
+                used.update((*step.state, *step.next_state))
             else:
                 report.dropped[CAMERA_FRAME_MISSING] += 1
+        report.sources.append(BagSource(str(bag), SIMULATOR if scan.styles else UNKNOWN, dict(scan.styles),
+                                        dict(scan.face_labels), dict(Counter(sizes[s] for s in used))))
         frames.update(bag_frames)
     steps.sort(key=lambda s: (s.bag, s.run, s.episode, s.step))
     report.used = len(steps)
