@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -18,9 +19,9 @@ import torch
 from graph import NodeProcess, readme_commands, ros_env, wait_for, with_params
 from ros_probe import RosProbe
 from sensor_msgs.msg import Image
-from socialdqn_agent.agent_node import ActingConfig, acting_interval
+from socialdqn_agent.agent_node import SHUTDOWN_ACK_S, ActingConfig, acting_interval
 from socialdqn_agent.checkpoint import load_checkpoint, save_checkpoint
-from socialdqn_agent.face_labels import LearnedFrom, bag_camera, bag_kind, face_label_note, learned_from
+from socialdqn_agent.face_labels import LINK, LearnedFrom, bag_camera, bag_kind, face_label_note, learned_from
 from socialdqn_agent.presets import ConfigError
 from socialdqn_common import qos, topics
 from socialdqn_common.messages import from_message, to_message
@@ -123,17 +124,14 @@ def test_agent_survives_a_warning_then_an_error_and_keeps_acting(tmp_path: Path,
     assert f"frame_interval_s {FRAME_S:g} s, but the network learned from frames 1 s apart" in log, log
     # and that its faces were labelled by the distance cut (the fast preset's), which a robot's detector does not follow
     assert "faces labelled by SimDRLSR's distance cut" in log, log
-    assert UNACKNOWLEDGED not in log, log  # every subscriber (the probe) acknowledged before the stop
+    assert "stopping before every subscriber of" not in log, log  # the probe acknowledged every output in time
     assert code == 0, log
-
-
-UNACKNOWLEDGED = f"stopping before every subscriber of {topics.EPISODE} acknowledged its last messages"
 
 
 def test_the_agent_waits_for_its_last_outputs_to_be_acknowledged_and_says_when_they_were_not(
         tmp_path: Path, checkpoint: Path, robot: FakeRobot) -> None:
     """A reliable subscriber stopped with SIGSTOP never acknowledges the request the agent publishes
-    next, so the agent's stop waits its full second for it, then says so, and still exits cleanly."""
+    next, so the agent's stop waits all of SHUTDOWN_ACK_S for it, then says so, and still exits cleanly."""
     env = ros_env(DOMAIN, tmp_path / "roslog")
     listener = NodeProcess("episode_listener", [sys.executable, str(Path(__file__).parent / "episode_listener.py")],
                            env, tmp_path)
@@ -147,11 +145,15 @@ def test_the_agent_waits_for_its_last_outputs_to_be_acknowledged_and_says_when_t
         robot.until(lambda: len(robot.episodes) > seen + 1, "two requests published while the listener is stopped",
                     10)
     finally:
+        stopping = time.monotonic()
         code = agent.stop()
+        waited = time.monotonic() - stopping
         listener.process.send_signal(signal.SIGCONT)
         listener.stop()
     log = agent.text()
-    assert UNACKNOWLEDGED in log, log
+    assert f"waiting up to {SHUTDOWN_ACK_S:g} s for subscribers to acknowledge the last outputs" in log, log
+    assert f"stopping before every subscriber of {topics.EPISODE} acknowledged its last messages" in log, log
+    assert waited >= SHUTDOWN_ACK_S, (waited, log)
     assert code == 0, log
 
 
@@ -279,6 +281,10 @@ def test_bags_are_counted_by_the_size_of_their_images_where_a_detector_found_the
     assert LearnedFrom.from_dict(learned.to_dict()) == learned
     assert LearnedFrom.from_dict({"simulator": None, "bags": {"perception": 1}}).cameras == ()  # before the key
     assert bag_camera({"image_sizes": {"big": 3}}) is None and bag_camera({"image_sizes": {}}) is None
+    assert bag_camera({"image_sizes": {"640x480": 3, "big": 1}}) == "640x480"  # malformed entries are not sizes
+    assert bag_camera({"image_sizes": {"640x480": 0}}) is None
+    # a bag none of whose steps could be used counts no image: in bags, not in cameras
+    assert LearnedFrom(None).then_on([{**ROBOT_BAG, "image_sizes": {}}]) == LearnedFrom(None, (("perception", 1),))
     for bad in ({"640x480": 0}, {"640by480": 1}, {"0x480": 2}, [1]):
         with pytest.raises(ValueError, match="learned_from.cameras"):
             learned_from({"learned_from": {"simulator": None, "cameras": bad}})
@@ -290,11 +296,19 @@ def test_the_agent_says_when_its_bags_faces_were_found_in_images_of_another_size
     assert "another size" not in face_label_note(robot_vga, None)  # no expected size: nothing to compare
     note = face_label_note(robot_vga, (320, 240))
     assert note.startswith("the network learned face labels as the detector finds faces in 640x480 images"), note
-    assert note.endswith("; 1 bag it was trained on, whose faces were found by a detector, holds images of another "
-                         "size than the 320x240 this agent expects (1 640x480): a detector finds faces by their size "
-                         "in pixels, so there the emotion input meant faces found at that size; run the camera (and "
-                         "perception) at the bags' size, or fine-tune on bags recorded at 320x240"), note
+    assert note.endswith("; the network was trained on 1 bag whose faces a detector found in images of another size "
+                         "than the 320x240 this agent expects (1 640x480): a detector finds faces by their size in "
+                         "pixels, so there the emotion input meant faces found at that size; fine-tune on bags "
+                         f"recorded at 320x240, or run the camera (and perception) at 640x480 ({LINK})"), note
+    # bags of another size than the simulator's recall curve: running the camera at the bags' size is not offered
+    mixed_up = LearnedFrom(("recall", "qvga"), (("perception", 2),), (("640x480", 1), ("mixed", 1)))
+    note = face_label_note(mixed_up, (640, 480))
+    assert "trained on 1 bag whose faces a detector found in images of another size than the 640x480 this agent " \
+           "expects (1 of several sizes)" in note, note  # the bag at 640x480 is not counted
+    assert "run the camera (and perception) at" not in note.split("; the network was trained on")[1], note
+    assert "no one camera size matches all it learned from: its simulator labels followed 320x240" in note, note
     alone = LearnedFrom(None, (("perception", 3),), (("320x240", 1), ("640x480", 1), ("mixed", 1)))
-    assert face_label_note(alone, (640, 480)).startswith(
-        "2 bags it was trained on, whose faces were found by a detector, hold images of another size than the "
-        "640x480 this agent expects (1 320x240 and 1 of several sizes): ")
+    note = face_label_note(alone, (640, 480))
+    assert note.startswith("the network was trained on 2 bags whose faces a detector found in images of another "
+                           "size than the 640x480 this agent expects (1 320x240 and 1 of several sizes): "), note
+    assert note.endswith(f"fine-tune on bags recorded at 640x480 ({LINK})"), note

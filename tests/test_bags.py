@@ -173,6 +173,11 @@ def test_a_bags_image_sizes_count_the_frames_of_the_steps_it_gives(tmp_path: Pat
     steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
     assert [s.step for s in steps] == [1] and report.dropped == {"camera frame missing": 1}
     assert report.sources[0].image_sizes == {"320x240": 16}
+    # a bag without the camera topic: its steps are dropped for their missing frames (rosbags, asked for no
+    # topic, reads them all: the loader once decoded the frame signals as images and failed), no size counted
+    none = write_bag(tmp_path / "none", chain(steps=2), skip_frames={k * S for k in range(32)})
+    steps, _, report = load_steps([none], 4, RewardTable(), progress=False)
+    assert steps == [] and report.dropped == {"camera frame missing": 2} and report.sources[0].image_sizes == {}
 
 
 # the ground truth's definition before camera_style and face_labels (2026-12-18), as bags of then hold it

@@ -57,8 +57,9 @@ from socialdqn_agent.presets import ConfigError, load_preset
 # How long a stopping agent waits, at most, for its reliable subscribers (the recorder) to acknowledge its
 # last outputs. Fast DDS (Jazzy's default middleware) readers acknowledge a few samples only when the
 # writer's periodic heartbeat asks, every 3 s by default: measured, a live subscriber's acknowledgement came
-# up to 3.01 s after the message, so a shorter wait warned about subscribers that had the message.
-SHUTDOWN_ACK_S = 3.5
+# up to 3.01 s after the message, so a shorter wait warned about subscribers that had the message; 1 s more
+# for a loaded machine.
+SHUTDOWN_ACK_S = 4.0
 
 
 @dataclass(frozen=True)

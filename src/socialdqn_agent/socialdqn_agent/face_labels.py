@@ -122,10 +122,10 @@ def bag_camera(source: Any) -> str | None:
     sizes = source.get("image_sizes") if isinstance(source, dict) else None
     if not isinstance(sizes, dict):
         return None
-    known = [size for size in sizes if isinstance(size, str) and _SIZE.fullmatch(size)]
+    known = [size for size, count in sizes.items() if isinstance(size, str) and _SIZE.fullmatch(size) and _count(count)]
     if not known:
         return None
-    return known[0] if len(sizes) == 1 else MIXED
+    return known[0] if len(known) == 1 else MIXED
 
 
 def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> str:
@@ -136,7 +136,7 @@ def face_label_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -
     recall measured in images of one camera mode (``recall``); a robot's bags carry perception's own. In the
     simulator graph the labels are the simulator's, so this is said, not refused."""
     note = _labels_note(learned, expect_size)
-    camera = _camera_note(learned.cameras, expect_size)
+    camera = _camera_note(learned, expect_size)
     return f"{note}; {camera}" if note and camera else note or camera
 
 
@@ -158,22 +158,30 @@ def _labels_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> s
     return f"the network {head} {described}{unlike_note}"
 
 
-def _camera_note(cameras: tuple[tuple[str, int], ...], expect_size: tuple[int, int] | None) -> str:
+def _camera_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> str:
     """Bags whose faces were found in images of another size than the agent's: a detector finds fewer
     faces in smaller images, so there the emotion input meant something else."""
     if expect_size is None:
         return ""
     expected = f"{expect_size[0]}x{expect_size[1]}"
-    other = [(size, count) for size, count in cameras if size != expected]
+    other = [(size, count) for size, count in learned.cameras if size != expected]
     if not other:
         return ""
     total = sum(count for _, count in other)
     held = " and ".join(f"{count} {'of several sizes' if size == MIXED else size}" for size, count in other)
-    return (f"{total} bag{'s' * (total != 1)} it was trained on, whose faces were found by a detector, "
-            f"{'hold' if total != 1 else 'holds'} images of another size than the {expected} this agent "
-            f"expects ({held}): a detector finds faces by their size in pixels, so there the emotion input "
-            f"meant faces found at that size; run the camera (and perception) at the bags' size, or fine-tune "
-            f"on bags recorded at {expected}")
+    note = (f"the network was trained on {total} bag{'s' * (total != 1)} whose faces a detector found in images "
+            f"of another size than the {expected} this agent expects ({held}): a detector finds faces by their "
+            f"size in pixels, so there the emotion input meant faces found at that size; fine-tune on bags "
+            f"recorded at {expected}")
+    simulator = learned.simulator
+    recall_size = (None if not isinstance(simulator, tuple) or simulator[0] != "recall"
+                   else "{1}x{2}".format(*NAOQI_RESOLUTIONS[simulator[1]]))
+    (size, _), *more = other
+    if not more and size != MIXED and recall_size in (None, size):
+        note += f", or run the camera (and perception) at {size}"
+    elif recall_size is not None and recall_size != expected:
+        note += f" (no one camera size matches all it learned from: its simulator labels followed {recall_size})"
+    return f"{note} ({LINK})"
 
 
 def _count(value: Any) -> bool:

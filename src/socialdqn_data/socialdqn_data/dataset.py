@@ -124,12 +124,12 @@ class _BagScan:
         self.statuses: dict[str, ActionStatus] = {}
         self.camera_topic = topics.CAMERA
         small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS, topics.SIM_GROUND_TRUTH}
-        connections = [c for c in reader.connections if c.topic in small_topics]
+        connections = [c for c in reader.connections if c.topic in small_topics]  # none: rosbags would read all
         self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
         self.styles: Counter[str] = Counter()  # every ground truth message counts once, refused ones too
         self.face_labels: Counter[str] = Counter()
         signals: dict[int, FrameSignals] = {}
-        for connection, _, raw in reader.messages(connections=connections):
+        for connection, _, raw in reader.messages(connections=connections) if connections else ():
             message = decode_cdr(reader.typestore, raw, connection.msgtype)
             if connection.topic == topics.TRANSITIONS:
                 self.transitions.append(message)
@@ -217,6 +217,8 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
     and into ``sizes`` each one's size as recorded ("WIDTHxHEIGHT")."""
     frames: dict[int, np.ndarray] = {}
     connections = [c for c in reader.connections if c.topic == camera_topic]
+    if not connections:  # rosbags reads every topic when given none
+        return frames
     for connection, _, raw in reader.messages(connections=connections):
         if len(raw) < 12:  # not a serialised image (no header stamp)
             report.bad_images += 1
