@@ -4,11 +4,10 @@ no longer acknowledges)."""
 
 from __future__ import annotations
 
-import contextlib
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from ros_probe import spin_until_stopped
 from socialdqn_common import qos, topics
 from socialdqn_msgs import msg as wire
 
@@ -18,11 +17,7 @@ def main() -> int:
     node = rclpy.create_node("episode_listener")
     node.create_subscription(wire.EpisodeRequest, topics.EPISODE, lambda m: print("request", m.request, flush=True),
                              qos.agent_output())
-    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
-        rclpy.spin(node)
-    node.destroy_node()
-    rclpy.try_shutdown()
-    return 0
+    return spin_until_stopped(node)
 
 
 if __name__ == "__main__":

@@ -3,12 +3,11 @@ joiners (run as its own process by test_recorder_late.py); prints ``published`` 
 
 from __future__ import annotations
 
-import contextlib
 import sys
 
 import rclpy
 from bagfactory import step_record
-from rclpy.executors import ExternalShutdownException
+from ros_probe import spin_until_stopped
 from socialdqn_common import qos, topics
 from socialdqn_common.messages import to_message
 from socialdqn_common.records import ActionCommand, EpisodeRequest
@@ -38,11 +37,7 @@ def main() -> int:
         for message in messages:
             publisher.publish(message)
     print("published", flush=True)
-    with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
-        rclpy.spin(node)
-    node.destroy_node()
-    rclpy.try_shutdown()
-    return 0
+    return spin_until_stopped(node)
 
 
 if __name__ == "__main__":
