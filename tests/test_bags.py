@@ -51,6 +51,19 @@ def test_transitions_round_trip_through_both_readers(tmp_path: Path) -> None:
     assert "transitions: 3 in 1 episodes" in bag_summary(bag)
 
 
+def test_a_bag_without_transitions_is_summarized_and_gives_no_steps(tmp_path: Path) -> None:
+    """A camera-only recording (the agent never ran): rosbags, asked for no topic, reads them all, and the
+    summary once decoded the images as transitions and failed."""
+    writer = BagWriter(tmp_path / "camera")
+    for second in range(3):
+        writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", second * S, image(second * S, 5))
+    writer.close()
+    summary = bag_summary(tmp_path / "camera")
+    assert summary.startswith(f"bag {tmp_path / 'camera'}: 3 messages") and "transitions:" not in summary
+    steps, _, report = load_steps([tmp_path / "camera"], 4, RewardTable(), progress=False)
+    assert (steps, report.records, report.sources[0].image_sizes) == ([], 0, {})
+
+
 @pytest.mark.parametrize("json_records", [False, True], ids=["typed", "json-records"])
 def test_consistent_bag_rebuilds_one_chain(tmp_path: Path, json_records: bool) -> None:
     bag = write_bag(tmp_path / "bag", chain(), json_records=json_records)

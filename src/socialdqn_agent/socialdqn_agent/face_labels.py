@@ -16,7 +16,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
-from socialdqn_common.camera import NAOQI_RESOLUTIONS
+from socialdqn_common.camera import NAOQI_RESOLUTIONS, size_name
 from socialdqn_common.emotions import DEFAULT_FACE_LABELS, DEFAULT_FACE_RECALL_CAMERA, FACE_LABELS
 from socialdqn_common.provenance import SIMULATOR, UNKNOWN, UNRECORDED
 
@@ -35,7 +35,7 @@ UNLIKE_THE_ROBOT = ("distance", UNRECORDED, MIXED, UNSOURCED)
 # bag kinds whose faces exist where a detector finds them, which depends on their size in pixels, so on the
 # size of the bag's images: perception's on a robot, the simulated detector's recall in the simulator
 DETECTED = (PERCEPTION, "recall")
-_SIZE = re.compile(r"[1-9][0-9]*x[1-9][0-9]*")  # "WIDTHxHEIGHT", as bag_sources counts images
+_SIZE = re.compile(r"[1-9][0-9]*x[1-9][0-9]*")  # what size_name writes, as bag_sources counts images
 LINK = "docs/robot.md#why-640480-how-far-away-a-face-is-found"
 
 
@@ -163,7 +163,7 @@ def _camera_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> s
     faces in smaller images, so there the emotion input meant something else."""
     if expect_size is None:
         return ""
-    expected = f"{expect_size[0]}x{expect_size[1]}"
+    expected = size_name(*expect_size)
     other = [(size, count) for size, count in learned.cameras if size != expected]
     if not other:
         return ""
@@ -175,7 +175,7 @@ def _camera_note(learned: LearnedFrom, expect_size: tuple[int, int] | None) -> s
             f"recorded at {expected}")
     simulator = learned.simulator
     recall_size = (None if not isinstance(simulator, tuple) or simulator[0] != "recall"
-                   else "{1}x{2}".format(*NAOQI_RESOLUTIONS[simulator[1]]))
+                   else size_name(*NAOQI_RESOLUTIONS[simulator[1]][1:]))
     (size, _), *more = other
     if not more and size != MIXED and recall_size in (None, size):
         note += f", or run the camera (and perception) at {size}"

@@ -10,6 +10,11 @@ from typing import Any
 FRAME_ID = "CameraTop_optical_frame"  # naoqi_driver2's frame for Pepper's top camera
 # Pepper's top-camera modes the project uses, as ALVideoDevice numbers them (kQVGA, kVGA): id, width, height
 NAOQI_RESOLUTIONS = {"qvga": (1, 320, 240), "vga": (2, 640, 480)}
+
+
+def size_name(width: int, height: int) -> str:
+    """An image size as bags and configs name it: "WIDTHxHEIGHT"."""
+    return f"{width}x{height}"
 ENCODING_CHANNELS = {"mono8": 1, "rgb8": 3, "bgr8": 3}
 
 

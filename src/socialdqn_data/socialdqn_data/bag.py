@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 import struct
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -362,6 +362,15 @@ def recover_bag(bag: Path, output: Path | None = None) -> tuple[Path, Counter[st
     return output, writer.counts
 
 
+def topic_messages(reader: Any, wanted: Collection[str]) -> Iterator[tuple[Any, bytes]]:
+    """(connection, raw message) of the ``wanted`` topics in log order; none when the bag holds none of
+    them (rosbags' ``messages`` reads every topic when given no connection)."""
+    connections = [c for c in reader.connections if c.topic in wanted]
+    if connections:
+        for connection, _, raw in reader.messages(connections=connections):
+            yield connection, raw
+
+
 def bag_summary(bag: Path) -> str:
     """What ``ros2 bag info`` would say, plus the transitions' episodes and actions."""
     from rosbags.highlevel import AnyReader
@@ -377,7 +386,7 @@ def bag_summary(bag: Path) -> str:
         actions: Counter[str] = Counter()
         episodes: set[tuple[str, int]] = set()
         returns = 0.0
-        for connection, _, raw in reader.messages([c for c in reader.connections if c.topic == topics.TRANSITIONS]):
+        for connection, raw in topic_messages(reader, (topics.TRANSITIONS,)):
             message = decode_cdr(reader.typestore, raw, connection.msgtype)
             actions[message.action] += 1
             episodes.add((getattr(message, "run", ""), message.episode))

@@ -22,6 +22,7 @@ from hri_perception.images import ImageError, image_to_gray
 from rosbags.highlevel import AnyReader
 from socialdqn_common import topics
 from socialdqn_common.actions import ACTIONS
+from socialdqn_common.camera import size_name
 from socialdqn_common.emotions import CLASS_NAMES, majority_class
 from socialdqn_common.messages import bag_record
 from socialdqn_common.provenance import INVALID, SIMULATOR, UNKNOWN, UNRECORDED
@@ -30,7 +31,7 @@ from socialdqn_common.reward import RewardTable, action_reward, is_terminal, tim
 from socialdqn_common.state import FRAME_SIZE, to_network_frame
 from tqdm import tqdm
 
-from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, typestore
+from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, topic_messages, typestore
 
 # drop reasons that mean the recorder fell behind (a message the agent got never reached the bag),
 # not that the recorded data contradict each other
@@ -124,12 +125,11 @@ class _BagScan:
         self.statuses: dict[str, ActionStatus] = {}
         self.camera_topic = topics.CAMERA
         small_topics = {topics.TRANSITIONS, topics.ACTION_STATUS, topics.FRAME_SIGNALS, topics.SIM_GROUND_TRUTH}
-        connections = [c for c in reader.connections if c.topic in small_topics]  # none: rosbags would read all
-        self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in connections)
+        self.has_signals = any(c.topic == topics.FRAME_SIGNALS for c in reader.connections)
         self.styles: Counter[str] = Counter()  # every ground truth message counts once, refused ones too
         self.face_labels: Counter[str] = Counter()
         signals: dict[int, FrameSignals] = {}
-        for connection, _, raw in reader.messages(connections=connections) if connections else ():
+        for connection, raw in topic_messages(reader, small_topics):
             message = decode_cdr(reader.typestore, raw, connection.msgtype)
             if connection.topic == topics.TRANSITIONS:
                 self.transitions.append(message)
@@ -212,14 +212,12 @@ def _check(message: Any, scan: _BagScan, classes: tuple[str, ...], rewards: Rewa
 
 
 def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame_size: int | None,
-                   report: DatasetReport, sizes: dict[int, str]) -> dict[int, np.ndarray]:
+                   report: DatasetReport) -> tuple[dict[int, np.ndarray], dict[int, str]]:
     """Pass 2: the referenced camera images, as network frames (``frame_size`` None: grey, as recorded),
-    and into ``sizes`` each one's size as recorded ("WIDTHxHEIGHT")."""
+    and each one's size as recorded (:func:`~socialdqn_common.camera.size_name`)."""
     frames: dict[int, np.ndarray] = {}
-    connections = [c for c in reader.connections if c.topic == camera_topic]
-    if not connections:  # rosbags reads every topic when given none
-        return frames
-    for connection, _, raw in reader.messages(connections=connections):
+    sizes: dict[int, str] = {}
+    for connection, raw in topic_messages(reader, (camera_topic,)):
         if len(raw) < 12:  # not a serialised image (no header stamp)
             report.bad_images += 1
             continue
@@ -228,10 +226,10 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
             try:
                 gray = image_to_gray(decode_cdr(reader.typestore, raw, connection.msgtype))
                 frames[stamp] = gray if frame_size is None else to_network_frame(gray, frame_size)
-                sizes[stamp] = f"{gray.shape[1]}x{gray.shape[0]}"
+                sizes[stamp] = size_name(gray.shape[1], gray.shape[0])
             except ImageError:
                 report.bad_images += 1
-    return frames
+    return frames, sizes
 
 
 @contextlib.contextmanager
@@ -268,8 +266,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
                     candidates.append(step)
                     report.without_status += step.action_id not in scan.statuses
             wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
-            sizes: dict[int, str] = {}
-            bag_frames = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report, sizes)
+            bag_frames, sizes = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report)
         used: set[int] = set()
         for step in candidates:
             if all(s in bag_frames for s in (*step.state, *step.next_state)):
