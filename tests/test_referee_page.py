@@ -18,7 +18,7 @@ from typing import Any
 import cv2
 import numpy as np
 import pytest
-from flask import Flask
+from flask import Flask, jsonify, request
 from socialdqn_referee.errors import StudyError
 from socialdqn_referee.server import create_app, load_study, referee_order
 from socialdqn_referee.study import FRAMES
@@ -279,6 +279,39 @@ def test_malicious_names_are_refused_and_shown_as_text(driver: Any, live: LiveSe
     assert all_files(tmp_path) == before and not list((study / "answers").iterdir())
 
 
+def test_a_scenario_that_fails_to_load_takes_no_answer(driver: Any, study: Path) -> None:
+    """A failed load leaves nothing to answer: before, the next key press answered the scenario still on
+    screen again (overwriting it) and the page then skipped the one that failed."""
+    app = create_app(study)
+    order = referee_order(load_study(study), "gina")
+    failing = {order[1]}
+
+    @app.before_request
+    def _fail_once() -> Any:  # the server briefly unreachable for one scenario
+        sid = request.path.rsplit("/", 1)[-1]
+        if request.path.startswith("/api/scenarios/") and sid in failing:
+            failing.discard(sid)
+            return jsonify(error="Service unavailable."), 503
+        return None
+
+    server = LiveServer(app)
+    try:
+        enter(driver, server.url, "gina")
+        assert at(driver, 1) == order[0]
+        keys(driver, "a")
+        until(driver, lambda d: "Reload the page" in text_of(d, "status"), "the load error")
+        keys(driver, "a", "n", "1")  # nothing on screen to answer
+        record = json.loads((study / "answers" / "gina.json").read_text())
+        assert list(record["answers"]) == [order[0]]
+        first = record["answers"][order[0]]
+        driver.refresh()
+        enter(driver, server.url, "gina")
+        assert at(driver, 2) == order[1]  # resumes at the one that failed
+        assert json.loads((study / "answers" / "gina.json").read_text())["answers"] == {order[0]: first}
+    finally:
+        server.close()
+
+
 # ---- the API, without a browser ------------------------------------------------------------------
 
 @pytest.fixture
@@ -351,6 +384,48 @@ def test_api_answers_under_concurrent_requests(study: Path) -> None:
         thread.join(timeout=10)
     assert codes == [200] * 5
     assert set(json.loads((study / "answers" / "fay.json").read_text())["answers"]) == set(shown_actions(study))
+
+
+def test_api_takes_answers_from_its_own_page_only(client: Any, study: Path) -> None:
+    """What another web page in the referee's browser could send: a simple (no preflight) POST, a POST
+    from its origin, a request naming its host after DNS rebinding; and bodies that are too big or deep."""
+    body = json.dumps({"name": "hana"})
+    for content_type in ("text/plain", "application/x-www-form-urlencoded", None):
+        response = client.post("/api/referees", data=body, content_type=content_type)
+        assert response.status_code == 415 and "application/json" in response.get_json()["error"]
+    response = client.post("/api/referees", json={"name": "hana"}, headers={"Origin": "http://evil.example"})
+    assert response.status_code == 403 and "own page" in response.get_json()["error"]
+    for host in ("evil.example", "evil.example:8080", "10.1.2.3:8080"):
+        response = client.get("/api/study", headers={"Host": host})
+        assert response.status_code == 403 and "loopback" in response.get_json()["error"], host
+    assert client.post("/api/referees", data=b"[" * 20_000, content_type="application/json").status_code == 400
+    big = json.dumps({"name": "hana", "pad": "x" * 100_000})
+    assert client.post("/api/referees", data=big, content_type="application/json").status_code == 413
+    assert not list((study / "answers").iterdir())  # none of them made a referee
+    for host in ("localhost", "127.0.0.1:8080", "[::1]:8080"):  # the server's own names still work
+        assert client.get("/api/study", headers={"Host": host}).status_code == 200, host
+    own = client.post("/api/referees", json={"name": "hana"}, headers={"Origin": "http://localhost"})
+    assert own.status_code == 200
+
+    lab = create_app(study, host="0.0.0.0").test_client()  # served on a lab network: any host name, same origin
+    assert lab.get("/api/study", headers={"Host": "lab-pc.local:8080"}).status_code == 200
+    response = lab.post("/api/referees", json={"name": "hana"},
+                        headers={"Host": "lab-pc.local:8080", "Origin": "http://evil.example"})
+    assert response.status_code == 403
+
+
+def test_answers_of_another_export_are_not_resumed(study: Path) -> None:
+    """A study exported again under the same name has the same ids but shows other actions: a referee's
+    file from the first export must not be resumed, as if they had judged these scenarios."""
+    client = create_app(study).test_client()
+    client.post("/api/referees", json={"name": "ida"})
+    answered = client.post("/api/answers", json={"referee": "ida", "scenario": "s002", "acceptable": True})
+    assert answered.status_code == 200
+    manifest = json.loads((study / "manifest.json").read_text())
+    manifest["scenarios"][1]["action"] = other_action(manifest["scenarios"][1]["action"])
+    (study / "manifest.json").write_text(json.dumps(manifest))
+    response = create_app(study).test_client().post("/api/referees", json={"name": "ida"})
+    assert response.status_code == 409 and "'s002'" in response.get_json()["error"]
 
 
 def test_api_scenarios_frames_and_page(client: Any, study: Path) -> None:

@@ -21,7 +21,7 @@ from socialdqn_referee.score import (
     score_study,
     write_results,
 )
-from socialdqn_referee.study import load_manifest
+from socialdqn_referee.study import load_manifest, write_json_atomic
 
 ORACLE = "oracle/v2"  # always right; the slash must not reach a file name
 # Per scenario: the recorded (shown) action, the oracle's action, and each referee's vote (None: no answer).
@@ -283,5 +283,35 @@ def test_policy_action_that_is_not_an_action(study: Path) -> None:
 
 
 def test_nothing_answered(study: Path, tmp_path: Path) -> None:
+    (tmp_path / "no-answers-here").mkdir()
     with pytest.raises(StudyError, match="no scenario has an answer"):
         score_study(study, tmp_path / "no-answers-here")
+
+
+def test_a_named_answers_folder_must_exist(study: Path, tmp_path: Path) -> None:
+    with pytest.raises(StudyError, match=r"pilot/answer: no such answers folder"):
+        score_study(study, study / "answer")  # a typo of answers/
+
+
+def test_answers_that_judged_other_actions(study: Path) -> None:
+    """Another export under the same name (same ids, other scenarios): its answers are not scored."""
+    path = study / "answers" / "bob.json"
+    data = json.loads(path.read_text())
+    data["answers"]["s003"] = {"acceptable": True, "better": None, "vote": "look", "shown": "look",
+                               "time": "2026-12-13T17:31:02Z"}  # this study shows wave there
+    path.write_text(json.dumps(data))
+    with pytest.raises(StudyError, match=r"bob\.json: answers\['s003'\] judged the action 'look', but this study "
+                                         r"shows 'wave' there"):
+        score_study(study)
+
+
+def test_atomic_writes_give_a_plain_files_mode(tmp_path: Path) -> None:
+    """mkstemp makes 0600 files: a manifest rewritten by add-policy, or answers, would become unreadable to
+    the other accounts of a shared study folder."""
+    plain = tmp_path / "plain.json"
+    plain.write_text("{}")
+    mode = plain.stat().st_mode & 0o777
+    assert mode & 0o044, "this check needs a umask that lets others read new files"
+    for name in ("new.json", "plain.json"):  # a new file, and one replaced
+        write_json_atomic(tmp_path / name, {"a": 1})
+        assert (tmp_path / name).stat().st_mode & 0o777 == mode, name

@@ -40,13 +40,17 @@ Votes = Mapping[str, Sequence[str]]
 
 
 # --- loading ---
-def _check_answer(answer: Any, path: Path, where: str) -> str:
-    """The vote of one answer, after checking it agrees with acceptable/better/shown when they are given."""
+def _check_answer(answer: Any, action: str, path: Path, where: str) -> str:
+    """The vote of one answer, after checking it agrees with acceptable/better/shown when they are given,
+    and that the action it judged (``shown``) is the one this study shows (``action``)."""
     if not isinstance(answer, dict):
         raise StudyError(f"{path}: {where} must be an object")
     vote = answer.get("vote")
     check_action(vote, path, f"{where}.vote")
     acceptable, shown, better = answer.get("acceptable"), answer.get("shown"), answer.get("better")
+    if shown is not None and shown != action:  # same name and ids, another export: other scenarios
+        raise StudyError(f"{path}: {where} judged the action {shown!r}, but this study shows {action!r} there: "
+                         f"the answers belong to another study of the same name")
     if acceptable is True and shown is not None and vote != shown:
         raise StudyError(f"{path}: {where} is acceptable, so vote {vote!r} should be the shown action {shown!r}")
     if acceptable is False and (better != vote or better == shown):
@@ -58,11 +62,12 @@ def _check_answer(answer: Any, path: Path, where: str) -> str:
 def load_answers(answers_dir: Path | str, manifest: Mapping[str, Any]) -> dict[str, dict[str, str]]:
     """``{referee: {scenario_id: vote}}`` for every ``<referee>.json``; a file with no answers maps to ``{}``.
 
-    The manifest is needed to reject votes on scenarios the study does not have (a file from another
-    study would otherwise be scored silently). A missing folder means nobody has answered yet.
+    The manifest is needed to reject votes on scenarios the study does not have, or that judged
+    another action than it shows (a file from another study would otherwise be scored silently). A
+    missing folder means nobody has answered yet.
     """
     folder = Path(answers_dir)
-    ids = {scenario["id"] for scenario in manifest["scenarios"]}
+    shown = {scenario["id"]: scenario["action"] for scenario in manifest["scenarios"]}
     study = manifest.get("name")
     referees: dict[str, dict[str, str]] = {}
     paths = sorted(folder.glob("*.json")) if folder.is_dir() else []
@@ -84,9 +89,9 @@ def load_answers(answers_dir: Path | str, manifest: Mapping[str, Any]) -> dict[s
             raise StudyError(f"{path}: answers must be an object")
         votes: dict[str, str] = {}
         for sid, answer in answers.items():
-            if sid not in ids:
+            if sid not in shown:
                 raise StudyError(f"{path}: answers has scenario id {sid!r}, which is not in the manifest")
-            votes[sid] = _check_answer(answer, path, f"answers[{sid!r}]")
+            votes[sid] = _check_answer(answer, shown[sid], path, f"answers[{sid!r}]")
         referees[referee] = votes
     return referees
 
@@ -195,6 +200,8 @@ def score_study(folder: Path | str, answers_dir: Path | str | None = None) -> di
     """Everything Table 2 needs, for every policy of the manifest, as one JSON-ready dict."""
     folder = Path(folder)
     manifest = load_manifest(folder, frames=False)
+    if answers_dir is not None and not Path(answers_dir).is_dir():  # named, so a typo, not "nobody yet"
+        raise StudyError(f"{answers_dir}: no such answers folder")
     answers = load_answers(folder / "answers" if answers_dir is None else answers_dir, manifest)
     active = sorted(name for name, votes in answers.items() if votes)  # empty files are ignored, but counted
     ids = [scenario["id"] for scenario in manifest["scenarios"]]

@@ -3,7 +3,10 @@
 Every answer is written to ``answers/<referee>.json`` at once (temp file + ``os.replace``, under a
 lock), so a closed page or a killed server loses nothing and a referee resumes at their first
 unanswered scenario. Nothing from a request reaches a path before it has been checked against the
-documented name regex or the manifest's scenario ids.
+documented name regex or the manifest's scenario ids. Another web page open in a referee's browser
+cannot vote: the API takes only JSON bodies (a cross-origin JSON POST needs a preflight this server
+never grants), refuses a POST from another origin, and, served on a loopback address, any request
+naming another host (a DNS-rebinding page).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import argparse
 import json
 import random
 import threading
+import urllib.parse
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,6 +33,8 @@ from socialdqn_referee.study import (
 )
 
 WEB = Path(__file__).with_name("web")
+LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
+MAX_BODY_BYTES = 64 * 1024  # an answer is about 100 bytes
 
 
 class ApiError(Exception):
@@ -114,6 +120,12 @@ class Answers:
                                 f"{self.study.name!r}.")
         if sorted(record["order"]) != sorted(self.study.scenarios):
             raise ApiError(409, f"The saved order of {referee!r} does not match this study's scenarios.")
+        other = [sid for sid, answer in record["answers"].items()
+                 if not isinstance(answer, dict) or sid not in self.study.scenarios
+                 or answer.get("shown") != self.study.scenarios[sid]["action"]]
+        if other:  # a study of the same name exported again, or from other bags: same ids, other scenarios
+            raise ApiError(409, f"The answers file of {referee!r} judged other actions than this study shows "
+                                f"(scenario {other[0]!r}): it belongs to another study of the same name.")
         return record
 
     def start(self, referee: Any) -> tuple[dict[str, Any], bool]:
@@ -156,22 +168,44 @@ class Answers:
 
 
 def _json_body() -> dict[str, Any]:
-    body = request.get_json(force=True, silent=True)
+    if not request.is_json:
+        raise ApiError(415, "The request body must be JSON (Content-Type: application/json).")
+    try:
+        body = request.get_json(silent=True)
+    except RecursionError:  # nested deeper than the parser recurses
+        body = None
     if not isinstance(body, dict):
         raise ApiError(400, "The request body must be a JSON object.")
     return body
 
 
-def create_app(study_dir: Path) -> Flask:
-    """The Flask app for one study folder; raises StudyError at once if the folder is unusable."""
+def _hostname(host: str) -> str:
+    """``127.0.0.1:8080`` -> ``127.0.0.1``, ``[::1]:8080`` -> ``::1``."""
+    return urllib.parse.urlsplit(f"//{host}").hostname or ""
+
+
+def create_app(study_dir: Path, host: str = "127.0.0.1") -> Flask:
+    """The Flask app for one study folder served on ``host``; raises StudyError at once if the folder is
+    unusable."""
     study = load_study(Path(study_dir))
     answers = Answers(study)
     app = Flask(__name__, static_folder=str(WEB), static_url_path="/static")
     app.config["study"] = study
+    app.config["MAX_CONTENT_LENGTH"] = MAX_BODY_BYTES
+    loopback = _hostname(host) in LOOPBACK_HOSTS or host in LOOPBACK_HOSTS
 
     @app.errorhandler(ApiError)
     def _api_error(error: ApiError) -> tuple[Response, int]:
         return jsonify(error=error.message), error.status
+
+    @app.before_request
+    def _same_origin() -> None:
+        if loopback and _hostname(request.host) not in LOOPBACK_HOSTS:
+            raise ApiError(403, f"Served on {host}, this server answers only requests to a loopback name, "
+                                f"not to {request.host[:80]!r}.")
+        origin = request.headers.get("Origin")
+        if request.method == "POST" and origin is not None and origin != request.host_url.rstrip("/"):
+            raise ApiError(403, "Answers are taken from this server's own page only.")
 
     @app.after_request
     def _headers(response: Response) -> Response:
@@ -228,7 +262,7 @@ def serve(study_dir: Path, host: str = "127.0.0.1", port: int = 8080) -> None:
     """Serve the page until Ctrl-C; several referees may use it at the same time."""
     from werkzeug.serving import make_server
 
-    app = create_app(Path(study_dir))
+    app = create_app(Path(study_dir), host)
     server = make_server(host, port, app, threaded=True)
     study: Study = app.config["study"]
     shown = f"[{host}]" if ":" in host else host

@@ -27,6 +27,8 @@ ANSWERS_FORMAT = "socialdqn-referee-answers/1"
 SCENARIO_ID = re.compile(r"s[0-9]{3,}")  # use with fullmatch
 REFEREE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,31}")  # use with fullmatch; no path can be built from it
 NAME_RULE = "a letter, then up to 31 letters, digits, '_' or '-'"
+_UMASK = os.umask(0o022)  # reading the umask sets it: put back at once, at import, before any thread writes
+os.umask(_UMASK)
 
 
 def now_utc() -> str:
@@ -48,9 +50,11 @@ def read_json(path: Path) -> dict[str, Any]:
 
 def write_atomic(path: Path, write: Callable[[IO[Any]], None], binary: bool = False) -> None:
     """Write through a temp file in the same folder and ``os.replace``: a reader or a crash never
-    sees half a file."""
+    sees half a file. The file gets the mode a plain ``open`` would give (``mkstemp``'s is 0600), so a
+    study folder shared by several accounts stays readable after a write."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_UMASK)
         with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", newline="", encoding="utf-8") as handle:
             write(handle)
             handle.flush()

@@ -118,16 +118,20 @@
   // ---- one scenario -------------------------------------------------------------------------
 
   async function goTo(index) {
-    state.index = Math.max(0, Math.min(index, state.order.length - 1));
+    const target = Math.max(0, Math.min(index, state.order.length - 1));
     const token = ++state.loadToken;
-    const sid = state.order[state.index];
+    const sid = state.order[target];
     const { ok, data } = await api("GET", `/api/scenarios/${encodeURIComponent(sid)}`);
     if (token !== state.loadToken) return; // a later navigation won
     show("judge-screen");
     if (!ok) {
-      setStatus(data.error || "This scenario could not be loaded.", true);
+      // Nothing can be answered until a scenario loads: an answer now would go to the one still on screen
+      stopClip();
+      state.scenario = null;
+      setStatus(`${data.error || "This scenario could not be loaded."} Reload the page to go on.`, true);
       return;
     }
+    state.index = target;
     state.scenario = data;
     render();
     playClip(data.frames);
