@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -151,6 +152,88 @@ def test_a_torn_recording_is_recovered_up_to_its_last_chunk(tmp_path: Path) -> N
     with pytest.raises(BagError, match="exists"):
         recover_bag(torn)
     shutil.rmtree(output)
+
+
+def test_a_damaged_bag_is_a_bag_error_that_names_it(tmp_path: Path) -> None:
+    """A copy cut short, and one missing only its last bytes (the footer): rosbags' errors, which the CLI
+    cannot show as one line, become a BagError naming the bag (one of several) with the recovery hint."""
+    good = write_bag(tmp_path / "good", chain())
+    damaged = []
+    for name, keep in (("half", lambda n: n // 2), ("footer", lambda n: n - 100)):
+        bag = write_bag(tmp_path / name, chain(steps=5))
+        data = find_mcap(bag).read_bytes()
+        find_mcap(bag).write_bytes(data[: keep(len(data))])
+        damaged.append(bag)
+    for bag in damaged:
+        with pytest.raises(BagError, match=rf"^{bag}: .*bag-recover {bag}"):
+            load_steps([good, bag], 4, RewardTable(), progress=False)
+        with pytest.raises(BagError, match=rf"^{bag}: .*bag-recover"):
+            bag_summary(bag)
+
+
+def test_a_camera_message_of_an_unknown_encapsulation_is_one_bad_image(tmp_path: Path) -> None:
+    """The recorder keeps what it cannot read; the loader counts it rather than refusing the bag."""
+    bag = tmp_path / "bag"
+    writer = BagWriter(bag)
+    writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", 0, b"\x00\x02\x00\x00" + bytes(60))  # PL_CDR
+    writer.close()
+    steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
+    assert (steps, report.bad_images) == ([], 1)
+
+
+@pytest.mark.parametrize("tail", ["zeros", "garbage"])
+def test_recovery_of_a_tail_chunk_filled_with_zeros_or_garbage(tmp_path: Path, tail: str) -> None:
+    """A power loss can leave a torn chunk's bytes as zeros (or junk): its length field is then satisfied
+    and the decompressor fails, which is the torn tail like any other."""
+    bag = tmp_path / "killed"
+    writer = BagWriter(bag)
+    sizes = []
+    for k in range(40):  # four chunks of ten frames, each flushed; then killed (no close)
+        writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", k * S, image(k * S, k))
+        if k % 10 == 9:
+            writer.flush()
+            sizes.append(find_mcap(bag).stat().st_size)
+    data = bytearray(find_mcap(bag).read_bytes())
+    middle = (sizes[2] + sizes[3]) // 2  # inside the fourth chunk
+    rng = np.random.default_rng(0)
+    data[middle:] = bytes(len(data) - middle) if tail == "zeros" else rng.bytes(len(data) - middle)
+    torn = tmp_path / "torn"
+    torn.mkdir()
+    (torn / find_mcap(bag).name).write_bytes(bytes(data))
+    output, counts = recover_bag(torn)
+    assert counts[topics.CAMERA] == 30  # the three whole chunks
+    with AnyReader([output], default_typestore=typestore()) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == {topics.CAMERA: counts[topics.CAMERA]}
+
+
+def test_a_recovery_that_fails_leaves_no_bag_behind(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A write error (a full disk) is not a torn tail: it is raised, and no complete-looking half copy
+    stays to block the retry."""
+    bag = write_bag(tmp_path / "bag", chain())
+    (bag / "metadata.yaml").unlink()
+
+    def full_disk(*args: object, **kwargs: object) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(BagWriter, "write_raw", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        recover_bag(bag)
+    assert not (tmp_path / "bag-recovered").exists()
+
+
+def test_every_flush_reaches_the_disk(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """flush (the recorder's, once a second) and close sync the .mcap: metadata.yaml, synced too, must
+    never describe a file a power cut can still tear."""
+    synced: list[int] = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: synced.append(fd) or real_fsync(fd))
+    writer = BagWriter(tmp_path / "bag")
+    writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", 0, image(0, 1))
+    writer.flush()
+    mcap_fd = writer._stream.fileno()
+    assert synced == [mcap_fd]
+    writer.close()
+    assert synced[:2] == [mcap_fd, mcap_fd] and len(synced) == 3  # then metadata.yaml's
 
 
 def test_bags_are_never_overwritten(tmp_path: Path) -> None:

@@ -121,6 +121,21 @@ def test_too_few_usable_transitions_are_refused_with_why_the_others_were_dropped
     err = capsys.readouterr().err
     assert code == 2 and "only 2 usable transitions; need at least a batch (4)" in err
     assert "dropped: 1 camera frame missing" in err and "bag: no simulator ground truth" in err
+    assert not (tmp_path / "runs" / "latest").exists()  # no checkpoint to point at
+
+
+def test_a_failed_run_leaves_latest_at_the_last_trained_one(tmp_path: Path, capsys) -> None:
+    """latest is what the README's agent command and a retried --init read: a typo in --bags must not
+    repoint it at a run folder without a checkpoint."""
+    bag = write_bag(tmp_path / "bag", chain(steps=6))
+    runs = tmp_path / "runs"
+    flags = ["--updates", "1", "--set", "learner.batch_size=4", "--runs-dir", str(runs), "--no-progress"]
+    assert main(["train-offline", "--bags", str(bag), *flags]) == 0
+    trained = (runs / "latest").resolve()
+    assert (trained / CHECKPOINT_NAME).is_file()
+    assert main(["train-offline", "--bags", str(tmp_path / "bgs"), *flags]) == 2
+    assert "not a bag folder" in capsys.readouterr().err
+    assert (runs / "latest").resolve() == trained
 
 
 def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_domain(tmp_path: Path, capsys) -> None:

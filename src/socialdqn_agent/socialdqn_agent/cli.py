@@ -218,18 +218,19 @@ def _agreement(args: argparse.Namespace) -> int:
 def _train_offline(args: argparse.Namespace) -> int:
     from socialdqn_agent.config import build_config
     from socialdqn_agent.offline import load_init, train_offline
-    from socialdqn_agent.runs import new_run_dir
+    from socialdqn_agent.runs import link_latest, new_run_dir
 
     overrides = [*args.set, *([f"offline.updates={args.updates}"] if args.updates is not None else [])]
     config = build_config(args.preset, overrides, seed=args.seed, social=False if args.no_social else None,
                           device=args.device)
     init = load_init(args.init, config) if args.init else None  # refused before a run folder exists
-    run_dir = new_run_dir(args.runs_dir)
+    run_dir = new_run_dir(args.runs_dir, link=False)  # latest moves once there is a checkpoint to point at
     print(f"run folder: {run_dir}")
     if init is not None:
         print(f"fine-tuning {init.record['checkpoint']} (sha256 {init.record['sha256']}), fresh optimizer")
     checkpoint = train_offline(config, [Path(b) for b in args.bags], run_dir, progress=not args.no_progress,
                                init=init)
+    link_latest(run_dir)
     print(f"checkpoint: {checkpoint}")
     return 0
 

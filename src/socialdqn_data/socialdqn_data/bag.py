@@ -11,7 +11,10 @@ typestore with our bag-only types, the CDR encapsulations we decode, and recover
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import os
+import shutil
 import struct
 from collections import Counter
 from collections.abc import Collection, Iterator, Sequence
@@ -253,8 +256,10 @@ class BagWriter:
         self.write_raw(topic, msgtype, t_ns, self.store.serialize_cdr(message, msgtype))
 
     def flush(self) -> None:
-        """Close the pending MCAP chunk and hand it to the operating system."""
+        """Close the pending MCAP chunk and put it on disk, so a power cut keeps everything up to here."""
         self._mcap.flush()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
 
     def metadata(self) -> dict[str, Any]:
         """The bag's ``rosbag2_bagfile_information``, as rosbag2 writes it (metadata version 9)."""
@@ -287,6 +292,8 @@ class BagWriter:
         info = self.metadata()
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": _yaml(info)})
         self._mcap.finish()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())  # before metadata.yaml says the bag is complete
         self._stream.close()
         atomic_write_text(self.path / "metadata.yaml", _yaml({"rosbag2_bagfile_information": info}))
 
@@ -328,7 +335,6 @@ def recover_bag(bag: Path, output: Path | None = None) -> tuple[Path, Counter[st
     Reads the MCAP stream record by record up to the last complete chunk; returns the new bag
     folder (default ``<bag>-recovered``) and the per-topic message counts.
     """
-    from mcap.exceptions import McapError
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
@@ -353,12 +359,16 @@ def recover_bag(bag: Path, output: Path | None = None) -> tuple[Path, Counter[st
                     elif isinstance(record, Message) and record.channel_id in channels:
                         topic, msgtype = channels[record.channel_id]
                         writer.write_raw(topic, msgtype, record.log_time, record.data)
-            except BagError:
+            except (BagError, OSError):
                 raise
-            except (McapError, EOFError, ValueError, KeyError, struct.error):
-                pass  # the torn tail of a killed recording (in a chunk or an index): everything before it is kept
-    finally:
+            except Exception:  # noqa: BLE001 - any reader or decompressor error (McapError, struct.error,
+                pass  # zstd's or lz4's, MemoryError from a garbage length) is the torn tail of a killed
+                # recording, in a chunk or an index: everything before it is kept
+    except BaseException:
         writer.close()
+        shutil.rmtree(output, ignore_errors=True)  # never a complete-looking bag that blocks a retry
+        raise
+    writer.close()
     return output, writer.counts
 
 
@@ -371,14 +381,29 @@ def topic_messages(reader: Any, wanted: Collection[str]) -> Iterator[tuple[Any, 
             yield connection, raw
 
 
+@contextlib.contextmanager
+def open_bag(bag: Path, store: Typestore | None = None) -> Iterator[Any]:
+    """rosbags' ``AnyReader`` on one bag; what goes wrong while reading it (a torn or damaged file, or a
+    BagError of the caller's) is a BagError that names the bag, so a user of several bags sees which."""
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.rosbag2 import ReaderError
+
+    try:
+        with AnyReader([Path(bag)], default_typestore=store or typestore()) as reader:
+            yield reader
+    except BagError as error:
+        raise BagError(f"{bag}: {error}") from error
+    except (AnyReaderError, ReaderError) as error:
+        raise BagError(f"{bag}: {error} (a damaged or torn recording? `socialdqn bag-recover {bag}` keeps what "
+                       f"can be read)") from error
+
+
 def bag_summary(bag: Path) -> str:
     """What ``ros2 bag info`` would say, plus the transitions' episodes and actions."""
-    from rosbags.highlevel import AnyReader
-
     if not (Path(bag) / "metadata.yaml").is_file():
         raise BagError(f"{bag}: no metadata.yaml (a killed recording? try `socialdqn bag-recover {bag}`)")
     lines = []
-    with AnyReader([Path(bag)], default_typestore=typestore()) as reader:
+    with open_bag(bag) as reader:
         duration = (reader.end_time - reader.start_time) / 1e9 if reader.message_count else 0.0
         lines.append(f"bag {bag}: {reader.message_count} messages over {duration:.1f} s")
         for connection in sorted(reader.connections, key=lambda c: c.topic):

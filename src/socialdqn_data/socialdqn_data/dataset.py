@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 from collections import Counter
-from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,7 +30,7 @@ from socialdqn_common.reward import RewardTable, action_reward, is_terminal, tim
 from socialdqn_common.state import FRAME_SIZE, to_network_frame
 from tqdm import tqdm
 
-from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, topic_messages, typestore
+from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, open_bag, topic_messages, typestore
 
 # drop reasons that mean the recorder fell behind (a message the agent got never reached the bag),
 # not that the recorded data contradict each other
@@ -221,7 +220,11 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
         if len(raw) < 12:  # not a serialised image (no header stamp)
             report.bad_images += 1
             continue
-        stamp = cdr_stamp_ns(raw)
+        try:
+            stamp = cdr_stamp_ns(raw)  # the recorder keeps messages of an encapsulation it cannot read
+        except BagError:
+            report.bad_images += 1
+            continue
         if stamp in wanted and stamp not in frames:
             try:
                 gray = image_to_gray(decode_cdr(reader.typestore, raw, connection.msgtype))
@@ -230,15 +233,6 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
             except ImageError:
                 report.bad_images += 1
     return frames, sizes
-
-
-@contextlib.contextmanager
-def _in_bag(bag: Path) -> Iterator[None]:
-    """A BagError from reading a bag names the bag."""
-    try:
-        yield
-    except BagError as error:
-        raise BagError(f"{bag}: {error}") from error
 
 
 def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int | None = FRAME_SIZE,
@@ -254,7 +248,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
         if not (Path(bag) / "metadata.yaml").is_file():
             raise BagError(f"{bag}: not a bag folder with metadata.yaml (recover a killed recording with "
                            f"`socialdqn bag-recover {bag}`)")
-        with AnyReader([Path(bag)], default_typestore=store) as reader, _in_bag(bag):
+        with open_bag(bag, store) as reader:
             scan = _BagScan(reader)
             report.records += len(scan.transitions)
             candidates = []
