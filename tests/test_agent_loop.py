@@ -184,6 +184,31 @@ def test_frames_older_than_the_action_end_are_ignored() -> None:
     assert h.actions == [] and h.loop.phase == COLLECTING
 
 
+def test_a_restarted_simulators_frames_never_take_the_old_runs_labels() -> None:
+    """A simulator restarted from the same clock stamps its frames as before: the labels of those stamps
+    from the old run (another person, angry) must not complete the new person's state."""
+    h = Harness()
+    h.loop.start(0.0)
+    base = h.now
+    h.reset()
+    h.frames(9.0, expression="angry")
+    assert h.actions == ["handshake"]
+    h.loop.request_reset("simulator restarted", h.wall)
+    h.now = base
+    h.reset()
+    stamps = []
+    for _ in range(90):  # the new run's frames, their signals not here yet (perception lags)
+        h.now += S // 10
+        h.wall += 0.01
+        h.loop.add_frame(h.now, np.full((240, 320), 100, np.uint8), h.wall)
+        stamps.append(h.now)
+    assert h.actions == ["handshake"]  # no state yet: its labels are unknown
+    for stamp in stamps:
+        h.loop.on_signals(FrameSignals(stamp_ns=stamp, face_id="f2", expression="happy"), h.wall)
+    assert len(h.actions) == 2
+    np.testing.assert_array_equal(h.net.seen[-1], [0, 0, 1, 0])  # positive, as the new person is
+
+
 def test_every_command_has_its_own_id_and_a_stale_status_is_ignored() -> None:
     """Two handshakes in a row: the first one's statuses, delivered again late, must not end the second."""
     h = Harness()

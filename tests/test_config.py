@@ -51,6 +51,16 @@ def test_overrides_and_explicit_flags() -> None:
         ("learner.batch_size=1.5", "batch_size must be int"),
         ("learner.double_dqn=maybe", "double_dqn must be bool"),
         ("extra=1", "unknown top-level"),
+        ("social=nope", "config.social must be bool"),  # bool("nope") trained the social network
+        ("social=1", "config.social must be bool"),
+        ("episodes=2.9", "config.episodes must be int"),
+        ("seed=1.5", "config.seed must be int"),
+        ("checkpoint_every=0", "checkpoint_every and env.max_steps must be >= 1"),  # ZeroDivisionError later
+        ("env.max_steps=0", "checkpoint_every and env.max_steps must be >= 1"),
+        ("exploration.decay=0", "exploration.decay must be in"),
+        ("exploration.decay=1.5", "exploration.decay must be in"),  # epsilon grows past 1 per episode
+        ("learner.lr=nan", "learner.lr must be float, not 'nan'"),
+        ("rewards.hs_success=inf", "reward.hs_success must be float, not 'inf'"),
     ],
 )
 def test_bad_values_fail_with_a_reason(override: str, message: str) -> None:
@@ -116,3 +126,22 @@ def test_what_a_run_records_about_itself_cannot_be_set_by_an_override() -> None:
     for key in ("learned_from.bags.perception=1", "init.sha256=0", "git_commit=abc", "bags=[/b]"):
         with pytest.raises(ConfigError, match="recorded by the run itself"):
             build_config("fast", [key])
+
+
+def test_top_level_values_are_recorded_as_typed_and_big_integers_exactly() -> None:
+    config = build_config("fast", ["social=false", "seed=9007199254740993"])  # 2**53 + 1
+    assert config.social is False and config.raw["social"] is False
+    assert config.seed == config.raw["seed"] == 2**53 + 1
+
+
+def test_a_custom_preset_that_names_part_of_env_trains_in_the_calibrated_world(tmp_path) -> None:
+    """A new config's env takes what it leaves out from the paper preset: a custom YAML naming only its
+    camera style was trained in the pre-calibration hall, and the agent node could not read its classes."""
+    import yaml
+
+    custom = tmp_path / "mine.yaml"
+    custom.write_text(yaml.safe_dump({"preset": "mine", "env": {"camera_style": "flat"}}))
+    config = build_config(str(custom))
+    assert (config.env.room_scale, config.env.idle_action_rule, config.env.camera_style) == (0.5, "reacted", "flat")
+    assert {key: config.raw["env"][key] for key in ("max_steps", "num_emotion_classes")} == {
+        "max_steps": 25, "num_emotion_classes": 4}

@@ -114,9 +114,10 @@ class AgentLoop:
         self.step = 0
         self.pending = None
         self.collection = None
-        self.newest_label_ns = -1  # a restarted simulator's clock may begin earlier
+        self.newest_label_ns = -1  # a restarted simulator's clock may begin earlier ...
         self.newest_frame_ns = -1
         self.recent.clear()
+        self.labels.clear()  # ... and stamp its frames as the old one did: never another person's labels
         self.phase, self.phase_since = RESETTING, wall
         self.refusal = ""
         self.request = EpisodeRequest(request=f"{self.token}:{self.episode}", episode=self.episode, reason=reason,

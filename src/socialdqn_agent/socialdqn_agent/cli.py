@@ -21,6 +21,8 @@ from socialdqn_agent.checkpoint import CheckpointError
 from socialdqn_agent.presets import ConfigError, preset_names
 from socialdqn_agent.runs import DEFAULT_POLICIES, POLICIES, STYLE_METRICS
 
+DEFAULT_PRESET = "paper"  # socialdqn train's, unless --preset names another
+
 if TYPE_CHECKING:  # the training side, imported inside the commands
     from socialdqn_agent.config import TrainConfig
     from socialdqn_agent.distill import Teacher
@@ -68,8 +70,12 @@ def _train(args: argparse.Namespace) -> int:
 
     gate = _gate(args)
     if args.resume:
-        if args.distill:
-            raise ConfigError("--resume continues one run: no --distill")
+        given = [flag for flag, value in (("--preset", args.preset), ("--episodes", args.episodes),
+                                          ("--seed", args.seed), ("--no-social", args.no_social),
+                                          ("--device", args.device), ("--set", args.set),
+                                          ("--runs-dir", args.runs_dir), ("--distill", args.distill)) if value]
+        if given:  # each would be silently ignored: the run goes on with the config it recorded
+            raise ConfigError(f"--resume continues a run in its own folder with its own config: no {', '.join(given)}")
         run_dir = Path(args.resume).resolve()
         trainer = resume_run(run_dir)
         print(f"resuming {run_dir} at episode {trainer.episode}")
@@ -77,12 +83,12 @@ def _train(args: argparse.Namespace) -> int:
         return 0
 
     def configured(seed: int | None) -> TrainConfig:
-        return build_config(args.preset, args.set, episodes=args.episodes, seed=seed,
+        return build_config(args.preset or DEFAULT_PRESET, args.set, episodes=args.episodes, seed=seed,
                             social=False if args.no_social else None, device=args.device)
 
     def train(seed: int) -> Path:
         config = configured(seed)
-        run_dir = new_run_dir(args.runs_dir, link=gate is None)  # a gate links its kept try
+        run_dir = new_run_dir(args.runs_dir or "runs", link=gate is None)  # a gate links its kept try
         trainer = start_run(config, run_dir)
         network = trainer.learner.online
         print(f"run folder: {run_dir}")
@@ -93,7 +99,7 @@ def _train(args: argparse.Namespace) -> int:
 
     first = configured(args.seed)
     if args.distill:
-        _train_and_distil(train, first, gate, args.runs_dir, not args.no_progress)
+        _train_and_distil(train, first, gate, args.runs_dir or "runs", not args.no_progress)
     else:
         _train_once_or_gated(train, first.seed, first.torch_device(), gate, not args.no_progress)
     return 0
@@ -357,14 +363,15 @@ def parser() -> argparse.ArgumentParser:
     sub = main.add_subparsers(dest="command", required=True)
 
     train = sub.add_parser("train", help="train against the in-process simulated human")
-    train.add_argument("--preset", default="paper", help=f"one of {', '.join(preset_names())}, or a YAML path")
+    train.add_argument("--preset", help=f"one of {', '.join(preset_names())}, or a YAML path (default "
+                                        f"{DEFAULT_PRESET})")
     train.add_argument("--episodes", type=int)
     train.add_argument("--seed", type=int)
     train.add_argument("--no-social", action="store_true", help="image-only network (the paper's ablation)")
     train.add_argument("--device", help="auto | cpu | cuda[:N]")
     train.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                        help="override a preset value, e.g. --set learner.lr=1e-4 (repeatable)")
-    train.add_argument("--runs-dir", default="runs")
+    train.add_argument("--runs-dir", help="where run folders go (default runs)")
     train.add_argument("--resume", metavar="RUN", help="continue a killed run from its last checkpoint")
     train.add_argument("--distill", action="store_true",
                        help="then distil the trained run (in another style, e.g. --set env.camera_style=flat) into "

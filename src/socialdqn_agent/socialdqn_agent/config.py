@@ -7,7 +7,7 @@ validates it into typed sections so a typo or a bad value fails before any train
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import yaml
@@ -35,6 +35,17 @@ class UpdatesSection:
     every: str  # episode | step
     interval: int
     count: int
+
+
+@dataclass
+class _TopLevel:
+    """The top-level keys, typed as the sections are (``--set social=nope`` must not read as true)."""
+
+    seed: int
+    episodes: int
+    social: bool
+    device: str
+    checkpoint_every: int
 
 
 @dataclass
@@ -154,6 +165,8 @@ class TrainConfig:
         if unknown:
             raise ConfigError(f"unknown top-level key(s): {', '.join(unknown)}")
         data = with_preset_defaults(data)  # and so written into the run's config.yaml: the run records every value
+        top = _section(_TopLevel, {key: data[key] for key in FILLED_KEYS}, "config")
+        data.update(asdict(top))  # the run records the values it ran with, as typed
         try:
             env = SimConfig.from_dict(saved_env(data.get("env")))
             rewards = RewardTable.from_dict(data.get("rewards"))
@@ -162,17 +175,17 @@ class TrainConfig:
         config = cls(
             raw=data,
             preset=str(data.get("preset", "custom")),
-            seed=int(data["seed"]),
-            episodes=int(data["episodes"]),
-            social=bool(data["social"]),
-            device=str(data["device"]),
+            seed=top.seed,
+            episodes=top.episodes,
+            social=top.social,
+            device=top.device,
             env=env,
             rewards=rewards,
             learner=_section(LearnerConfig, data.get("learner"), "learner"),
             replay=_section(ReplaySection, data.get("replay"), "replay"),
             updates=_section(UpdatesSection, data.get("updates"), "updates"),
             exploration=_section(ExplorationSection, data.get("exploration"), "exploration"),
-            checkpoint_every=int(data["checkpoint_every"]),
+            checkpoint_every=top.checkpoint_every,
             evaluation=_section(EvaluationSection, data.get("evaluation"), "evaluation"),
             offline=_section(OfflineSection, data.get("offline"), "offline"),
             distill=_section(DistillSection, data.get("distill"), "distill"),
@@ -193,6 +206,12 @@ class TrainConfig:
             raise ConfigError("exploration.kind must be exponential_per_episode or linear_per_step")
         if not 0 <= self.exploration.end <= self.exploration.start <= 1:
             raise ConfigError("exploration: need 0 <= end <= start <= 1")
+        exponential = self.exploration.kind == "exponential_per_episode"
+        if not (0 < self.exploration.decay <= 1 if exponential else self.exploration.decay > 0):
+            raise ConfigError("exploration.decay must be in (0, 1] per episode (exponential_per_episode) or > 0 "
+                              "steps (linear_per_step)")
+        if self.checkpoint_every < 1 or self.env.max_steps < 1:
+            raise ConfigError("checkpoint_every and env.max_steps must be >= 1")
         if self.replay.storage not in ("lz4", "ram", "memmap"):
             raise ConfigError("replay.storage must be lz4, ram or memmap")
         if self.replay.min_size < self.learner.batch_size:
@@ -212,8 +231,12 @@ def learner_config(preset: str = BASE_PRESET, **changes: Any) -> LearnerConfig:
 
 
 def build_config(preset: str = "paper", overrides: list[str] | None = None, **explicit: Any) -> TrainConfig:
-    """A preset, then ``section.key=value`` overrides, then explicit CLI flags (None = not given)."""
+    """A preset, then ``section.key=value`` overrides, then explicit CLI flags (None = not given). A new
+    config's ``env`` takes what it leaves out from the paper preset's (the calibrated world, 25 steps, 4
+    classes): only a run folder's config without them is one from before they existed (:func:`saved_env`)."""
     data = load_preset(preset)
+    if data.get("env") is None or isinstance(data["env"], dict):  # anything else is refused by SimConfig
+        data["env"] = {**load_preset(BASE_PRESET)["env"], **(data.get("env") or {})}
     for assignment in overrides or []:
         apply_override(data, assignment)
     for key, value in explicit.items():

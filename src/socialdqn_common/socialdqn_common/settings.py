@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 import types
 import typing
 from dataclasses import fields
@@ -12,7 +13,8 @@ T = TypeVar("T")
 
 
 def _coerce(value: Any, hint: Any, name: str) -> Any:
-    """Convert a YAML/CLI value to the annotated type (YAML reads ``1e-4`` as a string)."""
+    """Convert a YAML/CLI value to the annotated type (YAML reads ``1e-4`` as a string); numbers must be
+    finite."""
     options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else ()
     if options:
         if value is None and type(None) in options:
@@ -26,8 +28,13 @@ def _coerce(value: Any, hint: Any, name: str) -> Any:
         if hint in (int, float):
             if isinstance(value, bool):
                 raise TypeError
-            converted = hint(float(value)) if hint is int else float(value)
-            if hint is int and float(value) != converted:
+            if hint is int and isinstance(value, int):  # as given: a float would round above 2**53
+                return value
+            number = float(value)
+            if not math.isfinite(number):  # a nan or inf poisons every value computed from it
+                raise ValueError
+            converted = int(number) if hint is int else number
+            if hint is int and number != converted:
                 raise TypeError
             return converted
         if hint is str:
