@@ -227,3 +227,18 @@ def test_camera_publisher_exits_2_on_a_source_it_cannot_open(tmp_path: Path, sou
                             env=ros_env(DOMAIN, tmp_path), capture_output=True, text=True, timeout=30)
     assert result.returncode == 2, result.stdout + result.stderr
     assert "[FATAL]" in result.stderr and reason in result.stderr
+
+
+@pytest.mark.parametrize(("value", "reason"), [
+    ("rate_hz:=20", "neither a camera index nor a file"),  # an integer for a float: taken, on to the source
+    ("rate_hz:=fast", "[FATAL] camera_publisher: parameter rate_hz must be a number, not a str"),
+    ("width:=320.5", "[FATAL] camera_publisher: parameter width must be an integer"),
+])
+def test_a_parameter_of_another_type_is_one_line_not_a_traceback(tmp_path: Path, value: str, reason: str) -> None:
+    """rclpy refuses an integer for a float parameter with a traceback that repeats the value (a password
+    would be printed); an integer is a number, anything else is one [FATAL] line naming the parameter."""
+    result = subprocess.run([str(BIN / "camera_publisher"), "--ros-args", "-p", "source:=/nonexistent/clip.avi",
+                             "-p", value], cwd=ROOT, env=ros_env(DOMAIN, tmp_path), capture_output=True, text=True,
+                            timeout=30)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert reason in result.stderr and "Traceback" not in result.stderr

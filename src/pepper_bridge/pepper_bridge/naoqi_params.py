@@ -23,8 +23,9 @@ def declare_connection(node: Node) -> tuple[str, str, str, str]:
     robot_ip = declare(node, "robot_ip", "", "Pepper's address (required unless naoqi_url is set)")
     version = declare_text(node, "naoqi_version", "2.5", "2.5: tcp 9559; 2.9: tcps 9503 + auth")
     url = declare(node, "naoqi_url", "", "explicit endpoint, overrides robot_ip/naoqi_version")
-    user = declare(node, "user", "nao", "NAOqi 2.9 user")
-    password = declare(node, "password", "", f"NAOqi 2.9 password (prefer the {PASSWORD_ENV} variable)")
+    # text whatever YAML reads them as: -p password:=123456 arrives as an integer
+    user = declare_text(node, "user", "nao", "NAOqi 2.9 user")
+    password = declare_text(node, "password", "", f"NAOqi 2.9 password (prefer the {PASSWORD_ENV} variable)")
     if password:  # keep it out of the parameter services (`ros2 param get`)
         node.set_parameters([Parameter("password", value="")])
     if not robot_ip and not url:

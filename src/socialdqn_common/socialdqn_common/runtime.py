@@ -72,10 +72,28 @@ def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> int
 
 
 def declare(node: Any, name: str, default: Any, description: str = "") -> Any:
-    """Declare a parameter with a description and return its value."""
-    from rcl_interfaces.msg import ParameterDescriptor
+    """Declare a parameter with a description and return its value, of the default's type.
 
-    return node.declare_parameter(name, default, ParameterDescriptor(description=description)).value
+    A float parameter also takes an integer (``-p rate:=2``, ``offer_window_s: 8`` in YAML), which rclpy
+    refuses with a traceback. A value of another type is a StartupError that names the parameter and
+    the type it needs, never the value (rclpy's own message repeats it, and it may be a password).
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException
+
+    numeric = isinstance(default, float)
+    descriptor = ParameterDescriptor(description=description, dynamic_typing=numeric)
+    try:
+        value = node.declare_parameter(name, default, descriptor).value
+    except InvalidParameterTypeException:
+        needed = {bool: "true or false", int: "an integer", str: "text"}.get(type(default), type(default).__name__)
+        raise StartupError(f"{node.get_name()}: parameter {name} must be {needed}") from None
+    if numeric:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise StartupError(f"{node.get_name()}: parameter {name} must be a number, not a "
+                               f"{type(value).__name__}")
+        value = float(value)
+    return value
 
 
 def declare_text(node: Any, name: str, default: str, description: str = "") -> str:
