@@ -293,6 +293,42 @@ def test_the_link_survives_a_dropped_connection_and_reconnects(rig):
         standin.close()
 
 
+def test_a_setup_that_fails_after_connecting_is_retried_with_backoff(rig):
+    """A camera subscription or Autonomous Life call failing on every new connection: each try waits its
+    backoff (it reconnected at once, tens of times a second, each time a new session)."""
+    tries: list[float] = []
+
+    def failing_setup() -> None:
+        tries.append(time.monotonic())
+        raise RuntimeError("ALVideoDevice: more than 6 subscribers")
+
+    logs: list[str] = []
+    link = NaoqiLink(rig.url, "nao", "", [], lambda *_: None, failing_setup, lambda _, message: logs.append(message),
+                     Backoff(0.2, 1.0))
+    link.start()
+    time.sleep(1.5)
+    link.close()
+    assert 2 <= len(tries) <= 5, len(tries)  # 0, 0.2, 0.6, 1.4 s
+    assert all(later - earlier >= 0.15 for earlier, later in zip(tries, tries[1:], strict=False)), tries
+    assert any("setup after connecting failed: ALVideoDevice: more than 6 subscribers; retrying in" in m
+               for m in logs), logs
+    assert not link.ready.is_set()
+
+
+def test_the_camera_ends_its_last_subscription_before_subscribing_again(rig):
+    """After every reconnection to a robot that kept running, as many times as Wi-Fi drops."""
+    from pepper_bridge.naoqi_camera import subscribe_top_camera
+
+    video, handle, handles = rig.link.service("ALVideoDevice"), "", []
+    for _ in range(10):  # more drops than the 6 subscriptions NAOqi allows a name
+        handle = subscribe_top_camera(video, "socialdqn_camera", handle, 1, 0, 10)
+        handles.append(handle)
+        assert list(rig.standin.video.subscribers) == [handle]
+    assert len(set(handles)) == 10
+    rig.standin.video.subscribers.clear()  # NAOqi restarted: the old handle is unknown there
+    assert subscribe_top_camera(video, "socialdqn_camera", handle, 1, 0, 10) not in handles
+
+
 def test_a_failed_29_connection_never_shows_the_password():
     logs: list[str] = []
     link = NaoqiLink("tcps://127.0.0.1:9", "nao", "hunter2-secret", [], lambda *_: None, lambda: None,

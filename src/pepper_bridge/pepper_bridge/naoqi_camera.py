@@ -10,6 +10,7 @@ in naoqi_driver2's 320x240 (docs/robot.md); the network still sees 198x198.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from typing import Any
 
@@ -76,11 +77,10 @@ class NaoqiCameraNode(Node):
 
     def _subscribe(self) -> None:
         """After every (re)connection: a fresh ALVideoDevice subscription."""
-        color_space = COLOR_SPACES[self.encoding][0]
-        video = self.link.service("ALVideoDevice")
-        fps = round(self.rate)
-        resolution = RESOLUTIONS[self.resolution][0]
-        self.camera_handle = video.subscribeCamera(self.subscriber_name, TOP_CAMERA, resolution, color_space, fps)
+        previous, self.camera_handle = self.camera_handle, ""
+        self.camera_handle = subscribe_top_camera(self.link.service("ALVideoDevice"), self.subscriber_name, previous,
+                                                  RESOLUTIONS[self.resolution][0], COLOR_SPACES[self.encoding][0],
+                                                  round(self.rate))
 
     def on_timer(self) -> None:
         if not self.camera_handle or not self.link.connected.is_set():
@@ -107,6 +107,16 @@ class NaoqiCameraNode(Node):
             except (NotConnected, RuntimeError) as error:
                 self.get_logger().error(self.link.redact(f"could not unsubscribe the camera: {error}"))
         self.link.close()
+
+
+def subscribe_top_camera(video: Any, name: str, previous: str, resolution: int, color_space: int, fps: int) -> str:
+    """A top-camera subscription's handle, the ``previous`` one ended first: a subscription outlives the
+    client that lost its connection, and NAOqi takes only a few per name, so after a handful of Wi-Fi
+    drops every new one would be refused."""
+    if previous:
+        with contextlib.suppress(RuntimeError):  # unknown to a restarted NAOqi: nothing to end
+            video.unsubscribe(previous)
+    return video.subscribeCamera(name, TOP_CAMERA, resolution, color_space, fps)
 
 
 def main(args: list[str] | None = None) -> int:

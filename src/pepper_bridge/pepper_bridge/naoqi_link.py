@@ -19,6 +19,10 @@ class NotConnected(RuntimeError):
     """NAOqi cannot be reached right now (the link is reconnecting)."""
 
 
+class SetupFailed(RuntimeError):
+    """Connected, but what the node does with a new connection failed (e.g. a camera subscription)."""
+
+
 def naoqi_url(robot_ip: str, version: str, url: str = "") -> str:
     """The explicit ``url``, or the default endpoint of ``version`` on ``robot_ip``."""
     if url:
@@ -104,7 +108,8 @@ class NaoqiLink:
                 self._connect()
             except Exception as error:  # noqa: BLE001 - qi raises RuntimeError for every failure
                 delay = self.backoff.next()
-                self.log("warn", self.redact(f"NAOqi at {self.url} unreachable ({error}); retrying in {delay:.1f} s"))
+                why = str(error) if isinstance(error, SetupFailed) else f"unreachable ({error})"
+                self.log("warn", self.redact(f"NAOqi at {self.url} {why}; retrying in {delay:.1f} s"))
                 self.stopping.wait(delay)
                 continue
             self.backoff.reset()
@@ -113,6 +118,11 @@ class NaoqiLink:
         import qi
 
         qi.logging.setLevel(qi.logging.ERROR)  # libqi's info lines would drown the node's log; we log failures
+        with self.lock:  # the lost session: closed here, on this thread, never inside one of its own callbacks
+            old, self.session, self.subscribers = self.session, None, []
+        if old is not None:
+            with contextlib.suppress(RuntimeError):
+                old.close()
         session = qi.Session()
         if self.url.startswith("tcps://"):
             session.setClientAuthenticatorFactory(AuthenticatorFactory(self.user, self._password))
@@ -123,7 +133,8 @@ class NaoqiLink:
             subscriber = memory.subscriber(key)
             subscriber.signal.connect(lambda value, key=key: self.on_event(key, value))
             subscribers.append(subscriber)  # kept alive: a dropped subscriber stops its events
-        session.disconnected.connect(self._on_disconnected)
+        # bound to its session: a closed old one's late signal must not break the new connection
+        session.disconnected.connect(lambda reason="", session=session: self._on_disconnected(session, reason))
         with self.lock:
             self.session, self.subscribers = session, subscribers
         self.connected.set()
@@ -131,15 +142,18 @@ class NaoqiLink:
             self.on_connected()
         except Exception as error:  # noqa: BLE001
             self.mark_broken(f"setup after connecting failed: {error}")
-            return
+            raise SetupFailed(f"setup after connecting failed: {error}") from error  # retried with backoff
         with self.lock:  # unless it was lost while being set up
             if not self.connected.is_set():
                 return
             self.ready.set()
         self.log("info", f"connected to NAOqi at {self.url}")  # and set up: commands are accepted from now on
 
-    def _on_disconnected(self, reason: Any = "") -> None:
-        self.mark_broken(f"disconnected ({reason})")
+    def _on_disconnected(self, session: Any, reason: Any = "") -> None:
+        with self.lock:
+            current = session is self.session
+        if current:
+            self.mark_broken(f"disconnected ({reason})")
 
     def mark_broken(self, why: str) -> None:
         """Called on a failed call or a disconnection: the keeper thread reconnects with backoff."""
