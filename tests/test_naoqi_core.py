@@ -7,6 +7,7 @@ the hand-overs between the qi and worker threads, and the four actions' NAOqi ca
 
 from __future__ import annotations
 
+import math
 import random
 import threading
 import time
@@ -254,13 +255,36 @@ def test_look_on_naoqi_29_points_the_head_at_perceptions_face():
     rig = Rig(version="2.9")
     try:
         assert not rig.link.has_service("ALTracker")
-        face = ([40, 60, 40, 40], 320, 240)  # left of centre and above it
+        face = ([40, 60, 40, 40], 320, 240, 1.0)  # left of centre and above it; one box, never a newer one
         chor = Choreographer(rig.body, rig.events, Options(look_mode="head_pointing"), lambda: face)
         outcome = chor.run("look")
         targets = rig.calls("ALMotion", "setAngles")
-        assert len(targets) >= 5 and "head pointing" in outcome.detail
+        # the box is used once: applied every 0.1 s, its offset drove the head on to its joint limit
+        assert len(targets) == 1 and outcome.detail == "head pointing, 1 corrections"
         yaw, pitch = targets[0]["args"][1]
-        assert yaw > 0.2 and pitch < -0.05 and targets[0]["args"][2] == pytest.approx(0.15)
+        yaw_off, pitch_off = face_bearing(*face[:3], Options().camera_hfov_deg, Options().camera_vfov_deg)
+        assert (yaw, pitch) == pytest.approx((0.6 * yaw_off, 0.6 * pitch_off))  # from a head at 0, 0
+        assert yaw > 0.15 and pitch < -0.03 and targets[0]["args"][2] == pytest.approx(0.15)
+    finally:
+        rig.close()
+
+
+def test_head_pointing_settles_on_a_person_without_overshooting():
+    """Perception's boxes follow the head (a person 0.3 rad to the left): each new box corrects part of
+    what is left, so the head comes to the person and never passes them."""
+    rig = Rig("2.9")
+    try:
+        hfov = Options().camera_hfov_deg
+        arrivals = iter(range(1_000_000))
+
+        def face_seen_by_the_head() -> tuple[list[int], int, int, float]:
+            yaw, _ = rig.body.head_angles()
+            centre = 320 * (0.5 - (0.3 - yaw) / math.radians(hfov))  # where the person is in this frame
+            return [round(centre) - 20, 100, 40, 40], 320, 240, float(next(arrivals))
+
+        Choreographer(rig.body, rig.events, Options(look_mode="head_pointing"), face_seen_by_the_head).run("look")
+        yaws = [call["args"][1][0] for call in rig.calls("ALMotion", "setAngles") if call["args"][0][0] == "HeadYaw"]
+        assert len(yaws) >= 5 and max(yaws) <= 0.3 + 0.01 and yaws[-1] == pytest.approx(0.3, abs=0.01)
     finally:
         rig.close()
 

@@ -74,12 +74,12 @@ def face_bearing(roi: list[int], width: int, height: int, hfov_deg: float, vfov_
 
 class Choreographer:
     def __init__(self, body: NaoqiBody, events: SocialEvents, options: Options,
-                 latest_face: Callable[[], tuple[list[int], int, int] | None] = lambda: None,
+                 latest_face: Callable[[], tuple[list[int], int, int, float] | None] = lambda: None,
                  rng: random.Random | None = None, clock: Callable[[], float] = time.monotonic) -> None:
         self.body = body
         self.events = events
         self.options = options
-        self.latest_face = latest_face  # (roi, width, height) of a fresh face from perception, or None
+        self.latest_face = latest_face  # (roi, width, height, arrival) of a fresh face from perception, or None
         self.rng = rng or random.Random()
         self.clock = clock
         self.spec = choreography()
@@ -111,13 +111,15 @@ class Choreographer:
                 self.body.stop_face_tracking()
             return Outcome(detail="ALTracker face tracking")
         end = self.clock() + spec["duration_s"]
-        pointed = 0
+        pointed, used = 0, None
+        gain = spec["pointing_gain"]
         while self.clock() < end:
             face = self.latest_face()
-            if face is not None:
-                yaw_off, pitch_off = face_bearing(*face, self.options.camera_hfov_deg, self.options.camera_vfov_deg)
+            if face is not None and face[3] != used:  # each box once: applied again, its offset would add up
+                used = face[3]
+                yaw_off, pitch_off = face_bearing(*face[:3], self.options.camera_hfov_deg, self.options.camera_vfov_deg)
                 yaw, pitch = self.body.head_angles()
-                self.body.set_angles({"HeadYaw": yaw + yaw_off, "HeadPitch": pitch + pitch_off},
+                self.body.set_angles({"HeadYaw": yaw + gain * yaw_off, "HeadPitch": pitch + gain * pitch_off},
                                      spec["pointing_speed"])
                 pointed += 1
             self.body.pause(spec["pointing_period_s"])

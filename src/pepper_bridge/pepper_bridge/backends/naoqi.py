@@ -206,11 +206,11 @@ class NaoqiBackend:
         if signals.roi and signals.image_width and signals.image_height:
             self.latest_face = (signals.roi, signals.image_width, signals.image_height, time.monotonic())
 
-    def _fresh_face(self) -> tuple[list[int], int, int] | None:
+    def _fresh_face(self) -> tuple[list[int], int, int, float] | None:
         face = self.latest_face
         if face is None or time.monotonic() - face[3] > FACE_FRESH_S:
             return None
-        return face[0], face[1], face[2]
+        return face
 
     def _on_connected(self) -> None:
         """Runs after every (re)connection, before the link is ready: the robot's own limits, whether it
