@@ -161,7 +161,14 @@ def test_handshake_success_needs_a_touch_inside_the_offer_window(bridge, ros):
 def test_wave_success_is_someone_looking_at_the_robot(bridge, ros):
     bridge.standin.raise_event(GAZE_STARTS, 7)
     ros.until(lambda: ros.looking and ros.looking[-1].data, "looking_at_robot true")
+    seen = len(ros.looking)  # a state: said again while it holds (perception keeps a value for 1 s)
+    ros.until(lambda: len(ros.looking) >= seen + 3, "looking_at_robot repeated")
+    assert all(m.data for m in ros.looking[seen:])
     assert ros.act("wave").eye_gaze
+    bridge.standin.raise_event(GAZE_STARTS, 3)  # the operator looks too, then away: 7 still looks
+    bridge.standin.raise_event(GAZE_STOPS, 3)
+    time.sleep(0.6)
+    assert ros.looking[-1].data
     bridge.standin.raise_event(GAZE_STOPS, 7)
     ros.until(lambda: not ros.looking[-1].data, "looking_at_robot false")
     assert not ros.act("wave").eye_gaze

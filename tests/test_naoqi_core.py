@@ -98,6 +98,21 @@ def test_touch_events_of_the_right_hand_only():
     assert not is_right_hand_touch(TOUCH_CHANGED, "garbage")
 
 
+def test_looking_at_the_robot_is_kept_per_person_and_forgotten_at_a_reconnection():
+    """The operator (person 3) looking away must not end the participant's (7) gaze; a stop lost while
+    the link was down must not leave every later wave looked at."""
+    now = [0.0]
+    events = SocialEvents(clock=lambda: now[0])
+    assert events.set_looking(True, 7) and events.set_looking(True, 3)
+    assert events.set_looking(False, 3) and events.looking  # 7 still looks
+    assert not events.set_looking(False, 7) and not events.looking
+    events.set_looking(True, 7)
+    events.forget_looking()  # reconnected: 7's stop may have been sent meanwhile
+    now[0] = 90.0
+    assert not events.looking and not events.gazed_between(80.0, 100.0)  # the gaze at 0 s is before the wave
+    assert events.gazed_between(0.0, 1.0)
+
+
 def test_face_bearing_from_the_camera_field_of_view():
     yaw, pitch = face_bearing([0, 0, 0, 0], 320, 240, 56.3, 43.7)  # the top-left corner
     assert yaw == pytest.approx(0.4913, abs=1e-3) and pitch == pytest.approx(-0.3814, abs=1e-3)

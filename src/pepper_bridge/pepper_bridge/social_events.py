@@ -66,7 +66,7 @@ class SocialEvents:
         self.changed = threading.Condition()
         self.touches: deque[float] = deque(maxlen=keep)
         self.gazes: deque[float] = deque(maxlen=keep)  # moments someone was seen looking at the robot
-        self.looking = False
+        self.lookers: set[Any] = set()  # ALGazeAnalysis's people looking at the robot now, by id
 
     def touch(self) -> None:
         with self.changed:
@@ -78,17 +78,31 @@ class SocialEvents:
         with self.changed:
             self.gazes.append(self.clock())
 
-    def set_looking(self, looking: bool) -> None:
-        """ALGazeAnalysis: someone starts (True) or stops (False) looking at the robot."""
+    def set_looking(self, looking: bool, person: Any) -> bool:
+        """ALGazeAnalysis: ``person`` starts (True) or stops (False) looking at the robot; returns whether
+        anyone still looks. Kept per person: the operator looking away must not end the participant's gaze."""
         with self.changed:
-            self.looking = looking
             if looking:
+                self.lookers.add(person)
                 self.gazes.append(self.clock())
+            else:
+                self.lookers.discard(person)
+            return bool(self.lookers)
+
+    def forget_looking(self) -> None:
+        """After a reconnection: a stop event sent while the link was down never came."""
+        with self.changed:
+            self.lookers.clear()
+
+    @property
+    def looking(self) -> bool:
+        with self.changed:
+            return bool(self.lookers)
 
     def gazed_between(self, start: float, end: float) -> bool:
         """Someone looked at the robot at some moment of [start, end] (already looking at start counts)."""
         with self.changed:
-            return self.looking or any(start <= t <= end for t in self.gazes)
+            return bool(self.lookers) or any(start <= t <= end for t in self.gazes)
 
     def wait_touch(self, start: float, deadline: float, cancelled: Callable[[], bool]) -> bool:
         """Block until a touch at or after ``start`` or until ``deadline`` (checks ``cancelled`` often)."""

@@ -47,6 +47,7 @@ from pepper_bridge.social_events import (
 )
 
 FACE_FRESH_S = 0.5
+LOOKING_REPUBLISH_S = 0.25  # well under perception's naoqi_max_age_s (1 s)
 HALT_TIMEOUT_S = 2.0  # how long the emergency stop waits for NAOqi to answer the motion calls sent before it
 
 
@@ -109,6 +110,9 @@ class NaoqiBackend:
             threading.Thread(target=self._poll_expressions, args=(p["face_characteristics_period_s"],),
                              name="naoqi-face", daemon=True).start()
         steady_timer(node, 1.0, self._watchdog)
+        # a state, not only its changes: perception holds a value naoqi_max_age_s (1 s), and a node started
+        # late must learn it too; while NAOqi is away nothing is said, so it goes stale there
+        steady_timer(node, LOOKING_REPUBLISH_S, self._republish_looking)
         self.log.info(f"naoqi backend: {self.url} (NAOqi {p['naoqi_version']}), look {self.options.look_mode}, "
                       f"wave {self.options.wave_style}, gaze from {p['gaze_source']}, "
                       f"arm collision protection {'DISABLED (opt-in)' if self.disable_protection else 'enabled'}")
@@ -178,9 +182,9 @@ class NaoqiBackend:
     # --- NAOqi events (qi threads) ------------------------------------------------------------
 
     def _on_event(self, key: str, value: Any) -> None:
-        if key in (GAZE_STARTS, GAZE_STOPS):
-            looking = key == GAZE_STARTS
-            self.events.set_looking(looking)
+        if key in (GAZE_STARTS, GAZE_STOPS):  # the value is the person's id
+            person = value if isinstance(value, (int, str)) else repr(value)
+            looking = self.events.set_looking(key == GAZE_STARTS, person)
             self._post(lambda: self.looking_pub.publish(Bool(data=looking)))
             return
         if not is_right_hand_touch(key, value):
@@ -215,6 +219,7 @@ class NaoqiBackend:
     def _on_connected(self) -> None:
         """Runs after every (re)connection, before the link is ready: the robot's own limits, whether it
         serves ALTracker, and the session's safety settings."""
+        self.events.forget_looking()  # a stop while the link was down is lost: the next start says it again
         motion = self.link.service("ALMotion")
         shipped = JointLimits.shipped()
         limits = shipped.narrowed({joint: motion.getLimits(joint)[0][:2] for joint in shipped.limits})
@@ -311,6 +316,10 @@ class NaoqiBackend:
             self.log_any("info", why)
         except (Cancelled, NotConnected, RuntimeError) as error:
             self.log_any("error", self.link.redact(f"could not reach the rest pose: {error}"))
+
+    def _republish_looking(self) -> None:
+        if self.link.ready.is_set():
+            self.looking_pub.publish(Bool(data=self.events.looking))
 
     def _watchdog(self) -> None:
         idle = time.monotonic() - self.last_command
