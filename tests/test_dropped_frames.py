@@ -40,6 +40,16 @@ def test_jitter_is_not_a_drop_and_repeats_are_ignored() -> None:
     assert counted([0, 100, 100, 200, 200]).dropped == 0
 
 
+def test_one_late_frame_is_neither_a_drop_nor_the_period() -> None:
+    """A camera node that stamps after a blocking read: one frame 40 ms late makes a 60 ms step. Taken
+    for the period, it made every later 100 ms step one dropped frame (48 phantom drops in 5 s)."""
+    stamps = [100 * k for k in range(50)]
+    stamps[10] += 40
+    counter = counted(stamps)
+    assert (counter.dropped, counter.period_ns) == (0, 100 * MS)
+    assert counted([*stamps, 5100, 5200]).dropped == 1  # 5000 never came
+
+
 def test_a_clock_that_restarts_earlier_starts_afresh() -> None:
     """A restarted simulator's stamps go back: neither a drop nor a reason to miss later ones."""
     counter = counted([5000, 5100, 5200, 0, 100, 400])

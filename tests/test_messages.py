@@ -119,6 +119,11 @@ def test_the_constants_are_the_records_vocabulary() -> None:
     (wire.FrameSignals(engagement=9), "engagement must be 0..4"),
     (wire.ActionStatus(id="b", command="wave", state="done"), "action_status.state must be one of"),
     (wire.NaoqiExpression(properties=[0.5]), "properties must be 5 values"),
+    # ids that cannot name a topic: perception's create_publisher raised and the node died
+    (wire.GroundTruth(face="happiness", human_id="1abc"), "ground_truth.human_id of a face must be a letter"),
+    (wire.GroundTruth(face="anger", human_id="person 1"), "ground_truth.human_id of a face must be a letter"),
+    (wire.GroundTruth(face="neutral", human_id=""), "ground_truth.human_id of a face must be a letter"),
+    (wire.FrameSignals(face_id="h-3", expression="happy"), "frame_signals.face_id must be a letter"),
 ])
 def test_a_bad_message_is_refused_naming_the_field(message, reason: str) -> None:
     errors: list[RecordError] = []

@@ -33,11 +33,13 @@ def image_fields(pixels: Any, encoding: str) -> dict[str, Any]:
 class DroppedFrames:
     """Camera frames a consumer expected but never got, judged from the gaps in their header stamps.
 
-    The camera's period is the smallest stamp step among the last ``window`` ones (frames that did
-    arrive back to back); a step of k periods means k - 1 frames were lost on the way (a full DDS
-    queue, a best-effort drop, a callback that fell behind), which nothing else would show. A step
-    rounds to a whole number of periods, so stamp jitter below half a period is not counted. A stamp
-    that goes backwards (a restarted simulator) starts the period afresh; repeated stamps are ignored.
+    The camera's period is the lower quartile of the last ``window`` stamp steps (frames that did
+    arrive back to back, as long as fewer than three in four steps lost one); a step of k periods
+    means k - 1 frames were lost on the way (a full DDS queue, a best-effort drop, a callback that
+    fell behind), which nothing else would show. A step rounds to a whole number of periods, so stamp
+    jitter below half a period is not counted, and one late frame (a short step, then a long one) is
+    not taken for the period, as the smallest step was. A stamp that goes backwards (a restarted
+    simulator) starts the period afresh; repeated stamps are ignored.
     """
 
     def __init__(self, window: int = 50) -> None:
@@ -58,7 +60,7 @@ class DroppedFrames:
                 self.steps.clear()
             else:
                 self.steps.append(step)
-                self.period_ns = min(self.steps)
+                self.period_ns = sorted(self.steps)[len(self.steps) // 4]
                 self.dropped += max(0, round(step / self.period_ns) - 1)
         self.last_ns = stamp_ns
 

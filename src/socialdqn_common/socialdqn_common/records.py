@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from functools import cache
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
 from socialdqn_common.actions import ACTIONS
-from socialdqn_common.emotions import FACE_LABELS
+from socialdqn_common.emotions import FACE_LABELS, NO_FACE
 
 ROBOT_COMMANDS = (*ACTIONS, "reset")
 SOCIAL_ACTIONS = ACTIONS
@@ -114,6 +115,15 @@ class Record:
         return cls.from_dict(data)
 
 
+FACE_ID = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,63}")  # fullmatch: a ROS name token, as REP-155's per-face topics need
+
+
+def _check_face_id(value: str, where: str) -> None:
+    if not FACE_ID.fullmatch(value):
+        raise RecordError(f"{where} must be a letter, then letters, digits or '_' (it names the face's REP-155 "
+                          f"topics), not {capped(value)!r}")
+
+
 @dataclass
 class GroundTruth(Record):
     """sim_human -> hri_perception, one per camera image (same stamp): what a perfect detector would see."""
@@ -132,6 +142,8 @@ class GroundTruth(Record):
     face_labels: str = ""
 
     def validate(self) -> None:
+        if self.face != NO_FACE:  # perception names the face after the human
+            _check_face_id(self.human_id, "ground_truth.human_id of a face")
         if self.face_labels not in ("", *FACE_LABELS):
             raise RecordError(f"ground_truth.face_labels must be one of {FACE_LABELS} or empty, "
                               f"not {capped(self.face_labels)!r}")
@@ -157,6 +169,8 @@ class FrameSignals(Record):
             raise RecordError(f"frame_signals.engagement must be 0..4, not {self.engagement}")
         if bool(self.face_id) != bool(self.expression):
             raise RecordError("frame_signals: face_id and expression must both be set or both empty")
+        if self.face_id:
+            _check_face_id(self.face_id, "frame_signals.face_id")
         if self.roi and (len(self.roi) != 4 or min(self.roi) < 0 or not self.face_id):
             raise RecordError(f"frame_signals.roi must be [x, y, width, height] >= 0 of a face, not {self.roi}")
         if not 0.0 <= self.confidence <= 1.0:
