@@ -151,7 +151,8 @@ def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_doma
     config = yaml.safe_load((run / CONFIG_NAME).read_text())
     assert config["env"]["camera_style"] == "randomized"
     assert config["bag_sources"] == [{"bag": str(bag.resolve()), "world": "simulator", "camera_styles": {"heldout": 32},
-                                      "face_labels": {"distance": 32}, "image_sizes": {"320x240": 32}}]
+                                      "face_labels": {"distance": 32}, "image_sizes": {"320x240": 32},
+                                      "frame_interval_s": 1.0}]
     # the source learned in the simulator with the fast preset's labels (none named: the distance cut), then
     # this run on one simulated bag labelled by distance (whatever its images' size: no camera counted)
     assert config["learned_from"] == {"simulator": {"face_labels": "distance", "face_recall_camera": "vga"},
@@ -180,3 +181,31 @@ def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_doma
     assert "share kept" not in held_out and "keeps" not in held_out
     flat = evaluate("flat")  # not its bags' style: a transfer measurement, whose share kept needs both styles
     assert "note: trained on" not in flat and "share kept: needs greedy and random results" in flat
+
+
+def test_bags_of_another_frame_spacing_are_refused_unless_the_run_acts_at_it(tmp_path: Path, capsys) -> None:
+    """A robot recorded with the agent's frame_interval_s 0.125: a network trained on those states must not
+    be driven with 1 s ones, which the agent would do from a config that says 1 s."""
+    from bagfactory import step_record
+    from socialdqn_agent.agent_node import ActingConfig
+    from socialdqn_common.records import StateRecord
+
+    def eighth(first: int) -> StateRecord:  # 8 frames 0.125 s apart from second ``first``
+        return StateRecord(stamps_ns=[first * 10**9 + k * 125_000_000 for k in range(8)], labels=["happiness"] * 8,
+                           emotion=2)
+
+    bag = write_bag(tmp_path / "fast-frames", [step_record(1, k + 1, 12 * k, state=eighth(12 * k),
+                                                           next_state=eighth(12 * k + 12)) for k in range(6)])
+    runs = tmp_path / "runs"
+    flags = ["--bags", str(bag), "--updates", "1", "--set", "learner.batch_size=4", "--runs-dir", str(runs),
+             "--no-progress"]
+    assert main(["train-offline", *flags]) == 2
+    err = capsys.readouterr().err
+    assert "fast-frames: its states' frames are 0.125 s apart, but env.frame_interval_s is 1 s" in err
+    assert main(["train-offline", *flags, "--set", "env.frame_interval_s=0.125"]) == 0
+    config = yaml.safe_load((runs / "latest" / CONFIG_NAME).read_text())
+    assert config["bag_sources"][0]["frame_interval_s"] == 0.125
+    assert ActingConfig.from_mapping(config).frame_interval_s == 0.125  # what the agent acts at
+    assert main(["train-offline", "--init", str(runs / "latest"), "--bags", str(bag), "--runs-dir",
+                 str(tmp_path / "again")]) == 2
+    assert "learned from frames 0.125 s apart, this run's env.frame_interval_s is 1 s" in capsys.readouterr().err

@@ -30,7 +30,8 @@ import torch
 from socialdqn_common.emotions import one_hot
 from socialdqn_common.files import atomic_write_text
 from socialdqn_common.provenance import UNRECORDED
-from socialdqn_data.dataset import Step, load_steps
+from socialdqn_common.state import FRAME_INTERVAL_S, same_spacing
+from socialdqn_data.dataset import BagSource, Step, load_steps
 
 from socialdqn_agent.checkpoint import (
     CHECKPOINT_NAME,
@@ -103,11 +104,31 @@ def load_init(run_or_checkpoint: str | Path, config: TrainConfig) -> InitWeights
         raise CheckpointError(f"--init {path} was trained with {meta['num_emotions']} emotion classes, this run "
                               f"has {emotions}: --set env.num_emotion_classes={meta['num_emotions']} to match it")
     network_from_checkpoint(data, "cpu", emotions)  # the frame input and the weights themselves fit
+    env = data["config"].get("env") if isinstance(data.get("config"), dict) else None
+    try:
+        learned_s = float((env if isinstance(env, dict) else {}).get("frame_interval_s", FRAME_INTERVAL_S))
+    except (TypeError, ValueError) as error:
+        raise CheckpointError(f"--init {path}: its env.frame_interval_s is not a number ({error})") from error
+    if not (learned_s > 0 and same_spacing(learned_s, config.env.frame_interval_s)):
+        raise CheckpointError(f"--init {path} learned from frames {learned_s:g} s apart, this run's "
+                              f"env.frame_interval_s is {config.env.frame_interval_s:g} s: --set "
+                              f"env.frame_interval_s={learned_s:g} to go on at its spacing")
     try:  # a source without a config can still be fine-tuned (its network fits); what its faces meant is unknown
         history = learned_from(data["config"]) if isinstance(data.get("config"), dict) else LearnedFrom(UNRECORDED)
     except ValueError as error:
         raise CheckpointError(f"--init {path}: {error}") from error
     return InitWeights(data["model"], record, history)
+
+
+def _check_spacing(sources: list[BagSource], interval_s: float) -> None:
+    """Refuse bags whose states' frames are spaced otherwise than the run's ``env.frame_interval_s``: the
+    agent acts at that spacing, so a network trained on 0.125 s states would be driven with 1 s ones."""
+    for source in sources:
+        spacing = source.frame_interval_s
+        if spacing is not None and not same_spacing(spacing, interval_s):
+            raise ConfigError(f"{source.bag}: its states' frames are {spacing:g} s apart, but env.frame_interval_s "
+                              f"is {interval_s:g} s, the spacing the agent will act at: train with --set "
+                              f"env.frame_interval_s={spacing:g} (and bags of that spacing only)")
 
 
 def initial_learner(config: TrainConfig, init: InitWeights | None = None) -> DQNLearner:
@@ -134,6 +155,7 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     steps, frames, report = load_steps(bags, num_emotions, config.rewards, config.env.frame_size, progress)
     # env says which world the run is evaluated in; what it learned from is what its bags recorded
     config.raw["bag_sources"] = [asdict(source) for source in report.sources]
+    _check_spacing(report.sources, config.env.frame_interval_s)
     history = init.learned_from if init is not None else LearnedFrom(None)
     config.raw["learned_from"] = history.then_on(config.raw["bag_sources"]).to_dict()
     atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))

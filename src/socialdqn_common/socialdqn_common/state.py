@@ -18,6 +18,18 @@ TRAINING_FRAME = (240, 320)  # (height, width): what the simulator renders and t
 PREPROCESSING = f"grey-area-{TRAINING_FRAME[1]}x{TRAINING_FRAME[0]}-bilinear-{FRAME_SIZE}"
 
 
+def frame_spacing_s(stamps_ns: tuple[int, ...] | list[int]) -> float:
+    """The spacing of a state's frames, in seconds: the median step between their stamps (a camera's
+    frames fall on its own period, so single steps jitter by one)."""
+    return float(np.median(np.diff(np.asarray(stamps_ns, np.int64)))) / 1e9
+
+
+def same_spacing(a_s: float, b_s: float) -> bool:
+    """Whether two frame spacings are one (within a quarter: a 10 Hz camera gives a 1 s state's frames
+    0.9 to 1.1 s apart); the network learns the motion in 8 frames, so another spacing is other data."""
+    return 0.8 <= a_s / b_s <= 1.25
+
+
 def to_network_frame(frame: np.ndarray, size: int = FRAME_SIZE, out: np.ndarray | None = None) -> np.ndarray:
     """Resize a camera frame to the Q-network's input: bilinear, aspect ratio ignored (as SocialDQN).
 

@@ -27,7 +27,7 @@ from socialdqn_common.messages import bag_record
 from socialdqn_common.provenance import INVALID, SIMULATOR, UNKNOWN, UNRECORDED
 from socialdqn_common.records import ActionStatus, FrameSignals, GroundTruth, RecordError, time_ns
 from socialdqn_common.reward import RewardTable, action_reward, is_terminal, timeout_penalty
-from socialdqn_common.state import FRAME_SIZE, to_network_frame
+from socialdqn_common.state import FRAME_SIZE, frame_spacing_s, to_network_frame
 from tqdm import tqdm
 
 from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, open_bag, topic_messages, typestore
@@ -75,6 +75,7 @@ class BagSource:
     camera_styles: dict[str, int] = field(default_factory=dict)  # simulator: frames per image style
     face_labels: dict[str, int] = field(default_factory=dict)  # simulator: frames per face-labelling rule
     image_sizes: dict[str, int] = field(default_factory=dict)  # the steps' camera images per "WIDTHxHEIGHT"
+    frame_interval_s: float | None = None  # the median spacing of its kept states' frames (None: no step kept)
 
     def describe(self) -> str:
         images = f", images {' + '.join(sorted(self.image_sizes))}" if self.image_sizes else ""
@@ -262,14 +263,15 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
             wanted = {s for step in candidates for s in (*step.state, *step.next_state)}
             bag_frames, sizes = _camera_frames(reader, scan.camera_topic, wanted, frame_size, report)
         used: set[int] = set()
-        for step in candidates:
-            if all(s in bag_frames for s in (*step.state, *step.next_state)):
-                steps.append(step)
-                used.update((*step.state, *step.next_state))
-            else:
-                report.dropped[CAMERA_FRAME_MISSING] += 1
+        kept = [step for step in candidates if all(s in bag_frames for s in (*step.state, *step.next_state))]
+        if len(kept) < len(candidates):
+            report.dropped[CAMERA_FRAME_MISSING] += len(candidates) - len(kept)
+        for step in kept:
+            used.update((*step.state, *step.next_state))
+        steps.extend(kept)
+        spacing = round(float(np.median([frame_spacing_s(step.state) for step in kept])), 3) if kept else None
         report.sources.append(BagSource(str(bag), SIMULATOR if scan.styles else UNKNOWN, dict(scan.styles),
-                                        dict(scan.face_labels), dict(Counter(sizes[s] for s in used))))
+                                        dict(scan.face_labels), dict(Counter(sizes[s] for s in used)), spacing))
         frames.update(bag_frames)
     steps.sort(key=lambda s: (s.bag, s.run, s.episode, s.step))
     report.used = len(steps)
