@@ -79,6 +79,20 @@ def test_evaluate_writes_and_prints_metrics_for_both_policies(run: Run, capsys: 
     assert printed[3:] == [f"metrics: {run.folder / 'metrics.json'}"]
 
 
+def test_results_of_other_protocols_are_not_compared(run: Run, capsys: pytest.CaptureFixture) -> None:
+    """Random kept from a call of 2 x 15 steps, greedy now with 2 x 5: their gap measured nothing."""
+    assert main(["evaluate", str(run.folder), "--runs", "2", "--steps", "15", "--no-progress"]) == 0
+    capsys.readouterr()
+    for options in (["--steps", "5"], ["--steps", "15", "--seed", "3"]):
+        assert main(["evaluate", str(run.folder), "--policy", "greedy", "--runs", "2", *options,
+                     "--no-progress"]) == 0
+        printed = capsys.readouterr().out
+        assert "greedy and random are on record from other protocols (runs, steps, seed): not compared" in printed
+        assert "beats random" not in printed
+    metrics = json.loads((run.folder / "metrics.json").read_text())
+    assert (metrics["greedy"]["seed"], metrics["random"]["seed"]) == (3, 0)
+
+
 def test_report_writes_and_prints_the_paper_figures(run: Run, capsys: pytest.CaptureFixture) -> None:
     assert main(["evaluate", str(run.folder), "--runs", "2", "--steps", "5", "--no-progress"]) == 0
     capsys.readouterr()

@@ -150,7 +150,8 @@ def test_evaluate_in_another_style_keeps_the_training_style_results(checkpoint: 
     printed = capsys.readouterr().out.splitlines()
     assert printed[0] == "style: heldout (trained in randomized); results in metrics-heldout.json"  # make run's
     assert printed[-1] == f"metrics: {run / 'metrics-heldout.json'}"
-    assert printed[-2].startswith("share kept: needs greedy and random results of one protocol in both styles")
+    assert printed[-2].startswith("share kept: needs greedy and random results of one protocol (runs, steps, seed) "
+                                  "in both styles")
     assert (run / "metrics.json").read_text() == trained
     heldout = json.loads((run / "metrics-heldout.json").read_text())
     own = json.loads(trained)

@@ -156,13 +156,14 @@ def _print_result(policy: str, result: dict) -> None:
 def _print_kept(target: EvaluationTarget, metrics: dict) -> None:
     """In another style than the run's own: the share of its own-style advantage over random it keeps here,
     where both styles have greedy and random results of the same protocol (runs x steps)."""
+    from socialdqn_agent.evaluate import protocol
     from socialdqn_agent.metrics import share_kept
     from socialdqn_agent.runs import METRICS_NAME, read_metrics
 
     own = read_metrics(target.metrics_path.parent, METRICS_NAME)
     entries = [results.get(policy) for results in (own, metrics) for policy in ("greedy", "random")]
-    if None in entries or len({(entry["runs"], entry["steps_per_run"]) for entry in entries}) != 1:
-        print("share kept: needs greedy and random results of one protocol in both styles "
+    if None in entries or len({protocol(entry) for entry in entries}) != 1:
+        print("share kept: needs greedy and random results of one protocol (runs, steps, seed) in both styles "
               f"(socialdqn evaluate {target.metrics_path.parent} [--style S])")
         return
     own_greedy, own_random, greedy, random = (entry["mean_return"] for entry in entries)
@@ -172,7 +173,7 @@ def _print_kept(target: EvaluationTarget, metrics: dict) -> None:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from socialdqn_agent.evaluate import evaluate_policies, load_target, record_results
+    from socialdqn_agent.evaluate import evaluate_policies, load_target, protocol, record_results
     from socialdqn_agent.runs import bags_in_style
 
     target = load_target(args.run, args.style)
@@ -187,9 +188,14 @@ def _evaluate(args: argparse.Namespace) -> int:
                                 args.threads, progress=not args.no_progress, on_result=_print_result)
     metrics = record_results(target, results)
     for floor in ("random", "emotion-only"):
-        if "greedy" in metrics and floor in metrics:
-            gap = metrics["greedy"]["mean_return"] - metrics[floor]["mean_return"]
-            print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} {floor} by {gap:+.2f} per run")
+        if "greedy" not in metrics or floor not in metrics:
+            continue
+        if protocol(metrics["greedy"]) != protocol(metrics[floor]):  # e.g. one of them kept from another call
+            print(f"greedy and {floor} are on record from other protocols (runs, steps, seed): not compared; "
+                  f"evaluate both with the same options")
+            continue
+        gap = metrics["greedy"]["mean_return"] - metrics[floor]["mean_return"]
+        print(f"greedy {'beats' if gap > 0 else 'does NOT beat'} {floor} by {gap:+.2f} per run")
     if target.env.camera_style != target.trained_style and not in_domain:
         _print_kept(target, metrics)
     print(f"metrics: {target.metrics_path}")

@@ -213,10 +213,16 @@ def evaluate_policies(target: EvaluationTarget, policies: Sequence[str], runs: i
             act, extra = named_policy(policy, target.checkpoint, target.env, config.rewards, runs, steps, seed,
                                       target.device)
             result = run_protocol(policy, act, target.env, config.rewards, runs, steps, seed=seed, progress=progress)
-            results[policy] = {**result, **extra}
+            results[policy] = {**result, **extra, "seed": seed}  # with runs and steps_per_run: its protocol
             if on_result is not None:
                 on_result(policy, results[policy])
     return results
+
+
+def protocol(result: dict[str, Any]) -> tuple[Any, Any, Any]:
+    """What makes two results comparable: runs, steps per run and the evaluation seed (None in results
+    recorded before the seed was)."""
+    return result["runs"], result["steps_per_run"], result.get("seed")
 
 
 def record_results(target: EvaluationTarget, results: dict[str, dict[str, Any]]) -> dict[str, Any]:
