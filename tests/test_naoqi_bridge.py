@@ -166,6 +166,7 @@ def test_wave_success_is_someone_looking_at_the_robot(bridge, ros):
     assert all(m.data for m in ros.looking[seen:])
     assert ros.act("wave").eye_gaze
     bridge.standin.raise_event(GAZE_STARTS, 3)  # the operator looks too, then away: 7 still looks
+    time.sleep(0.3)  # qi delivers events on several threads: in this order, as a person's would come
     bridge.standin.raise_event(GAZE_STOPS, 3)
     time.sleep(0.6)
     assert ros.looking[-1].data
@@ -242,8 +243,8 @@ def test_a_robot_without_altracker_looks_by_pointing_the_head_at_perceptions_fac
         ros.node.destroy_timer(timer)
         assert status.state == "finished" and "head pointing" in status.detail, status
         heads = [c for c in bridge.calls("ALMotion", "setAngles") if c["args"][0] == ["HeadYaw", "HeadPitch"]]
-        # yaw 0.3125 x 56.3 deg = 0.307 rad, clamped to the robot's 0.3; pitch -0.1667 x 43.7 deg = -0.127 rad
-        assert heads and heads[0]["args"][1] == [pytest.approx(0.3), pytest.approx(-0.1271, abs=1e-3)]
+        # yaw 0.3125 x 56.3 deg = 0.307 rad, pitch -0.1667 x 43.7 deg = -0.127 rad, 60 % of each at first
+        assert heads and heads[0]["args"][1] == [pytest.approx(0.1842, abs=1e-3), pytest.approx(-0.0763, abs=1e-3)]
         assert not bridge.calls("ALTracker")
     finally:
         bridge.process.stop()

@@ -17,7 +17,14 @@ import pytest
 from pepper_bridge.body import Cancelled, JointLimits, MotionGate, NaoqiBody, Stopped, choreography, halt
 from pepper_bridge.choreography import Choreographer, Options, face_bearing
 from pepper_bridge.naoqi_link import AuthenticatorFactory, Backoff, NaoqiLink, NotConnected, naoqi_url
-from pepper_bridge.social_events import HAND_KEYS, TOUCH_CHANGED, SocialEvents, TouchReport, is_right_hand_touch
+from pepper_bridge.social_events import (
+    HAND_KEYS,
+    TOUCH_CHANGED,
+    SocialEvents,
+    TouchReport,
+    is_right_hand_touch,
+    right_hand_changes,
+)
 from pepper_bridge.standin import BASE_MOTION, AnimationPlayer, NaoqiStandIn
 
 
@@ -49,9 +56,9 @@ class Rig:
         self.body = NaoqiBody(self.link.service, self.limits, self.gate, 0, self.cancel, warn=self.warnings.append)
         self.choreographer = Choreographer(self.body, self.events, Options(offer_window_s=1.0), rng=random.Random(3))
 
-    def on_event(self, key: str, value) -> None:
-        if is_right_hand_touch(key, value):
-            self.events.touch()
+    def on_event(self, key: str, value) -> None:  # as the naoqi backend feeds its events
+        for sensor, pressed in right_hand_changes(key, value):
+            self.events.touch(sensor, pressed)
 
     def calls(self, service: str, method: str | None = None) -> list[dict]:
         return self.standin.log.of(service, method)
@@ -107,7 +114,7 @@ def test_looking_at_the_robot_is_kept_per_person_and_forgotten_at_a_reconnection
     assert events.set_looking(False, 3) and events.looking  # 7 still looks
     assert not events.set_looking(False, 7) and not events.looking
     events.set_looking(True, 7)
-    events.forget_looking()  # reconnected: 7's stop may have been sent meanwhile
+    events.forget_states()  # reconnected: 7's stop may have been sent meanwhile
     now[0] = 90.0
     assert not events.looking and not events.gazed_between(80.0, 100.0)  # the gaze at 0 s is before the wave
     assert events.gazed_between(0.0, 1.0)
@@ -165,20 +172,24 @@ def test_wave_can_be_the_stock_animation_with_an_optional_greeting(rig, monkeypa
 def test_handshake_succeeds_only_on_a_touch_inside_the_offer_window(rig):
     rig.standin.touch_after_offer(2.4)  # the offer takes 2 s
     outcome = rig.choreographer.run("handshake")
-    assert outcome.hand_touch and "touched after" in outcome.detail
+    assert outcome.hand_touch and outcome.detail.startswith("touched after 0.")  # 0.4 s into the window
     offer = rig.calls("ALMotion", "angleInterpolation")[0]
     assert offer["args"][0] == ["RHand", "RShoulderPitch"] and offer["args"][1] == [[0.98], [pytest.approx(-0.2058)]]
     assert rig.calls("ALMotion", "setAngles")[0]["args"][1] == [0.5]  # the grip, then the shake and the rest
 
-    rig.standin.touch_after_offer(0.5, HAND_KEYS[1])  # while the arm still moves
+    rig.standin.touch_after_offer(0.5, HAND_KEYS[1], release_after_s=0.3)  # a bump while the arm still moves
     early = rig.choreographer.run("handshake")
     assert not early.hand_touch
+    rig.standin.touch_after_offer(0.5, HAND_KEYS[1], release_after_s=None)  # grabbed while the arm moves, held
+    held = rig.choreographer.run("handshake")
+    assert held.hand_touch and held.detail.startswith("touched after 0.0")  # at the window's start
+    rig.standin.raise_event(HAND_KEYS[1], 0.0)  # let go
     late_start = time.monotonic()
     late = rig.choreographer.run("handshake")
     rig.standin.raise_event(HAND_KEYS[2], 1.0)  # after the window closed
     assert not late.hand_touch and time.monotonic() - late_start == pytest.approx(3.0, abs=0.5)
     rests = [c for c in rig.calls("ALMotion", "setAngles") if c["args"][0][0] == "RShoulderPitch"]
-    assert len(rests) == 3 and all(c["args"][2] == pytest.approx(0.1) for c in rests)
+    assert len(rests) == 4 and all(c["args"][2] == pytest.approx(0.1) for c in rests)
 
 
 def test_a_cancel_cuts_a_blocking_motion_short(rig):

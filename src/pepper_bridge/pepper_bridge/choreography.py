@@ -144,6 +144,7 @@ class Choreographer:
             window_start = self.clock()
             touched = self.events.wait_touch(window_start, window_start + self.options.offer_window_s,
                                              self.body.cancel.is_set)
+            waited = self.clock() - window_start  # to the touch, not to the end of the shake
             self.body.check()
             if touched:
                 self.body.set_angles(spec["grip"], spec["grip_speed"])
@@ -151,7 +152,6 @@ class Choreographer:
         finally:  # retract slowly whatever happened, unless an emergency stop owns the arm now
             if not self.body.cancel.is_set():
                 self.body.set_angles(self.spec["poses"]["right_arm_rest"], spec["rest_speed"])
-        waited = self.clock() - window_start
         return Outcome(hand_touch=touched, detail=f"touched after {waited:.2f} s" if touched else
                        f"no touch in {self.options.offer_window_s:g} s")
 

@@ -20,17 +20,22 @@ GAZE_STARTS = "GazeAnalysis/PersonStartsLookingAtRobot"
 GAZE_STOPS = "GazeAnalysis/PersonStopsLookingAtRobot"
 
 
-def is_right_hand_touch(key: str, value: Any) -> bool:
-    """Whether an ALMemory event says the right hand was touched (not released)."""
+def right_hand_changes(key: str, value: Any) -> list[tuple[str, bool]]:
+    """(sensor, pressed) for each right-hand sensor an ALMemory event reports pressed or released."""
     if key in HAND_KEYS:
         try:
-            return float(value) > 0.5
+            return [(key, float(value) > 0.5)]
         except (TypeError, ValueError):
-            return False
+            return []
     if key == TOUCH_CHANGED and isinstance(value, list | tuple):
-        return any(isinstance(item, list | tuple) and len(item) == 2 and item[0] in RIGHT_HAND_PARTS and bool(item[1])
-                   for item in value)
-    return False
+        return [(item[0], bool(item[1])) for item in value
+                if isinstance(item, list | tuple) and len(item) == 2 and item[0] in RIGHT_HAND_PARTS]
+    return []
+
+
+def is_right_hand_touch(key: str, value: Any) -> bool:
+    """Whether an ALMemory event says the right hand was touched (not released)."""
+    return any(pressed for _, pressed in right_hand_changes(key, value))
 
 
 class TouchReport:
@@ -67,11 +72,17 @@ class SocialEvents:
         self.touches: deque[float] = deque(maxlen=keep)
         self.gazes: deque[float] = deque(maxlen=keep)  # moments someone was seen looking at the robot
         self.lookers: set[Any] = set()  # ALGazeAnalysis's people looking at the robot now, by id
+        self.held: set[str] = set()  # right-hand sensors pressed and not yet released
 
-    def touch(self) -> None:
+    def touch(self, sensor: str, pressed: bool) -> None:
+        """A right-hand sensor pressed (a touch, at this moment) or released."""
         with self.changed:
-            self.touches.append(self.clock())
-            self.changed.notify_all()
+            if pressed:
+                self.held.add(sensor)
+                self.touches.append(self.clock())
+                self.changed.notify_all()
+            else:
+                self.held.discard(sensor)
 
     def gaze_seen(self) -> None:
         """Perception saw mutual gaze in a frame (one moment, no lasting state)."""
@@ -89,10 +100,11 @@ class SocialEvents:
                 self.lookers.discard(person)
             return bool(self.lookers)
 
-    def forget_looking(self) -> None:
-        """After a reconnection: a stop event sent while the link was down never came."""
+    def forget_states(self) -> None:
+        """After a reconnection: a stop or release event sent while the link was down never came."""
         with self.changed:
             self.lookers.clear()
+            self.held.clear()
 
     @property
     def looking(self) -> bool:
@@ -105,10 +117,11 @@ class SocialEvents:
             return bool(self.lookers) or any(start <= t <= end for t in self.gazes)
 
     def wait_touch(self, start: float, deadline: float, cancelled: Callable[[], bool]) -> bool:
-        """Block until a touch at or after ``start`` or until ``deadline`` (checks ``cancelled`` often)."""
+        """Block until a touch at or after ``start`` or until ``deadline`` (checks ``cancelled`` often); a hand
+        already held then counts too (grabbed while the arm still came forward, and not let go)."""
         with self.changed:
             while True:
-                if any(t >= start for t in self.touches):
+                if self.held or any(t >= start for t in self.touches):
                     return True
                 remaining = deadline - self.clock()
                 if remaining <= 0 or cancelled():

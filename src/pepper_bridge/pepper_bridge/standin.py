@@ -22,6 +22,7 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -450,15 +451,16 @@ class NaoqiStandIn:
     def raise_event(self, key: str, value: Any) -> None:
         self.memory.raiseEvent(key, value)
 
-    def touch_after_offer(self, delay_s: float, key: str = HAND_KEYS[0]) -> None:
+    def touch_after_offer(self, delay_s: float, key: str = HAND_KEYS[0], release_after_s: float | None = 1.0) -> None:
         """Touch the hand ``delay_s`` after the next handshake offer motion starts (it takes 2 s), timed
-        from the robot's side so the caller's own scheduling delays cannot move it."""
+        from the robot's side so the caller's own scheduling delays cannot move it, and let go
+        ``release_after_s`` later (None: held until the caller raises the release)."""
         def on_call(call: dict[str, Any]) -> None:
             if is_offer(call):
                 self.log.listeners.remove(on_call)
-                timer = threading.Timer(delay_s, self.raise_event, (key, 1.0))
-                timer.daemon = True
-                timer.start()
+                _later(delay_s, self.raise_event, key, 1.0)
+                if release_after_s is not None:
+                    _later(delay_s + release_after_s, self.raise_event, key, 0.0)
         self.log.listeners.append(on_call)
 
     def close(self) -> None:
@@ -493,14 +495,20 @@ class Rehearsal:
             return
         if is_offer(call) and self.rng.random() < self.touch_probability:
             self._later(self.delay_s + 2.0, HAND_KEYS[0], 1.0)  # 2 s: the offer motion's duration
+            self._later(self.delay_s + 3.0, HAND_KEYS[0], 0.0)  # and let go after a second
         if "LElbowRoll" in call["args"][0]:
             looks = self.rng.random() < self.gaze_probability
             self._later(0.5, GAZE_STARTS if looks else GAZE_STOPS, 1)
 
     def _later(self, delay: float, key: str, value: Any) -> None:
-        timer = threading.Timer(delay, self.standin.raise_event, (key, value))
-        timer.daemon = True
-        timer.start()
+        _later(delay, self.standin.raise_event, key, value)
+
+
+def _later(delay_s: float, raise_event: Callable[[str, Any], None], key: str, value: Any) -> None:
+    """An ALMemory event ``delay_s`` from now, on a timer thread (as a person's touch comes)."""
+    timer = threading.Timer(delay_s, raise_event, (key, value))
+    timer.daemon = True
+    timer.start()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -43,7 +43,7 @@ from pepper_bridge.social_events import (
     TOUCH_CHANGED,
     SocialEvents,
     TouchReport,
-    is_right_hand_touch,
+    right_hand_changes,
 )
 
 FACE_FRESH_S = 0.5
@@ -187,9 +187,11 @@ class NaoqiBackend:
             looking = self.events.set_looking(key == GAZE_STARTS, person)
             self._post(lambda: self.looking_pub.publish(Bool(data=looking)))
             return
-        if not is_right_hand_touch(key, value):
+        changes = right_hand_changes(key, value)
+        for sensor, pressed in changes:
+            self.events.touch(sensor, pressed)
+        if not any(pressed for _, pressed in changes):
             return
-        self.events.touch()
         job = self.current
         if job is not None and job.touch is not None:
             job.touch.touch()
@@ -219,7 +221,7 @@ class NaoqiBackend:
     def _on_connected(self) -> None:
         """Runs after every (re)connection, before the link is ready: the robot's own limits, whether it
         serves ALTracker, and the session's safety settings."""
-        self.events.forget_looking()  # a stop while the link was down is lost: the next start says it again
+        self.events.forget_states()  # a stop or release while the link was down is lost
         motion = self.link.service("ALMotion")
         shipped = JointLimits.shipped()
         limits = shipped.narrowed({joint: motion.getLimits(joint)[0][:2] for joint in shipped.limits})
