@@ -259,13 +259,16 @@ def test_a_dropped_naoqi_connection_is_survived(bridge, ros):
     assert refused.state == "rejected" and "not connected" in refused.detail
     unreachable = ros.call(Trigger, topics.EMERGENCY_STOP)  # an honest answer: the bridge could not stop it
     assert not unreachable.success and "not connected" in unreachable.message, unreachable
-    assert ros.call(Trigger, topics.RESUME).success
     wait_for(lambda: bridge.process.text().count("unreachable") >= 2, 20, "reconnection attempts")
     bridge.standin = NaoqiStandIn(limits=LIMITS)
     bridge.standin.serve(bridge.url)
     wait_for(lambda: bridge.process.text().count("connected to NAOqi") == 2, 30, "the bridge to reconnect")
-    assert bridge.standin.log.of("ALMotion", "wakeUp")  # the robot woken again on the new session
+    # the stop still holds: neither Autonomous Life's state nor wakeUp moves the robot on the new session
+    assert not bridge.calls("ALMotion", "wakeUp") and not bridge.calls("ALAutonomousLife", "setState")
+    assert ros.call(Trigger, topics.RESUME).success
     assert ros.act("wait").state == "finished"
+    assert bridge.calls("ALAutonomousLife", "setState")[0]["args"] == ["disabled"]  # by the first action
+    assert bridge.standin.log.of("ALMotion", "wakeUp")  # the robot woken again on the new session
     assert bridge.process.process.poll() is None
 
 
@@ -374,3 +377,21 @@ def test_naoqi_camera_publishes_the_top_camera_as_naoqi_driver2_would(tmp_path, 
         process.stop()
         standin.close()
         ros.close()
+
+
+@pytest.mark.parametrize(("param", "reason"), [
+    ("autonomous_life:=Disabled", "autonomous_life must be one of"),  # NAOqi refused it at every connection
+    ("idle_rest_s:=0.0", "idle_rest_s must be > 0"),
+    ("face_characteristics_period_s:=0.0", "face_characteristics_period_s must be > 0"),
+    ("action_timeout_s:=0.0", "action_timeout_s must be > 0"),  # every command aborted at once
+    ("password:=123456", "needs robot_ip"),  # a number is a password too, and is never printed
+])
+def test_bad_bridge_parameters_are_one_line_at_startup(tmp_path, param: str, reason: str) -> None:
+    argv = [str(BIN / "pepper_bridge"), "--ros-args", "-p", "backend:=naoqi", "-p", param]
+    if not param.startswith("password"):
+        argv += ["-p", "robot_ip:=127.0.0.1"]
+    result = subprocess.run(argv, cwd=tmp_path, env=ros_env(OTHER_DOMAIN, tmp_path / "roslog"), capture_output=True,
+                            text=True, timeout=30)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "[FATAL]" in result.stderr and reason in result.stderr and "Traceback" not in result.stderr
+    assert "123456" not in result.stdout + result.stderr

@@ -80,7 +80,7 @@ class NaoqiCameraNode(Node):
         previous, self.camera_handle = self.camera_handle, ""
         self.camera_handle = subscribe_top_camera(self.link.service("ALVideoDevice"), self.subscriber_name, previous,
                                                   RESOLUTIONS[self.resolution][0], COLOR_SPACES[self.encoding][0],
-                                                  round(self.rate))
+                                                  max(1, round(self.rate)))  # NAOqi takes whole fps, 1 at least
 
     def on_timer(self) -> None:
         if not self.camera_handle or not self.link.connected.is_set():

@@ -24,6 +24,8 @@ class BridgeNode(Node):
         super().__init__("pepper_bridge")
         backend = declare(self, "backend", "sim", f"robot backend: one of {BACKENDS}")
         timeout = declare(self, "action_timeout_s", 20.0, "wall seconds before an unfinished command is aborted")
+        if not timeout > 0:  # 0 aborts every command at the first watchdog tick
+            raise StartupError(f"pepper_bridge: action_timeout_s must be > 0, not {timeout}")
         reliable = QoSProfile(depth=100)
         self.status_pub = self.create_publisher(wire.ActionStatus, topics.ACTION_STATUS, reliable)
         self.core = BridgeCore(self.publish_status, lambda: self.get_clock().now().nanoseconds, timeout,

@@ -47,6 +47,7 @@ from pepper_bridge.social_events import (
 )
 
 FACE_FRESH_S = 0.5
+AUTONOMOUS_LIFE_STATES = ("", "disabled", "solitary", "interactive", "safeguard")  # "": leave it as it is
 LOOKING_REPUBLISH_S = 0.25  # well under perception's naoqi_max_age_s (1 s)
 HALT_TIMEOUT_S = 2.0  # how long the emergency stop waits for NAOqi to answer the motion calls sent before it
 
@@ -151,6 +152,15 @@ class NaoqiBackend:
             raise StartupError(f"pepper_bridge: {error}") from None
         if not 0.05 <= p["max_speed"] <= 0.5:
             raise StartupError(f"pepper_bridge: max_speed must be within 0.05..0.5, not {p['max_speed']}")
+        for name in ("face_characteristics_period_s", "idle_rest_s"):  # 0 would poll NAOqi or rest without pause
+            if not p[name] > 0:
+                raise StartupError(f"pepper_bridge: {name} must be > 0, not {p[name]}")
+        if not p["handshake_min_interval_s"] >= 0:
+            raise StartupError("pepper_bridge: handshake_min_interval_s must be >= 0, not "
+                               f"{p['handshake_min_interval_s']}")
+        if p["autonomous_life"] not in AUTONOMOUS_LIFE_STATES:  # NAOqi refuses others at every connection
+            raise StartupError(f"pepper_bridge: autonomous_life must be one of {AUTONOMOUS_LIFE_STATES}, "
+                               f"not {p['autonomous_life']!r}")
         self.disable_protection = p["disable_arm_collision_protection"]
         self.autonomous_life = p["autonomous_life"]
         self.previous_life = ""
@@ -230,20 +240,20 @@ class NaoqiBackend:
             self.log_any("error", "ALTracker is not served (NAOqi 2.9?): look falls back to head pointing")
             options = replace(options, look_mode="head_pointing")
         self.setup = Setup(limits, options)  # one reference swap: a job sees the old setup or this one
-        if self.autonomous_life:
-            life = self.link.service("ALAutonomousLife")
-            if not self.previous_life:
-                self.previous_life = life.getState()
-            life.setState(self.autonomous_life)
+        if self.autonomous_life and not self.previous_life:
+            self.previous_life = self.link.service("ALAutonomousLife").getState()
         self._wake_up(None)
         if self.disable_protection:
             motion.setExternalCollisionProtectionEnabled("Arms", False)
             self.log_any("warn", "arm external-collision protection DISABLED (disable_arm_collision_protection)")
 
     def _wake_up(self, epoch: int | None) -> None:
-        """``ALMotion.wakeUp`` (the robot stands up) through the gate; while an emergency stop holds, it is
-        left to the first action after the resume."""
+        """Autonomous Life's state, then ``ALMotion.wakeUp`` (the robot stands up), through the gate, since
+        both move the robot; while an emergency stop holds, they are left to the first action after the
+        resume (a reconnection during a stop sends neither)."""
         try:
+            if self.autonomous_life:
+                self.gate.send(epoch, self.link.service("ALAutonomousLife").setState, self.autonomous_life).value()
             self.gate.send(epoch, self.link.service("ALMotion").wakeUp).value()
             self.wake_pending.clear()
         except Stopped:
@@ -276,6 +286,11 @@ class NaoqiBackend:
             self.current = job
             try:
                 self._run(job)
+            except Exception as error:  # noqa: BLE001 - a bug or an odd NAOqi reply must not end the worker,
+                # which would leave every later command unanswered
+                self.log_any("error", self.link.redact(f"action worker: {type(error).__name__}: {error}"))
+                if job.command is not None:
+                    self._status(job.command, "aborted", detail=self.link.redact(f"failed: {error}"))
             finally:
                 self.current = None
 
