@@ -236,6 +236,19 @@ def test_every_flush_reaches_the_disk(tmp_path: Path, monkeypatch: pytest.Monkey
     assert synced[:2] == [mcap_fd, mcap_fd] and len(synced) == 3  # then metadata.yaml's
 
 
+def test_a_transition_in_two_bags_is_used_once(tmp_path: Path) -> None:
+    """The same bag given twice, or a bag beside its bag-recover copy: its steps must not weigh double."""
+    bag = write_bag(tmp_path / "bag", chain(steps=3))
+    copy = tmp_path / "bag-recovered"
+    shutil.copytree(bag, copy)
+    other = write_bag(tmp_path / "other", chain(episode=2, steps=2))
+    steps, _, report = load_steps([bag, copy, bag, other], 4, RewardTable(), progress=False)
+    assert [(Path(s.bag).name, s.episode, s.step) for s in steps] == [
+        ("bag", 1, 1), ("bag", 1, 2), ("bag", 1, 3), ("other", 2, 1), ("other", 2, 2)]
+    assert (report.records, report.used, dict(report.dropped)) == (11, 5, {
+        "the same transition in an earlier bag (or given twice)": 6})
+
+
 def test_bags_are_never_overwritten(tmp_path: Path) -> None:
     write_bag(tmp_path / "bag", chain(steps=1))
     with pytest.raises(BagError, match="never overwritten"):

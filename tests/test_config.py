@@ -73,6 +73,16 @@ def test_unknown_preset() -> None:
         build_config("nope")
 
 
+def test_a_preset_file_that_cannot_be_read_is_a_config_error(tmp_path) -> None:
+    """The CLI and the agent node show a ConfigError as one line; these were tracebacks."""
+    (tmp_path / "broken.yaml").write_text("learner: [1, 2\n")
+    for path, reason in ((tmp_path / "missing.yaml", "No such file"), (tmp_path / "broken.yaml", "cannot read")):
+        with pytest.raises(ConfigError, match=reason):
+            build_config(str(path))
+    with pytest.raises(ConfigError, match="the value is not YAML"):
+        build_config("fast", ["learner.lr=[1"])
+
+
 def test_a_run_config_that_names_no_world_is_from_before_the_calibration() -> None:
     """Run folders written before 2026-12-16 hold no room_scale or idle_action_rule: they evaluate and
     resume in the 20 x 12 m hall with the old rule; the presets name the calibrated world."""

@@ -91,7 +91,7 @@ class PerceptionNode(Node):
             self.create_subscription(wire.NaoqiExpression, topics.NAOQI_EXPRESSION, self.on_naoqi_expression, reliable)
         if gaze_source == "naoqi":
             self.create_subscription(Bool, topics.LOOKING_AT_ROBOT, self.on_looking, reliable)
-        self.reported = (time.monotonic(), 0)
+        self.reported = (time.monotonic(), 0, 0, 0)  # when, frames, expression fallbacks, stale gazes
         if stats_period > 0:
             steady_timer(self, stats_period, self.report_stats)
         self.get_logger().info(f"haar_fer: expressions from {expression_source}, gaze from {gaze_source}, "
@@ -127,19 +127,19 @@ class PerceptionNode(Node):
 
     def report_stats(self) -> None:
         """Processing time and achieved rate over the frames since the last report."""
-        now, stats = time.monotonic(), self.pipeline.stats
-        then, count = self.reported
+        now, stats, pipeline = time.monotonic(), self.pipeline.stats, self.pipeline
+        then, count, fallbacks, stale = self.reported
         frames = stats.count - count
-        self.reported = (now, stats.count)
+        fallbacks, stale = pipeline.expression_fallbacks - fallbacks, pipeline.gaze_stale - stale  # this period's
+        self.reported = (now, stats.count, pipeline.expression_fallbacks, pipeline.gaze_stale)
         if frames == 0:
             self.get_logger().info(f"haar_fer: no camera frames in the last {now - then:.1f} s")
             return
         summary = stats.summary(last=frames)
         line = (f"haar_fer: {frames} frames in {now - then:.1f} s ({frames / (now - then):.1f} fps); processing "
                 f"mean {summary.mean_ms:.1f} ms, p95 {summary.p95_ms:.1f} ms, max {summary.max_ms:.1f} ms")
-        if self.pipeline.expression_fallbacks or self.pipeline.gaze_stale:
-            line += (f"; naoqi expression missing/old {self.pipeline.expression_fallbacks} times (fer used), "
-                     f"naoqi gaze missing/old {self.pipeline.gaze_stale} times")
+        if fallbacks or stale:
+            line += f"; naoqi expression missing/old {fallbacks} times (fer used), naoqi gaze missing/old {stale} times"
         period_ms = 1e3 / self.camera_rate if self.camera_rate > 0 else float("inf")
         if summary.mean_ms > period_ms:
             self.get_logger().warning(f"{line}: slower than the camera's {period_ms:.0f} ms period, frames are dropped")

@@ -30,8 +30,11 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
         path = PRESETS_DIR / f"{name_or_path}.yaml"
         if not path.exists():
             raise ConfigError(f"unknown preset {name_or_path!r}; choose one of {', '.join(preset_names())}")
-    with open(path) as handle:
-        data = yaml.safe_load(handle)
+    try:
+        with open(path) as handle:
+            data = yaml.safe_load(handle)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:  # a mistyped path, or not YAML
+        raise ConfigError(f"{path}: cannot read the preset ({error})") from error
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: a preset must be a mapping")
     return data
@@ -54,4 +57,7 @@ def apply_override(config: dict[str, Any], assignment: str) -> None:
         node = node.setdefault(part, {})
         if not isinstance(node, dict):
             raise ConfigError(f"override {assignment!r}: {part} is not a section")
-    node[parts[-1]] = yaml.safe_load(raw)
+    try:
+        node[parts[-1]] = yaml.safe_load(raw)
+    except yaml.YAMLError as error:  # e.g. --set learner.lr=[1
+        raise ConfigError(f"override {assignment!r}: the value is not YAML ({error})") from error

@@ -36,6 +36,7 @@ from socialdqn_data.bag import BagError, cdr_stamp_ns, decode_cdr, open_bag, top
 # not that the recorded data contradict each other
 CAMERA_FRAME_MISSING = "camera frame missing"
 FRAME_SIGNALS_MISSING = "frame signals missing"
+REPEATED = "the same transition in an earlier bag (or given twice)"
 RECORDER_MISSES = frozenset({CAMERA_FRAME_MISSING, FRAME_SIGNALS_MISSING})
 
 
@@ -236,6 +237,21 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
     return frames, sizes
 
 
+def _without_repeats(steps: list[Step], report: DatasetReport) -> list[Step]:
+    """The steps, each transition once: a bag given twice, or a bag beside its bag-recover copy, would
+    weigh its steps double in every sample."""
+    seen: set[tuple] = set()
+    kept = []
+    for step in steps:
+        key = (step.run, step.episode, step.step, step.action_id, step.state, step.next_state)
+        if key in seen:
+            report.dropped[REPEATED] += 1
+        else:
+            seen.add(key)
+            kept.append(step)
+    return kept
+
+
 def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_size: int | None = FRAME_SIZE,
                progress: bool = True) -> tuple[list[Step], dict[int, np.ndarray], DatasetReport]:
     """All usable steps of the bags (sorted into episodes) and the frames they reference (network
@@ -274,6 +290,7 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
                                         dict(scan.face_labels), dict(Counter(sizes[s] for s in used)), spacing))
         frames.update(bag_frames)
     steps.sort(key=lambda s: (s.bag, s.run, s.episode, s.step))
+    steps = _without_repeats(steps, report)
     report.used = len(steps)
     report.reward_differs = sum(abs(s.reward - s.recorded_reward) > 1e-6 for s in steps)
     report.actions = Counter(ACTIONS[s.action] for s in steps)
