@@ -206,31 +206,44 @@ def test_face_ids_start_with_a_letter() -> None:
     assert all(ID.match(new_face_id()) for _ in range(50))
 
 
+def face_ids(tracker: FaceTracker, frames: list[list[tuple[int, int, int, int]]]) -> list[str]:
+    return [tracker.update(boxes)[1] for boxes in frames]
+
+
 def test_a_face_keeps_its_id_while_it_moves_a_little() -> None:
-    tracker = FaceTracker()
-    ids = {tracker.update((100 + 2 * i, 50 + i, 40, 40)) for i in range(10)}
+    ids = set(face_ids(FaceTracker(), [[(100 + 2 * i, 50 + i, 40, 40)] for i in range(10)]))
     assert len(ids) == 1 and ID.match(ids.pop())
 
 
 def test_a_face_keeps_its_id_through_a_few_missed_frames() -> None:
     tracker = FaceTracker(max_missing=3)
-    first = tracker.update((100, 50, 40, 40))
-    assert [tracker.update(None) for _ in range(3)] == ["", "", ""]
-    assert tracker.update((102, 50, 40, 40)) == first
+    first = face_ids(tracker, [[(100, 50, 40, 40)]])[0]
+    assert face_ids(tracker, [[], [], []]) == ["", "", ""]
+    assert tracker.update([(102, 50, 40, 40)]) == ((102, 50, 40, 40), first)
 
 
 def test_a_face_gone_for_longer_gets_a_new_id() -> None:
     tracker = FaceTracker(max_missing=3)
-    first = tracker.update((100, 50, 40, 40))
-    for _ in range(4):
-        tracker.update(None)
-    assert tracker.update((100, 50, 40, 40)) not in ("", first)
+    first = face_ids(tracker, [[(100, 50, 40, 40)], [], [], [], []])[0]
+    assert tracker.update([(100, 50, 40, 40)])[1] not in ("", first)
 
 
 def test_a_face_elsewhere_gets_a_new_id() -> None:
     tracker = FaceTracker()
-    first = tracker.update((10, 10, 40, 40))
-    assert tracker.update((200, 100, 40, 40)) != first
+    first = face_ids(tracker, [[(10, 10, 40, 40)]])[0]
+    assert tracker.update([(200, 100, 40, 40)])[1] != first
+
+
+def test_two_faces_of_equal_support_keep_their_ids() -> None:
+    """The detector's first box alternating between two people: the tracked one stays tracked (it swapped
+    ids every frame, and the agent's 8 frames mixed the two people's expressions)."""
+    left, right = (40, 60, 40, 40), (200, 60, 44, 44)
+    tracker = FaceTracker()
+    chosen = [tracker.update(boxes) for boxes in [[left, right], [right, left]] * 4]
+    assert {box for box, _ in chosen} == {left} and len({face for _, face in chosen}) == 1
+    nearer = (180, 40, 80, 80)  # someone more than twice the tracked face's size comes in: attended to
+    box, face = tracker.update([nearer, left])
+    assert box == nearer and face != chosen[0][1]
 
 
 def test_ids_are_stable_across_real_frames_and_change_after_the_face_is_gone(faces, classifier, astronaut,

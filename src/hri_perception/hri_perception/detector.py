@@ -96,9 +96,7 @@ class HaarFerDetector:
 
     def _signals(self, gray: np.ndarray, stamp_ns: int) -> FrameSignals:
         height, width = gray.shape[:2]
-        boxes = self.faces.detect(gray)
-        box = boxes[0] if boxes else None
-        face_id = self.tracker.update(box)
+        box, face_id = self.tracker.update(self.faces.detect(gray))
         if box is None:
             return FrameSignals(stamp_ns=stamp_ns, image_width=width, image_height=height)
         expression, confidence = self._expression(gray, box)

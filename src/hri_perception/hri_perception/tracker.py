@@ -1,15 +1,20 @@
 """Stable face ids across frames: REP-155 gives each tracked face an id that names its topics.
 
-Only the largest face is tracked (the agent attends to one person). A Haar detector misses the
-odd frame, so a face keeps its id through a few missing frames as long as it reappears where it was.
+One face is tracked (the agent attends to one person): the detector's first (best supported, then
+largest), and then that face for as long as it is found, unless another is more than twice its size
+(someone clearly nearer). Taking the first box of each frame made two similar faces swap ids frame
+by frame, and mixed two people's expressions in one state. A Haar detector misses the odd frame,
+so a face keeps its id through a few missing frames as long as it reappears where it was.
 """
 
 from __future__ import annotations
 
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
-from hri_perception.faces import Box, iou
+from hri_perception.faces import Box, area, iou
+
+NEARER_AREA = 2.0  # another face more than this times the tracked one's area takes over
 
 
 def new_face_id() -> str:
@@ -30,16 +35,21 @@ class FaceTracker:
         self.box: Box | None = None
         self.missing = 0
 
-    def update(self, box: Box | None) -> str:
-        """The id of this frame's face ("" when there is none)."""
-        if box is None:
+    def update(self, boxes: Sequence[Box]) -> tuple[Box | None, str]:
+        """This frame's face among the detector's ``boxes`` (best first) and its id; (None, "") for none."""
+        if not boxes:
             if self.box is not None:
                 self.missing += 1
                 if self.missing > self.max_missing:
                     self.face_id, self.box = "", None
-            return ""
+            return None, ""
+        box = boxes[0]
+        if self.box is not None:
+            overlap, same = max(((iou(b, self.box), b) for b in boxes), key=lambda pair: pair[0])
+            if overlap >= self.min_iou and area(box) <= NEARER_AREA * area(same):
+                box = same
         if self.box is None or iou(box, self.box) < self.min_iou:
             self.face_id = self.make_id()
         self.box = box
         self.missing = 0
-        return self.face_id
+        return box, self.face_id
