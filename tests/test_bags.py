@@ -155,8 +155,9 @@ def test_a_torn_recording_is_recovered_up_to_its_last_chunk(tmp_path: Path) -> N
 
 
 def test_a_damaged_bag_is_a_bag_error_that_names_it(tmp_path: Path) -> None:
-    """A copy cut short, and one missing only its last bytes (the footer): rosbags' errors, which the CLI
-    cannot show as one line, become a BagError naming the bag (one of several) with the recovery hint."""
+    """A copy cut short, one missing only its last bytes (the footer), one whose chunk does not decompress:
+    rosbags' and zstd's errors, which the CLI cannot show as one line, become a BagError naming the bag
+    (one of several) with the recovery hint."""
     good = write_bag(tmp_path / "good", chain())
     damaged = []
     for name, keep in (("half", lambda n: n // 2), ("footer", lambda n: n - 100)):
@@ -164,9 +165,15 @@ def test_a_damaged_bag_is_a_bag_error_that_names_it(tmp_path: Path) -> None:
         data = find_mcap(bag).read_bytes()
         find_mcap(bag).write_bytes(data[: keep(len(data))])
         damaged.append(bag)
-    for bag in damaged:
+    garbled = write_bag(tmp_path / "garbled", chain(steps=5))  # whole, but a chunk's zstd frame overwritten
+    data = bytearray(find_mcap(garbled).read_bytes())
+    frame = data.index(b"\x28\xb5\x2f\xfd")  # the first zstd frame's magic
+    data[frame + 4:frame + 36] = bytes(range(32))
+    find_mcap(garbled).write_bytes(bytes(data))
+    for bag in (*damaged, garbled):
         with pytest.raises(BagError, match=rf"^{bag}: .*bag-recover {bag}"):
             load_steps([good, bag], 4, RewardTable(), progress=False)
+    for bag in damaged:  # bag-info reads the transitions' chunks only, which the garbled one's are not
         with pytest.raises(BagError, match=rf"^{bag}: .*bag-recover"):
             bag_summary(bag)
 

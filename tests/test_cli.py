@@ -134,7 +134,7 @@ def test_bad_config_fails_before_training(tmp_path: Path, capsys: pytest.Capture
 def test_resume_refuses_the_options_it_would_ignore(run: Run, capsys: pytest.CaptureFixture) -> None:
     """A resumed run goes on with its recorded config: --episodes 2000 must not exit 0 having trained 2."""
     before = (run.folder / "config.yaml").read_text()
-    for extra in (["--episodes", "2000"], ["--preset", "paper"], ["--seed", "3"], ["--device", "cpu"],
+    for extra in (["--episodes", "2000"], ["--preset", "paper"], ["--seed", "3"], ["--seed", "0"], ["--device", "cpu"],
                   ["--set", "learner.lr=1e-4"], ["--no-social"], ["--runs-dir", "elsewhere"]):
         assert main(["train", "--resume", str(run.folder), "--no-progress", *extra]) == 2, extra
         assert f"no {extra[0]}" in capsys.readouterr().err

@@ -60,6 +60,7 @@ def test_overrides_and_explicit_flags() -> None:
         ("exploration.decay=0", "exploration.decay must be in"),
         ("exploration.decay=1.5", "exploration.decay must be in"),  # epsilon grows past 1 per episode
         ("learner.lr=nan", "learner.lr must be float, not 'nan'"),
+        ("env.frame_interval_s=0", "frame_interval_s must be > 0"),  # the spacing checks divided by it
         ("rewards.hs_success=inf", "reward.hs_success must be float, not 'inf'"),
     ],
 )

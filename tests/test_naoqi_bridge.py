@@ -19,7 +19,7 @@ import pytest
 from graph import NodeProcess, ros_env, wait_for
 from hri_msgs.msg import Gaze
 from pepper_bridge.body import JointLimits
-from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS
+from pepper_bridge.social_events import GAZE_STARTS, GAZE_STOPS, PERSON_LEFT
 from pepper_bridge.standin import BASE_MOTION, NaoqiStandIn, is_offer
 from photos import letterbox
 from rcl_interfaces.srv import GetParameters
@@ -173,6 +173,10 @@ def test_wave_success_is_someone_looking_at_the_robot(bridge, ros):
     bridge.standin.raise_event(GAZE_STOPS, 7)
     ros.until(lambda: not ros.looking[-1].data, "looking_at_robot false")
     assert not ros.act("wave").eye_gaze
+    bridge.standin.raise_event(GAZE_STARTS, 5)
+    ros.until(lambda: ros.looking[-1].data, "looking_at_robot true again")
+    bridge.standin.raise_event(PERSON_LEFT, 5)  # walked away still looking: no stop event
+    ros.until(lambda: not ros.looking[-1].data, "looking_at_robot false once they left")
 
 
 def test_emergency_stop_stops_motion_and_refuses_actions_until_resume(bridge, ros):
@@ -384,7 +388,7 @@ def test_naoqi_camera_publishes_the_top_camera_as_naoqi_driver2_would(tmp_path, 
     ("idle_rest_s:=0.0", "idle_rest_s must be > 0"),
     ("face_characteristics_period_s:=0.0", "face_characteristics_period_s must be > 0"),
     ("action_timeout_s:=0.0", "action_timeout_s must be > 0"),  # every command aborted at once
-    ("password:=123456", "needs robot_ip"),  # a number is a password too, and is never printed
+    ("password:=1.50", "the password was read as a number"),  # as 1.5: refused, and never printed
 ])
 def test_bad_bridge_parameters_are_one_line_at_startup(tmp_path, param: str, reason: str) -> None:
     argv = [str(BIN / "pepper_bridge"), "--ros-args", "-p", "backend:=naoqi", "-p", param]
@@ -394,4 +398,4 @@ def test_bad_bridge_parameters_are_one_line_at_startup(tmp_path, param: str, rea
                             text=True, timeout=30)
     assert result.returncode == 2, result.stdout + result.stderr
     assert "[FATAL]" in result.stderr and reason in result.stderr and "Traceback" not in result.stderr
-    assert "123456" not in result.stdout + result.stderr
+    assert "1.5" not in result.stdout + result.stderr

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from socialdqn_common.runtime import StartupError, declare, declare_text
@@ -23,9 +24,13 @@ def declare_connection(node: Node) -> tuple[str, str, str, str]:
     robot_ip = declare(node, "robot_ip", "", "Pepper's address (required unless naoqi_url is set)")
     version = declare_text(node, "naoqi_version", "2.5", "2.5: tcp 9559; 2.9: tcps 9503 + auth")
     url = declare(node, "naoqi_url", "", "explicit endpoint, overrides robot_ip/naoqi_version")
-    # text whatever YAML reads them as: -p password:=123456 arrives as an integer
     user = declare_text(node, "user", "nao", "NAOqi 2.9 user")
-    password = declare_text(node, "password", "", f"NAOqi 2.9 password (prefer the {PASSWORD_ENV} variable)")
+    descriptor = ParameterDescriptor(description=f"NAOqi 2.9 password (prefer the {PASSWORD_ENV} variable)",
+                                     dynamic_typing=True)
+    password = node.declare_parameter("password", "", descriptor).value
+    if not isinstance(password, str):  # YAML read it as a number, which may have changed it (1.50 -> 1.5)
+        raise StartupError(f"{node.get_name()}: the password was read as a number, which can change it: quote it "
+                           f"(-p password:=\"'...'\") or set {PASSWORD_ENV}")
     if password:  # keep it out of the parameter services (`ros2 param get`)
         node.set_parameters([Parameter("password", value="")])
     if not robot_ip and not url:

@@ -18,6 +18,7 @@ TOUCH_CHANGED = "TouchChanged"  # ALTouch: [[bodyPart, touched], ...]
 RIGHT_HAND_PARTS = ("RArm", "RHand")
 GAZE_STARTS = "GazeAnalysis/PersonStartsLookingAtRobot"
 GAZE_STOPS = "GazeAnalysis/PersonStopsLookingAtRobot"
+PERSON_LEFT = "PeoplePerception/JustLeft"  # ALPeoplePerception: a person (by id) is no longer tracked
 
 
 def right_hand_changes(key: str, value: Any) -> list[tuple[str, bool]]:

@@ -144,6 +144,8 @@ class SimConfig:
                 raise ValueError(f"{name} must be in [{low}, {high}], not {getattr(self, name)!r}")
         if not 0 < self.tick_s <= 0.5:
             raise ValueError("tick_s must be in (0, 0.5] s")
+        if not self.frame_interval_s > 0:  # the spacing of a state's frames (checks divide by it)
+            raise ValueError(f"frame_interval_s must be > 0, not {self.frame_interval_s!r}")
         self.offer_window_s = tuple(float(v) for v in self.offer_window_s)  # type: ignore[assignment]
 
     @classmethod

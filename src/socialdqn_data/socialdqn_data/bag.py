@@ -393,9 +393,19 @@ def open_bag(bag: Path, store: Typestore | None = None) -> Iterator[Any]:
             yield reader
     except BagError as error:
         raise BagError(f"{bag}: {error}") from error
-    except (AnyReaderError, ReaderError) as error:
+    # rosbags' own errors, and its decompressors' on a damaged chunk: zstd's, and lz4's RuntimeError
+    except (AnyReaderError, ReaderError, _zstd().ZstdError, RuntimeError) as error:
         raise BagError(f"{bag}: {error} (a damaged or torn recording? `socialdqn bag-recover {bag}` keeps what "
                        f"can be read)") from error
+
+
+def _zstd() -> Any:
+    """The zstd module rosbags decompresses chunks with (Python 3.14's, else its backport)."""
+    try:
+        from compression import zstd
+    except ImportError:
+        from backports import zstd
+    return zstd
 
 
 def bag_summary(bag: Path) -> str:

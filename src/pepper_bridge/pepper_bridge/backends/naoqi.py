@@ -40,6 +40,7 @@ from pepper_bridge.social_events import (
     GAZE_STARTS,
     GAZE_STOPS,
     HAND_KEYS,
+    PERSON_LEFT,
     TOUCH_CHANGED,
     SocialEvents,
     TouchReport,
@@ -100,7 +101,9 @@ class NaoqiBackend:
             node.create_subscription(Gaze, topics.GAZING, self._on_gaze, QoSProfile(depth=50))
         # also with the tracker: a robot without ALTracker falls back to head pointing when it connects
         node.create_subscription(wire.FrameSignals, topics.FRAME_SIGNALS, self._on_signals, QoSProfile(depth=50))
-        keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS] if p["gaze_source"] == "naoqi" else [])
+        gaze = p["gaze_source"] == "naoqi"
+        # a person who walks away while looking may send no stop: leaving ends their gaze too
+        keys = [*HAND_KEYS, TOUCH_CHANGED] + ([GAZE_STARTS, GAZE_STOPS, PERSON_LEFT] if gaze else [])
         self.log_any = leveled_log(node.get_logger())  # usable from the action, link and poll threads alike
         self.link = NaoqiLink(self.url, p["user"], self._password, keys, self._on_event, self._on_connected,
                               self.log_any)
@@ -111,9 +114,10 @@ class NaoqiBackend:
             threading.Thread(target=self._poll_expressions, args=(p["face_characteristics_period_s"],),
                              name="naoqi-face", daemon=True).start()
         steady_timer(node, 1.0, self._watchdog)
-        # a state, not only its changes: perception holds a value naoqi_max_age_s (1 s), and a node started
-        # late must learn it too; while NAOqi is away nothing is said, so it goes stale there
-        steady_timer(node, LOOKING_REPUBLISH_S, self._republish_looking)
+        if gaze:
+            # a state, not only its changes: perception holds a value naoqi_max_age_s (1 s), and a node started
+            # late must learn it too; while NAOqi is away nothing is said, so it goes stale there
+            steady_timer(node, LOOKING_REPUBLISH_S, self._republish_looking)
         self.log.info(f"naoqi backend: {self.url} (NAOqi {p['naoqi_version']}), look {self.options.look_mode}, "
                       f"wave {self.options.wave_style}, gaze from {p['gaze_source']}, "
                       f"arm collision protection {'DISABLED (opt-in)' if self.disable_protection else 'enabled'}")
@@ -192,7 +196,7 @@ class NaoqiBackend:
     # --- NAOqi events (qi threads) ------------------------------------------------------------
 
     def _on_event(self, key: str, value: Any) -> None:
-        if key in (GAZE_STARTS, GAZE_STOPS):  # the value is the person's id
+        if key in (GAZE_STARTS, GAZE_STOPS, PERSON_LEFT):  # the value is the person's id
             person = value if isinstance(value, (int, str)) else repr(value)
             looking = self.events.set_looking(key == GAZE_STARTS, person)
             self._post(lambda: self.looking_pub.publish(Bool(data=looking)))
