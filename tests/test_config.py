@@ -103,8 +103,7 @@ def test_every_preset_names_every_hyper_parameter() -> None:
     """The presets are the only defaults: none may lean on another file for a learning value."""
     from dataclasses import fields
 
-    from socialdqn_agent.config import FILLED_KEYS, FILLED_SECTIONS
-    from socialdqn_agent.presets import load_preset
+    from socialdqn_agent.presets import FILLED_KEYS, FILLED_SECTIONS, load_preset
 
     for name in preset_names():
         preset, config = load_preset(name), build_config(name)
@@ -156,3 +155,8 @@ def test_a_custom_preset_that_names_part_of_env_trains_in_the_calibrated_world(t
     assert (config.env.room_scale, config.env.idle_action_rule, config.env.camera_style) == (0.5, "reacted", "flat")
     assert {key: config.raw["env"][key] for key in ("max_steps", "num_emotion_classes")} == {
         "max_steps": 25, "num_emotion_classes": 4}
+    from socialdqn_agent.agent_node import ActingConfig
+    from socialdqn_agent.presets import load_new_config
+
+    acting = ActingConfig.from_mapping(load_new_config(str(custom)))  # the agent node without a checkpoint
+    assert (acting.num_emotion_classes, acting.max_steps, acting.social) == (4, 25, True)

@@ -52,7 +52,7 @@ from socialdqn_agent.face_labels import LearnedFrom, face_label_note, learned_fr
 from socialdqn_agent.learner import default_device
 from socialdqn_agent.network import build_network
 from socialdqn_agent.policy import Decision, EpsilonSchedule, Policy
-from socialdqn_agent.presets import ConfigError, load_preset
+from socialdqn_agent.presets import ConfigError, load_new_config
 
 # How long a stopping agent waits, at most, for its reliable subscribers (the recorder) to acknowledge its
 # last outputs. Fast DDS (Jazzy's default middleware) readers acknowledge a few samples only when the
@@ -116,7 +116,7 @@ def load_policy_and_config(checkpoint: str, preset: str, schedule: EpsilonSchedu
         network, _ = network_from_checkpoint(data, device, expect_emotions=config.num_emotion_classes)
         source = f"checkpoint {checkpoint}"
     else:
-        config = ActingConfig.from_mapping(load_preset(preset))
+        config = ActingConfig.from_mapping(load_new_config(preset))
         torch.manual_seed(seed)
         network = build_network(config.social, config.num_emotion_classes)
         source = f"an UNTRAINED network (no checkpoint; preset {preset})"

@@ -74,7 +74,7 @@ def _train(args: argparse.Namespace) -> int:
                                           ("--seed", args.seed), ("--no-social", args.no_social),
                                           ("--device", args.device), ("--set", args.set),
                                           ("--runs-dir", args.runs_dir), ("--distill", args.distill))
-                 if value not in (None, False, [])]  # --seed 0 is given too
+                 if value is not None and value is not False and value != []]  # --seed 0 is given too
         if given:  # each would be silently ignored: the run goes on with the config it recorded
             raise ConfigError(f"--resume continues a run in its own folder with its own config: no {', '.join(given)}")
         run_dir = Path(args.resume).resolve()

@@ -17,7 +17,16 @@ from socialdqn_common.reward import RewardTable
 from socialdqn_common.settings import dataclass_from_dict
 
 from socialdqn_agent.learner import LearnerConfig, default_device
-from socialdqn_agent.presets import RECORDED_KEYS, ConfigError, apply_override, load_preset
+from socialdqn_agent.presets import (
+    BASE_PRESET,
+    FILLED_KEYS,
+    RECORDED_KEYS,
+    ConfigError,
+    apply_override,
+    load_new_config,
+    load_preset,
+    with_preset_defaults,
+)
 
 _TOP_KEYS = {"preset", "seed", "episodes", "social", "device", "env", "rewards", "learner", "replay", "updates",
              "exploration", "checkpoint_every", "evaluation", "offline", "distill", *RECORDED_KEYS}
@@ -99,26 +108,6 @@ class DistillSection:
 class EvaluationSection:
     runs: int
     steps: int
-
-
-BASE_PRESET = "paper"  # where a config's missing hyper-parameters come from
-FILLED_SECTIONS = ("learner", "replay", "updates", "exploration", "evaluation", "offline", "distill")
-FILLED_KEYS = ("seed", "episodes", "social", "device", "checkpoint_every")
-
-
-def with_preset_defaults(data: dict[str, Any]) -> dict[str, Any]:
-    """``data`` with every hyper-parameter it leaves out taken from the paper preset: the presets are the only
-    defaults. A custom YAML may name only what it changes, and a run folder from before a key existed (e.g.
-    ``learner.augment``, ``learner.precision``) reads back with the paper's value, which is the behaviour
-    before that key. The world (``env``, see :func:`saved_env`) and the rewards (the paper's Table 1) have
-    their own rules."""
-    base = load_preset(BASE_PRESET)
-    filled = {**{key: base[key] for key in FILLED_KEYS}, **data}
-    for section in FILLED_SECTIONS:
-        given = data.get(section)
-        if given is None or isinstance(given, dict):  # anything else is refused by _section
-            filled[section] = {**base[section], **(given or {})}
-    return filled
 
 
 def _section(cls, values: Any, name: str):
@@ -231,12 +220,9 @@ def learner_config(preset: str = BASE_PRESET, **changes: Any) -> LearnerConfig:
 
 
 def build_config(preset: str = "paper", overrides: list[str] | None = None, **explicit: Any) -> TrainConfig:
-    """A preset, then ``section.key=value`` overrides, then explicit CLI flags (None = not given). A new
-    config's ``env`` takes what it leaves out from the paper preset's (the calibrated world, 25 steps, 4
-    classes): only a run folder's config without them is one from before they existed (:func:`saved_env`)."""
-    data = load_preset(preset)
-    if data.get("env") is None or isinstance(data["env"], dict):  # anything else is refused by SimConfig
-        data["env"] = {**load_preset(BASE_PRESET)["env"], **(data.get("env") or {})}
+    """A preset (its env completed, :func:`~socialdqn_agent.presets.load_new_config`), then
+    ``section.key=value`` overrides, then explicit CLI flags (None = not given)."""
+    data = load_new_config(preset)
     for assignment in overrides or []:
         apply_override(data, assignment)
     for key, value in explicit.items():

@@ -18,6 +18,7 @@ class ConfigError(ValueError):
 
 
 PRESETS_DIR = Path(str(resources.files("socialdqn_agent") / "presets"))
+BASE_PRESET = "paper"  # where a config's missing hyper-parameters and world come from
 
 
 def preset_names() -> list[str]:
@@ -38,6 +39,36 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: a preset must be a mapping")
     return data
+
+
+FILLED_SECTIONS = ("learner", "replay", "updates", "exploration", "evaluation", "offline", "distill")
+FILLED_KEYS = ("seed", "episodes", "social", "device", "checkpoint_every")
+
+
+def with_preset_defaults(data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` with every hyper-parameter it leaves out taken from the paper preset: the presets are the only
+    defaults. A custom YAML may name only what it changes, and a run folder from before a key existed (e.g.
+    ``learner.augment``, ``learner.precision``) reads back with the paper's value, which is the behaviour
+    before that key. The world (``env``, see :func:`load_new_config` and ``config.saved_env``) and the
+    rewards (the paper's Table 1) have their own rules."""
+    base = load_preset(BASE_PRESET)
+    filled = {**{key: base[key] for key in FILLED_KEYS}, **data}
+    for section in FILLED_SECTIONS:
+        given = data.get(section)
+        if given is None or isinstance(given, dict):  # anything else is refused by _section
+            filled[section] = {**base[section], **(given or {})}
+    return filled
+
+
+def load_new_config(name_or_path: str) -> dict[str, Any]:
+    """A preset as a new run (or an untrained agent) starts from it, every value filled
+    (:func:`with_preset_defaults`); an ``env`` that leaves values out takes
+    them from the paper preset's (the calibrated world, 25 steps, 4 classes); only a run folder's config
+    without them is one from before they existed (``config.saved_env``)."""
+    data = load_preset(name_or_path)
+    if data.get("env") is None or isinstance(data["env"], dict):  # anything else is refused by the checks
+        data["env"] = {**load_preset(BASE_PRESET)["env"], **(data.get("env") or {})}
+    return with_preset_defaults(data)
 
 
 # what a run writes about itself (its code, data and sources): set by an override, it would misstate the run
