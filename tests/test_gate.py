@@ -343,7 +343,7 @@ def test_train_distill_without_a_gate_distils_once(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("extra", "message"), [
     (["--set=env.camera_style=randomized"], "the student's style 'randomized' is the teacher's"),
-    (["--resume", "somewhere"], "--resume continues one run: no --distill"),
+    (["--resume", "somewhere"], "--set, --runs-dir, --distill"),  # what --resume refuses, --distill among them
 ])
 def test_train_distill_is_refused_before_the_teacher_trains(tmp_path: Path, capsys, extra: list[str],
                                                            message: str) -> None:
