@@ -228,10 +228,11 @@ def test_a_face_gone_for_longer_gets_a_new_id() -> None:
     assert tracker.update([(100, 50, 40, 40)])[1] not in ("", first)
 
 
-def test_a_face_elsewhere_gets_a_new_id() -> None:
-    tracker = FaceTracker()
+def test_a_face_elsewhere_gets_a_new_id_once_the_tracked_one_is_gone() -> None:
+    tracker = FaceTracker(max_missing=3)
     first = face_ids(tracker, [[(10, 10, 40, 40)]])[0]
-    assert tracker.update([(200, 100, 40, 40)])[1] != first
+    assert face_ids(tracker, [[(200, 100, 40, 40)]] * 3) == ["", "", ""]  # the tracked face held a few frames
+    assert tracker.update([(200, 100, 40, 40)])[1] not in ("", first)
 
 
 def test_two_faces_of_equal_support_keep_their_ids() -> None:
@@ -241,9 +242,21 @@ def test_two_faces_of_equal_support_keep_their_ids() -> None:
     tracker = FaceTracker()
     chosen = [tracker.update(boxes) for boxes in [[left, right], [right, left]] * 4]
     assert {box for box, _ in chosen} == {left} and len({face for _, face in chosen}) == 1
+    assert tracker.update([right]) == (None, "")  # the tracked face missed once: not handed to the other
+    assert tracker.update([right, left]) == (left, chosen[0][1])
     nearer = (180, 40, 80, 80)  # someone more than twice the tracked face's size comes in: attended to
     box, face = tracker.update([nearer, left])
     assert box == nearer and face != chosen[0][1]
+
+
+def test_a_real_face_takes_over_from_a_false_box() -> None:
+    """Nobody in view, a poster's false box tracked; then a person whose face the cascade supports far more
+    (the detector's first), though not twice the box's size: tracked from that frame on."""
+    poster, face = (100, 60, 50, 50), (150, 80, 60, 60)
+    tracker = FaceTracker()
+    false_id = tracker.update([poster], [4])[1]
+    assert tracker.update([face, poster], [30, 5]) == (face, tracker.face_id) and tracker.face_id != false_id
+    assert tracker.update([face, poster], [28, 4])[0] == face
 
 
 def test_ids_are_stable_across_real_frames_and_change_after_the_face_is_gone(faces, classifier, astronaut,

@@ -96,7 +96,8 @@ class HaarFerDetector:
 
     def _signals(self, gray: np.ndarray, stamp_ns: int) -> FrameSignals:
         height, width = gray.shape[:2]
-        box, face_id = self.tracker.update(self.faces.detect(gray))
+        found = self.faces.detect_supported(gray)
+        box, face_id = self.tracker.update([box for box, _ in found], [support for _, support in found])
         if box is None:
             return FrameSignals(stamp_ns=stamp_ns, image_width=width, image_height=height)
         expression, confidence = self._expression(gray, box)

@@ -68,15 +68,18 @@ class FaceDetector:
         self.eyes = load_cascade(EYE_CASCADE, directory)
 
     def detect(self, gray: np.ndarray) -> list[Box]:
-        """Face boxes, the best supported first: a real face gathers many overlapping cascade windows, a
-        false one a few (at min_neighbors 3 a false box can be larger than the face); the largest among
-        equals, as the person the robot attends to is the nearest."""
+        """Face boxes, the best supported first (:meth:`detect_supported`)."""
+        return [box for box, _ in self.detect_supported(gray)]
+
+    def detect_supported(self, gray: np.ndarray) -> list[tuple[Box, int]]:
+        """Face boxes with their support, the best supported first: a real face gathers many overlapping
+        cascade windows, a false one a few (at min_neighbors 3 a false box can be larger than the face);
+        the largest among equals, as the person the robot attends to is the nearest."""
         found, support = self.faces.detectMultiScale2(gray, scaleFactor=self.scale_factor,
                                                       minNeighbors=self.min_neighbors,
                                                       minSize=(self.min_size, self.min_size))
-        boxes = [(int(x), int(y), int(w), int(h)) for x, y, w, h in found]
-        order = sorted(range(len(boxes)), key=lambda i: (int(support[i]), area(boxes[i])), reverse=True)
-        return [boxes[i] for i in order]
+        boxes = [((int(x), int(y), int(w), int(h)), int(n)) for (x, y, w, h), n in zip(found, support, strict=True)]
+        return sorted(boxes, key=lambda pair: (pair[1], area(pair[0])), reverse=True)
 
     def looks_at_camera(self, gray: np.ndarray, box: Box) -> bool:
         """Frontal-face gaze proxy: both eyes found in the upper half of a frontal face box.
