@@ -296,19 +296,23 @@ def test_look_on_naoqi_29_points_the_head_at_perceptions_face():
 
 
 def test_head_pointing_settles_on_a_person_without_overshooting():
-    """Perception's boxes follow the head (a person 0.3 rad to the left): each new box corrects part of
-    what is left, so the head comes to the person and never passes them."""
+    """Perception's boxes come a frame late, as on the robot (a person 0.3 rad to the left): each box is
+    read against where the head was when its frame was taken, so the head comes to the person and never
+    passes them. Read against the head's angle on arrival, the same boxes took it to 0.43 rad and back."""
     rig = Rig("2.9")
     try:
-        hfov = Options().camera_hfov_deg
-        arrivals = iter(range(1_000_000))
+        hfov = math.radians(Options().camera_hfov_deg)
+        frames: list[tuple[float, float]] = []  # (when taken, head yaw then)
 
-        def face_seen_by_the_head() -> tuple[list[int], int, int, float]:
-            yaw, _ = rig.body.head_angles()
-            centre = 320 * (0.5 - (0.3 - yaw) / math.radians(hfov))  # where the person is in this frame
-            return [round(centre) - 20, 100, 40, 40], 320, 240, float(next(arrivals))
+        def a_frame_late() -> tuple[list[int], int, int, float] | None:
+            frames.append((time.monotonic(), rig.body.head_angles()[0]))
+            if len(frames) < 2:
+                return None
+            taken, yaw = frames[-2]  # the box of the frame before this one
+            centre = 320 * (0.5 - (0.3 - yaw) / hfov)  # where the person was in that frame
+            return [round(centre) - 20, 100, 40, 40], 320, 240, taken
 
-        Choreographer(rig.body, rig.events, Options(look_mode="head_pointing"), face_seen_by_the_head).run("look")
+        Choreographer(rig.body, rig.events, Options(look_mode="head_pointing"), a_frame_late).run("look")
         yaws = [call["args"][1][0] for call in rig.calls("ALMotion", "setAngles") if call["args"][0][0] == "HeadYaw"]
         assert len(yaws) >= 5 and max(yaws) <= 0.3 + 0.01 and yaws[-1] == pytest.approx(0.3, abs=0.01)
     finally:

@@ -72,6 +72,14 @@ def face_bearing(roi: list[int], width: int, height: int, hfov_deg: float, vfov_
     return -dx * math.radians(hfov_deg), dy * math.radians(vfov_deg)
 
 
+def _head_at(samples: list[tuple[float, float, float]], moment: float) -> tuple[float, float]:
+    """The head's (yaw, pitch) at ``moment``: the last sample taken by then (the first, for a frame taken
+    before the look began)."""
+    taken = [sample for sample in samples if sample[0] <= moment]
+    _, yaw, pitch = taken[-1] if taken else samples[0]
+    return yaw, pitch
+
+
 class Choreographer:
     def __init__(self, body: NaoqiBody, events: SocialEvents, options: Options,
                  latest_face: Callable[[], tuple[list[int], int, int, float] | None] = lambda: None,
@@ -79,7 +87,8 @@ class Choreographer:
         self.body = body
         self.events = events
         self.options = options
-        self.latest_face = latest_face  # (roi, width, height, arrival) of a fresh face from perception, or None
+        # (roi, width, height, when its frame was taken, on ``clock``) of a fresh face from perception, or None
+        self.latest_face = latest_face
         self.rng = rng or random.Random()
         self.clock = clock
         self.spec = choreography()
@@ -113,13 +122,19 @@ class Choreographer:
         end = self.clock() + spec["duration_s"]
         pointed, used = 0, None
         gain = spec["pointing_gain"]
+        head: list[tuple[float, float, float]] = []  # (time, yaw, pitch) of each turn of the loop
         while self.clock() < end:
+            yaw, pitch = self.body.head_angles()
+            head.append((self.clock(), yaw, pitch))
             face = self.latest_face()
             if face is not None and face[3] != used:  # each box once: applied again, its offset would add up
                 used = face[3]
+                # the face's bearing is the box's offset from where the head was when the frame was taken:
+                # from where it is now, a frame or two later, the head would overshoot
+                then_yaw, then_pitch = _head_at(head, face[3])
                 yaw_off, pitch_off = face_bearing(*face[:3], self.options.camera_hfov_deg, self.options.camera_vfov_deg)
-                yaw, pitch = self.body.head_angles()
-                self.body.set_angles({"HeadYaw": yaw + gain * yaw_off, "HeadPitch": pitch + gain * pitch_off},
+                self.body.set_angles({"HeadYaw": yaw + gain * (then_yaw + yaw_off - yaw),
+                                      "HeadPitch": pitch + gain * (then_pitch + pitch_off - pitch)},
                                      spec["pointing_speed"])
                 pointed += 1
             self.body.pause(spec["pointing_period_s"])

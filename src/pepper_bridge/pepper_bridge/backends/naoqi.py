@@ -89,7 +89,7 @@ class NaoqiBackend:
         self.at_rest = False
         self.last_command = time.monotonic()
         self.last_handshake_end = -1e9
-        self.latest_face: tuple[list[int], int, int, float] | None = None
+        self.latest_face: tuple[list[int], int, int, float, float] | None = None  # ..., taken, arrival
         self.inbox: queue.Queue[Callable[[], None]] = queue.Queue()
         self.wake = node.create_guard_condition(self._drain_inbox)
         reliable = QoSProfile(depth=1000)
@@ -224,13 +224,17 @@ class NaoqiBackend:
         except RecordError:
             return  # perception's own topic; the agent reports malformed ones
         if signals.roi and signals.image_width and signals.image_height:
-            self.latest_face = (signals.roi, signals.image_width, signals.image_height, time.monotonic())
+            arrival = time.monotonic()
+            age_s = (self.node.get_clock().now().nanoseconds - signals.stamp_ns) / 1e9  # the frame's, to now
+            taken = arrival - min(max(age_s, 0.0), FACE_FRESH_S)  # a stamp of another clock: at most this old
+            self.latest_face = (signals.roi, signals.image_width, signals.image_height, taken, arrival)
 
     def _fresh_face(self) -> tuple[list[int], int, int, float] | None:
+        """(roi, width, height, when its frame was taken) of a box that arrived less than FACE_FRESH_S ago."""
         face = self.latest_face
-        if face is None or time.monotonic() - face[3] > FACE_FRESH_S:
+        if face is None or time.monotonic() - face[4] > FACE_FRESH_S:
             return None
-        return face
+        return face[:4]
 
     def _on_connected(self) -> None:
         """Runs after every (re)connection, before the link is ready: the robot's own limits, whether it

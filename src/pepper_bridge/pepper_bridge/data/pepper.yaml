@@ -42,8 +42,8 @@ look:
   face_size: 0.1          # ALTracker.registerTarget("Face", face width in m)
   pointing_speed: 0.15    # NAOqi 2.9 head pointing (no ALTracker)
   pointing_period_s: 0.1
-  pointing_gain: 0.6      # share of a new face box's offset corrected: the box is a frame or two old, so the
-                          # whole offset would overshoot while the head is still moving
+  pointing_gain: 0.6      # share of the way from the head's angle now to the face's bearing (its box's offset
+                          # from the head's angle when its frame was taken) gone per new box: smooths noisy boxes
 
 wave:
   animation: animations/Stand/Gestures/Hey_1
