@@ -178,16 +178,6 @@ def test_a_damaged_bag_is_a_bag_error_that_names_it(tmp_path: Path) -> None:
             bag_summary(bag)
 
 
-def test_a_camera_message_of_an_unknown_encapsulation_is_one_bad_image(tmp_path: Path) -> None:
-    """The recorder keeps what it cannot read; the loader counts it rather than refusing the bag."""
-    bag = tmp_path / "bag"
-    writer = BagWriter(bag)
-    writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", 0, b"\x00\x02\x00\x00" + bytes(60))  # PL_CDR
-    writer.close()
-    steps, _, report = load_steps([bag], 4, RewardTable(), progress=False)
-    assert (steps, report.bad_images) == ([], 1)
-
-
 @pytest.mark.parametrize("tail", ["zeros", "garbage"])
 def test_recovery_of_a_tail_chunk_filled_with_zeros_or_garbage(tmp_path: Path, tail: str) -> None:
     """A power loss can leave a torn chunk's bytes as zeros (or junk): its length field is then satisfied

@@ -222,11 +222,7 @@ def _camera_frames(reader: AnyReader, camera_topic: str, wanted: set[int], frame
         if len(raw) < 12:  # not a serialised image (no header stamp)
             report.bad_images += 1
             continue
-        try:
-            stamp = cdr_stamp_ns(raw)  # the recorder keeps messages of an encapsulation it cannot read
-        except BagError:
-            report.bad_images += 1
-            continue
+        stamp = cdr_stamp_ns(raw)  # an encapsulation ROS 2 does not write refuses the bag, by name
         if stamp in wanted and stamp not in frames:
             try:
                 gray = image_to_gray(decode_cdr(reader.typestore, raw, connection.msgtype))
