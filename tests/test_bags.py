@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -226,8 +227,11 @@ def test_every_flush_reaches_the_disk(tmp_path: Path, monkeypatch: pytest.Monkey
     monkeypatch.setattr(os, "fsync", lambda fd: synced.append(fd) or real_fsync(fd))
     writer = BagWriter(tmp_path / "bag")
     writer.write_raw(topics.CAMERA, "sensor_msgs/msg/Image", 0, image(0, 1))
-    writer.flush()
+    writer.flush()  # synced on a thread of its own, so the recorder's callbacks are not held up
     mcap_fd = writer._stream.fileno()
+    deadline = time.monotonic() + 5
+    while not synced and time.monotonic() < deadline:
+        time.sleep(0.01)
     assert synced == [mcap_fd]
     writer.close()
     assert synced[:2] == [mcap_fd, mcap_fd] and len(synced) == 3  # then metadata.yaml's

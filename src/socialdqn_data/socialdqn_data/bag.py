@@ -16,6 +16,7 @@ import importlib
 import os
 import shutil
 import struct
+import threading
 from collections import Counter
 from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass
@@ -216,6 +217,7 @@ class BagWriter:
             raise BagError(f"{self.path} exists; bags are never overwritten") from None
         self.store = typestore()
         self.file_name = f"{self.path.name}_0.mcap"  # as ros2 bag record names the first file
+        self._syncing: threading.Thread | None = None  # the last flush's fsync
         self._stream = open(self.path / self.file_name, "xb")  # noqa: SIM115 - closed by close()
         # MCAP chunk compression, which every MCAP reader understands
         self._mcap = McapWriter(self._stream, chunk_size=CHUNK_SIZE,
@@ -256,10 +258,18 @@ class BagWriter:
         self.write_raw(topic, msgtype, t_ns, self.store.serialize_cdr(message, msgtype))
 
     def flush(self) -> None:
-        """Close the pending MCAP chunk and put it on disk, so a power cut keeps everything up to here."""
+        """Close the pending MCAP chunk and put it on disk, so a power cut keeps everything up to here.
+
+        The sync runs on a thread of its own: on slow storage it can take a tenth of a second, which on the
+        recorder's only callback thread would hold up the messages queued behind it. While one still runs,
+        the next flush leaves its data to the sync after it (or to close's).
+        """
         self._mcap.flush()
         self._stream.flush()
-        os.fsync(self._stream.fileno())
+        if self._syncing is None or not self._syncing.is_alive():
+            self._syncing = threading.Thread(target=os.fsync, args=(self._stream.fileno(),), name="bag-fsync",
+                                             daemon=True)
+            self._syncing.start()
 
     def metadata(self) -> dict[str, Any]:
         """The bag's ``rosbag2_bagfile_information``, as rosbag2 writes it (metadata version 9)."""
@@ -293,6 +303,8 @@ class BagWriter:
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": _yaml(info)})
         self._mcap.finish()
         self._stream.flush()
+        if self._syncing is not None:
+            self._syncing.join()
         os.fsync(self._stream.fileno())  # before metadata.yaml says the bag is complete
         self._stream.close()
         atomic_write_text(self.path / "metadata.yaml", _yaml({"rosbag2_bagfile_information": info}))
