@@ -268,13 +268,13 @@ def test_each_bag_says_whether_the_simulator_drew_its_frames_and_in_which_style(
     _, _, report = load_steps([simulated, robot], 4, RewardTable(), progress=False)
     # chain(): three steps whose 8-frame states start 12 s apart, so 4 x 8 distinct frames
     assert report.sources == [BagSource(str(simulated), "simulator", {"heldout": 32}, {"distance": 32},
-                                        {"320x240": 32}, 1.0),
-                              BagSource(str(robot), "unknown", {}, {}, {"640x480": 32}, 1.0)]
+                                        {"320x240": 32}, 1.0, 3),
+                              BagSource(str(robot), "unknown", {}, {}, {"640x480": 32}, 1.0, 3)]
     assert report.summary().endswith("; sim: the simulator (style heldout, face labels distance, images 320x240); "
                                      "robot: no simulator ground truth (a robot's camera?, images 640x480)")
     assert report.to_dict()["sources"][1] == {"bag": str(robot), "world": "unknown", "camera_styles": {},
                                               "face_labels": {}, "image_sizes": {"640x480": 32},
-                                              "frame_interval_s": 1.0}
+                                              "frame_interval_s": 1.0, "steps": 3}
 
 
 def test_a_bags_image_sizes_count_the_frames_of_the_steps_it_gives(tmp_path: Path) -> None:
@@ -331,7 +331,7 @@ def test_a_ground_truth_of_the_older_definition_is_the_simulators_in_an_unrecord
     steps, _, report = load_steps([recovered], 4, RewardTable(), progress=False)
     assert len(steps) == 1
     assert report.sources == [BagSource(str(recovered), "simulator", {"unrecorded": 16}, {"unrecorded": 16},
-                                        {"320x240": 16}, 1.0)]
+                                        {"320x240": 16}, 1.0, 1)]
 
 
 def test_a_ground_truth_the_record_refuses_still_marks_the_bag_as_the_simulators(tmp_path: Path) -> None:

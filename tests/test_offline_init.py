@@ -120,6 +120,7 @@ def test_too_few_usable_transitions_are_refused_with_why_the_others_were_dropped
                  "--runs-dir", str(tmp_path / "runs"), "--no-progress"])
     err = capsys.readouterr().err
     assert code == 2 and "only 2 usable transitions; need at least a batch (4)" in err
+    assert "2 of 3 transitions from 1 bag(s) in 1 episode chains" in err  # it said "in 0"
     assert "dropped: 1 camera frame missing" in err and "bag: no simulator ground truth" in err
     assert not (tmp_path / "runs" / "latest").exists()  # no checkpoint to point at
 
@@ -152,7 +153,7 @@ def test_evaluating_a_fine_tuned_run_in_the_style_of_its_bags_says_it_is_in_doma
     assert config["env"]["camera_style"] == "randomized"
     assert config["bag_sources"] == [{"bag": str(bag.resolve()), "world": "simulator", "camera_styles": {"heldout": 32},
                                       "face_labels": {"distance": 32}, "image_sizes": {"320x240": 32},
-                                      "frame_interval_s": 1.0}]
+                                      "frame_interval_s": 1.0, "steps": 3}]
     # the source learned in the simulator with the fast preset's labels (none named: the distance cut), then
     # this run on one simulated bag labelled by distance (whatever its images' size: no camera counted)
     assert config["learned_from"] == {"simulator": {"face_labels": "distance", "face_recall_camera": "vga"},
@@ -209,3 +210,18 @@ def test_bags_of_another_frame_spacing_are_refused_unless_the_run_acts_at_it(tmp
     assert main(["train-offline", "--init", str(runs / "latest"), "--bags", str(bag), "--runs-dir",
                  str(tmp_path / "again")]) == 2
     assert "learned from frames 0.125 s apart, this run's env.frame_interval_s is 1 s" in capsys.readouterr().err
+
+
+def test_a_bag_whose_steps_were_all_dropped_is_not_what_the_run_learned_from(tmp_path: Path) -> None:
+    """A robot's bag beside a simulated one, its camera frames all missing: the run learned nothing from
+    it, so learned_from (which the agent's startup note reads) must not count it."""
+    simulated = write_bag(tmp_path / "sim", chain(steps=6), truth_style="randomized")
+    robot_records = chain(episode=2, steps=3)
+    missing = {s for r in robot_records for s in (*r.state.stamps_ns, *r.next_state.stamps_ns)}
+    robot = write_bag(tmp_path / "robot", robot_records, skip_frames=missing)
+    runs = tmp_path / "runs"
+    assert main(["train-offline", "--bags", str(simulated), str(robot), "--updates", "1", "--set",
+                 "learner.batch_size=4", "--runs-dir", str(runs), "--no-progress"]) == 0
+    config = yaml.safe_load((runs / "latest" / CONFIG_NAME).read_text())
+    assert [source["steps"] for source in config["bag_sources"]] == [6, 0]
+    assert config["learned_from"]["bags"] == {"distance": 1}  # the robot's bag (perception) not counted

@@ -41,7 +41,7 @@ def test_its_frames_are_the_simulators_of_a_style_it_did_not_record() -> None:
     # its six steps make one chain, each step's next state the following step's state: 7 states of 8 frames
     assert len(steps) == 6 and all(a.next_state == b.state for a, b in zip(steps, steps[1:], strict=False))
     assert report.sources == [BagSource(str(BAG), "simulator", {"unrecorded": truths}, {"unrecorded": truths},
-                                        {"320x240": 7 * 8}, 1.0)]  # its states' frames 1 s apart, as recorded
+                                        {"320x240": 7 * 8}, 1.0, 6)]  # its states' frames 1 s apart, as recorded
 
 
 def test_train_offline_and_referee_export_read_it(tmp_path: Path, capsys) -> None:

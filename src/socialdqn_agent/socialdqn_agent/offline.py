@@ -157,13 +157,14 @@ def train_offline(config: TrainConfig, bags: list[Path], run_dir: Path, progress
     config.raw["bag_sources"] = [asdict(source) for source in report.sources]
     _check_spacing(report.sources, config.env.frame_interval_s)
     history = init.learned_from if init is not None else LearnedFrom(None)
-    config.raw["learned_from"] = history.then_on(config.raw["bag_sources"]).to_dict()
+    taught = [source for source in config.raw["bag_sources"] if source["steps"]]  # not bags of dropped steps only
+    config.raw["learned_from"] = history.then_on(taught).to_dict()
     atomic_write_text(run_dir / CONFIG_NAME, dump_yaml(config.raw))
+    replay, chains = build_replay(steps, frames, num_emotions, config.seed)
+    report.episodes = chains
     if len(steps) < config.learner.batch_size:  # with the reasons, so the user sees what the bags lacked
         raise ConfigError(f"only {len(steps)} usable transitions; need at least a batch "
                           f"({config.learner.batch_size}): {report.summary()}")
-    replay, chains = build_replay(steps, frames, num_emotions, config.seed)
-    report.episodes = chains
     del frames
     print(report.summary())
     offline = config.offline

@@ -77,6 +77,7 @@ class BagSource:
     face_labels: dict[str, int] = field(default_factory=dict)  # simulator: frames per face-labelling rule
     image_sizes: dict[str, int] = field(default_factory=dict)  # the steps' camera images per "WIDTHxHEIGHT"
     frame_interval_s: float | None = None  # the median spacing of its kept states' frames (None: no step kept)
+    steps: int = 0  # the transitions it gave (a bag whose steps were all dropped taught nothing)
 
     def describe(self) -> str:
         images = f", images {' + '.join(sorted(self.image_sizes))}" if self.image_sizes else ""
@@ -283,7 +284,8 @@ def load_steps(bags: list[Path], num_emotions: int, rewards: RewardTable, frame_
         steps.extend(kept)
         spacing = round(float(np.median([frame_spacing_s(step.state) for step in kept])), 3) if kept else None
         report.sources.append(BagSource(str(bag), SIMULATOR if scan.styles else UNKNOWN, dict(scan.styles),
-                                        dict(scan.face_labels), dict(Counter(sizes[s] for s in used)), spacing))
+                                        dict(scan.face_labels), dict(Counter(sizes[s] for s in used)), spacing,
+                                        len(kept)))
         frames.update(bag_frames)
     steps.sort(key=lambda s: (s.bag, s.run, s.episode, s.step))
     steps = _without_repeats(steps, report)
