@@ -106,3 +106,34 @@ def test_a_late_recorder_gets_the_agents_first_outputs_and_their_qos(tmp_path: P
         assert yaml.safe_load(channels[topic]["offered_qos_profiles"]) == [OFFERED], topic
         assert channels[topic]["topic_type_hash"] == shipped_hash(msgtype), topic
     assert yaml.safe_load(embedded["rosbag2"]["serialized_metadata"]) == info
+
+
+def test_what_reached_the_recorder_before_ctrl_c_is_in_the_bag(tmp_path: Path) -> None:
+    """A burst published just before the recorder is stopped (the agent's last step, the last frames'
+    signals): the spin loop took one queued message per turn and dropped the rest at the stop."""
+    from rclpy.qos import QoSProfile
+    from ros_probe import RosProbe
+    from socialdqn_common.messages import to_message
+    from socialdqn_common.records import FrameSignals
+    from socialdqn_msgs import msg as wire
+
+    domain = int(os.environ["ROS_DOMAIN_ID"])
+    recorder = NodeProcess("recorder", [str(Path(sys.executable).parent / "socialdqn_recorder"), "--ros-args",
+                                        "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=burst"],
+                           ros_env(domain, tmp_path), tmp_path)
+    probe = RosProbe("burst_test", domain)
+    try:
+        publisher = probe.node.create_publisher(wire.FrameSignals, topics.FRAME_SIGNALS, QoSProfile(depth=1000))
+        probe.until(lambda: publisher.get_subscription_count() > 0, "the recorder's subscription")
+        for k in range(300):
+            publisher.publish(to_message(FrameSignals(stamp_ns=(k + 1) * 10**8)))
+        time.sleep(0.2)  # delivered to the recorder's process, not yet taken by its callbacks
+        assert recorder.stop() == 0, recorder.text()
+    finally:
+        recorder.stop()
+        probe.close()
+    with AnyReader([tmp_path / "burst"], default_typestore=typestore()) as reader:
+        stamps = [reader.deserialize(raw, c.msgtype).header.stamp.sec * 10**9
+                  + reader.deserialize(raw, c.msgtype).header.stamp.nanosec
+                  for c, _, raw in reader.messages() if c.topic == topics.FRAME_SIGNALS]
+    assert stamps == [(k + 1) * 10**8 for k in range(300)]

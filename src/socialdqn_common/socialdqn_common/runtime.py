@@ -35,7 +35,8 @@ class _StopRequest:
 def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> int:
     """Create the node, spin it until Ctrl-C/SIGTERM, and always close and destroy it.
 
-    Returns 0 on a clean stop, 2 when the node refused to start (the reason is logged).
+    Returns 0 on a clean stop, 2 when the node refused to start (the reason is logged). A node class with
+    ``DRAIN_ON_STOP_S`` goes on taking its callbacks for that long after the stop, before it is closed.
     """
     import rclpy
     import rclpy.executors
@@ -55,6 +56,10 @@ def run_node(make_node: Callable[[], Any], args: list[str] | None = None) -> int
         executor.add_node(node)
         while rclpy.ok() and not stop.requested:  # short waits, so a stop is seen within 0.2 s
             executor.spin_once(timeout_sec=0.2)
+        # a node that keeps what it received (the recorder) first takes what is queued: one spin runs one callback
+        drain_until = time.monotonic() + getattr(node, "DRAIN_ON_STOP_S", 0.0)
+        while rclpy.ok() and time.monotonic() < drain_until:
+            executor.spin_once(timeout_sec=0.05)
     except StartupError as error:
         print(f"[FATAL] {error}", file=sys.stderr, flush=True)
         code = 2

@@ -46,6 +46,8 @@ def default_bag_name() -> str:
 
 
 class RecorderNode(Node):
+    DRAIN_ON_STOP_S = 0.5  # run_node: what reached the recorder before Ctrl-C is written, not dropped
+
     def __init__(self) -> None:
         super().__init__("socialdqn_recorder")
         output_dir = declare(self, "output_dir", "bags", "folder that receives one bag folder per recording")
