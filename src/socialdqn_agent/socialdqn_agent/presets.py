@@ -45,13 +45,13 @@ FILLED_SECTIONS = ("learner", "replay", "updates", "exploration", "evaluation", 
 FILLED_KEYS = ("seed", "episodes", "social", "device", "checkpoint_every")
 
 
-def with_preset_defaults(data: dict[str, Any]) -> dict[str, Any]:
+def with_preset_defaults(data: dict[str, Any], base: dict[str, Any] | None = None) -> dict[str, Any]:
     """``data`` with every hyper-parameter it leaves out taken from the paper preset: the presets are the only
     defaults. A custom YAML may name only what it changes, and a run folder from before a key existed (e.g.
     ``learner.augment``, ``learner.precision``) reads back with the paper's value, which is the behaviour
     before that key. The world (``env``, see :func:`load_new_config` and ``config.saved_env``) and the
-    rewards (the paper's Table 1) have their own rules."""
-    base = load_preset(BASE_PRESET)
+    rewards (the paper's Table 1) have their own rules. ``base``: the paper preset, when already read."""
+    base = base or load_preset(BASE_PRESET)
     filled = {**{key: base[key] for key in FILLED_KEYS}, **data}
     for section in FILLED_SECTIONS:
         given = data.get(section)
@@ -65,10 +65,10 @@ def load_new_config(name_or_path: str) -> dict[str, Any]:
     (:func:`with_preset_defaults`); an ``env`` that leaves values out takes
     them from the paper preset's (the calibrated world, 25 steps, 4 classes); only a run folder's config
     without them is one from before they existed (``config.saved_env``)."""
-    data = load_preset(name_or_path)
+    data, base = load_preset(name_or_path), load_preset(BASE_PRESET)
     if data.get("env") is None or isinstance(data["env"], dict):  # anything else is refused by the checks
-        data["env"] = {**load_preset(BASE_PRESET)["env"], **(data.get("env") or {})}
-    return with_preset_defaults(data)
+        data["env"] = {**base["env"], **(data.get("env") or {})}
+    return with_preset_defaults(data, base)
 
 
 # what a run writes about itself (its code, data and sources): set by an override, it would misstate the run

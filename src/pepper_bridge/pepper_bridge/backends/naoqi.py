@@ -18,7 +18,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 from hri_msgs.msg import Gaze
 from rclpy.node import Node
@@ -51,6 +51,16 @@ FACE_FRESH_S = 0.5
 AUTONOMOUS_LIFE_STATES = ("", "disabled", "solitary", "interactive", "safeguard")  # "": leave it as it is
 LOOKING_REPUBLISH_S = 0.25  # well under perception's naoqi_max_age_s (1 s)
 HALT_TIMEOUT_S = 2.0  # how long the emergency stop waits for NAOqi to answer the motion calls sent before it
+
+
+class FaceBox(NamedTuple):
+    """Perception's latest face box, with when its frame was taken and when it arrived (monotonic s)."""
+
+    roi: list[int]
+    width: int
+    height: int
+    taken: float
+    arrival: float
 
 
 @dataclass
@@ -89,7 +99,7 @@ class NaoqiBackend:
         self.at_rest = False
         self.last_command = time.monotonic()
         self.last_handshake_end = -1e9
-        self.latest_face: tuple[list[int], int, int, float, float] | None = None  # ..., taken, arrival
+        self.latest_face: FaceBox | None = None
         self.inbox: queue.Queue[Callable[[], None]] = queue.Queue()
         self.wake = node.create_guard_condition(self._drain_inbox)
         reliable = QoSProfile(depth=1000)
@@ -227,14 +237,14 @@ class NaoqiBackend:
             arrival = time.monotonic()
             age_s = (self.node.get_clock().now().nanoseconds - signals.stamp_ns) / 1e9  # the frame's, to now
             taken = arrival - min(max(age_s, 0.0), FACE_FRESH_S)  # a stamp of another clock: at most this old
-            self.latest_face = (signals.roi, signals.image_width, signals.image_height, taken, arrival)
+            self.latest_face = FaceBox(signals.roi, signals.image_width, signals.image_height, taken, arrival)
 
     def _fresh_face(self) -> tuple[list[int], int, int, float] | None:
         """(roi, width, height, when its frame was taken) of a box that arrived less than FACE_FRESH_S ago."""
         face = self.latest_face
-        if face is None or time.monotonic() - face[4] > FACE_FRESH_S:
+        if face is None or time.monotonic() - face.arrival > FACE_FRESH_S:
             return None
-        return face[:4]
+        return face.roi, face.width, face.height, face.taken
 
     def _on_connected(self) -> None:
         """Runs after every (re)connection, before the link is ready: the robot's own limits, whether it
